@@ -1,0 +1,102 @@
+//! BxDFs: the local scattering models, and the materials that make them at a
+//! hit point.
+//!
+//! Conventions (pbrt-v4's): everything is in the local shading frame with
+//! z = shading normal; `wo` (toward the viewer) and `wi` (toward the light)
+//! both point away from the surface; `f` never includes the cosine;
+//! `pdf` is per unit solid angle of `wi`; a sample is `Option<BsdfSample>`
+//! (no sample rather than a zero-pdf sample). A delta lobe evaluates to zero
+//! in `f` and `pdf` and is reached only through `sample_f`, whose sample has
+//! `delta` set, `pdf` the discrete probability of having chosen that lobe,
+//! and `f` such that `f * |cos(wi)| / pdf` is the sample's throughput weight.
+//!
+//! Built-ins are dispatched through the [`Bxdf`] enum (static dispatch in
+//! the hot loop).
+
+mod diffuse;
+mod material;
+
+pub use diffuse::DiffuseBxdf;
+pub use material::Material;
+
+use crate::math::{Rgb, Vec3};
+
+/// Which quantity a path carries: radiance from the camera, or importance
+/// from a light. Only non-symmetric BxDFs (refraction) care.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransportMode {
+    Radiance,
+    Importance,
+}
+
+/// What lobes a BxDF has.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BxdfFlags {
+    pub reflection: bool,
+    pub transmission: bool,
+    /// Only delta lobes: light sampling and MIS skip it.
+    pub specular_only: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    pub wi: Vec3,
+    /// The BxDF value (no cosine). For a delta lobe, the value of the lobe's
+    /// Dirac weight: `f * |cos| / pdf` is the sample's throughput.
+    pub f: Rgb,
+    /// Solid-angle pdf; for a delta lobe, the discrete probability of
+    /// having picked that lobe.
+    pub pdf: f32,
+    /// Sampled from a delta lobe.
+    pub delta: bool,
+    /// Relative IOR crossed (1 for reflection), for Russian roulette.
+    pub eta: f32,
+}
+
+/// The interface every BxDF implements; the enum below dispatches to the
+/// built-ins.
+pub trait BxdfModel {
+    fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb;
+    /// `uc` picks a lobe, `u` samples inside it.
+    fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample>;
+    fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32;
+    fn flags(&self) -> BxdfFlags;
+}
+
+/// A BxDF with its parameters resolved at one hit point.
+#[derive(Clone, Copy, Debug)]
+pub enum Bxdf {
+    Diffuse(DiffuseBxdf),
+}
+
+macro_rules! dispatch {
+    ($self:ident, $b:ident => $e:expr) => {
+        match $self {
+            Bxdf::Diffuse($b) => $e,
+        }
+    };
+}
+
+impl BxdfModel for Bxdf {
+    #[inline]
+    fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
+        dispatch!(self, b => b.f(wo, wi, mode))
+    }
+    #[inline]
+    fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample> {
+        dispatch!(self, b => b.sample_f(wo, uc, u, mode))
+    }
+    #[inline]
+    fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
+        dispatch!(self, b => b.pdf(wo, wi, mode))
+    }
+    #[inline]
+    fn flags(&self) -> BxdfFlags {
+        dispatch!(self, b => b.flags())
+    }
+}
+
+#[inline]
+pub(crate) fn same_hemisphere(a: Vec3, b: Vec3) -> bool {
+    a.z * b.z > 0.0
+}

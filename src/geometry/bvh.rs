@@ -1,0 +1,422 @@
+//! Bounding volume hierarchy over triangles: binned SAH build (Wald 2007),
+//! subtrees built in parallel with rayon, stored flat in depth-first order
+//! (the left child follows its parent; the node stores the right child's
+//! index), triangles copied into leaf order so a leaf reads contiguous memory.
+
+use super::aabb::Aabb;
+use super::triangle::{intersect_triangle, RayPrecomp, TriHit};
+use crate::math::Ray;
+use glam::Vec3;
+
+const BINS: usize = 16;
+const MAX_LEAF: usize = 4;
+/// Cost of one node visit relative to one triangle test.
+const TRAVERSAL_COST: f32 = 1.0;
+/// Below this many primitives a subtree is built on the current thread.
+const PARALLEL_MIN: usize = 4096;
+/// Depth after which splits are by count: keeps every tree under 64 levels
+/// (40 + log2 of 2^24 triangles), the size of the traversal stack.
+const MAX_SAH_DEPTH: usize = 40;
+
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Node {
+    min: [f32; 3],
+    /// Leaf: first primitive. Interior: index of the right child.
+    offset: u32,
+    max: [f32; 3],
+    /// 0 for interior nodes.
+    count: u16,
+    /// Split axis of an interior node (for front-to-back order).
+    axis: u16,
+}
+
+/// The closest hit: the triangle's index in the order the BVH was built from
+/// (not leaf order), its distance and barycentrics.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    pub prim: u32,
+    pub t: f32,
+    pub b1: f32,
+    pub b2: f32,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BvhStats {
+    pub nodes: usize,
+    pub leaves: usize,
+    pub max_depth: usize,
+    pub sah_cost: f32,
+}
+
+pub struct Bvh {
+    nodes: Vec<Node>,
+    /// Triangles in leaf order.
+    tris: Vec<[Vec3; 3]>,
+    /// Leaf order -> original primitive index.
+    prim_ids: Vec<u32>,
+    bounds: Aabb,
+}
+
+struct BuildPrim {
+    bounds: Aabb,
+    centroid: Vec3,
+}
+
+impl Bvh {
+    /// Builds over `tris`; hits report indices into this slice.
+    pub fn build(tris: &[[Vec3; 3]]) -> Bvh {
+        let prims: Vec<BuildPrim> = tris
+            .iter()
+            .map(|t| {
+                let b = Aabb::from_points(t);
+                BuildPrim { bounds: b, centroid: b.center() }
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
+        let nodes = if tris.is_empty() {
+            Vec::new()
+        } else {
+            build_subtree(&prims, &mut order, 0, 0)
+        };
+        let tris_sorted = order.iter().map(|&i| tris[i as usize]).collect();
+        Bvh { nodes, tris: tris_sorted, prim_ids: order, bounds }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    pub fn len(&self) -> usize {
+        self.tris.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.tris.is_empty()
+    }
+
+    pub fn stats(&self) -> BvhStats {
+        let mut s = BvhStats { nodes: self.nodes.len(), ..Default::default() };
+        if self.nodes.is_empty() {
+            return s;
+        }
+        let root_area = self.bounds.half_area().max(1e-30);
+        let mut stack = vec![(0usize, 1usize)];
+        let mut cost = 0.0;
+        while let Some((i, depth)) = stack.pop() {
+            let n = &self.nodes[i];
+            let area = Aabb { min: n.min.into(), max: n.max.into() }.half_area() / root_area;
+            s.max_depth = s.max_depth.max(depth);
+            if n.count > 0 {
+                s.leaves += 1;
+                cost += area * n.count as f32;
+            } else {
+                cost += area * TRAVERSAL_COST;
+                stack.push((i + 1, depth + 1));
+                stack.push((n.offset as usize, depth + 1));
+            }
+        }
+        s.sah_cost = cost;
+        s
+    }
+
+    /// Closest hit with t in (0, ray.t_max).
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let pre = RayPrecomp::new(ray.o, ray.d);
+        let inv_d = ray.d.recip();
+        let neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
+        let mut t_max = ray.t_max;
+        let mut best: Option<(u32, TriHit)> = None;
+        let mut stack = [0u32; 64];
+        let mut sp = 0usize;
+        let mut idx = 0usize;
+        loop {
+            let node = &self.nodes[idx];
+            if slab(node, ray.o, inv_d, t_max) {
+                if node.count > 0 {
+                    let first = node.offset as usize;
+                    for i in first..first + node.count as usize {
+                        if let Some(h) = intersect_triangle(&pre, &self.tris[i], t_max) {
+                            t_max = h.t;
+                            best = Some((i as u32, h));
+                        }
+                    }
+                } else {
+                    // Visit the near child first.
+                    if neg[node.axis as usize] {
+                        stack[sp] = idx as u32 + 1;
+                        idx = node.offset as usize;
+                    } else {
+                        stack[sp] = node.offset;
+                        idx += 1;
+                    }
+                    sp += 1;
+                    continue;
+                }
+            }
+            if sp == 0 {
+                break;
+            }
+            sp -= 1;
+            idx = stack[sp] as usize;
+        }
+        best.map(|(i, h)| Hit { prim: self.prim_ids[i as usize], t: h.t, b1: h.b1, b2: h.b2 })
+    }
+
+    /// Any hit with t in (0, ray.t_max): shadow rays stop at the first one.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let pre = RayPrecomp::new(ray.o, ray.d);
+        let inv_d = ray.d.recip();
+        let mut stack = [0u32; 64];
+        let mut sp = 0usize;
+        let mut idx = 0usize;
+        loop {
+            let node = &self.nodes[idx];
+            if slab(node, ray.o, inv_d, ray.t_max) {
+                if node.count > 0 {
+                    let first = node.offset as usize;
+                    for i in first..first + node.count as usize {
+                        if intersect_triangle(&pre, &self.tris[i], ray.t_max).is_some() {
+                            return true;
+                        }
+                    }
+                } else {
+                    stack[sp] = node.offset;
+                    sp += 1;
+                    idx += 1;
+                    continue;
+                }
+            }
+            if sp == 0 {
+                return false;
+            }
+            sp -= 1;
+            idx = stack[sp] as usize;
+        }
+    }
+}
+
+/// Ray-box slab test. The far distance is scaled by 1 + 2 gamma(3) (pbrt-v4)
+/// so that rounding never culls a box the ray grazes.
+#[inline(always)]
+fn slab(n: &Node, o: Vec3, inv_d: Vec3, t_max: f32) -> bool {
+    let min = Vec3::from(n.min);
+    let max = Vec3::from(n.max);
+    let t0 = (min - o) * inv_d;
+    let t1 = (max - o) * inv_d;
+    let tn = t0.min(t1);
+    let tf = t0.max(t1);
+    let t_near = tn.x.max(tn.y).max(tn.z).max(0.0);
+    let t_far = tf.x.min(tf.y).min(tf.z).min(t_max) * (1.0 + 2.0 * gamma(3));
+    // NaN (0 * inf on a slab plane) compares false: treat as overlap via !(a > b).
+    !(t_near > t_far)
+}
+
+const fn gamma(n: i32) -> f32 {
+    let e = f32::EPSILON * 0.5;
+    (n as f32 * e) / (1.0 - n as f32 * e)
+}
+
+fn leaf(bounds: Aabb, first: usize, count: usize) -> Node {
+    Node { min: bounds.min.into(), max: bounds.max.into(), offset: first as u32, count: count as u16, axis: 0 }
+}
+
+/// Builds the subtree over `order` (a window of the global order starting at
+/// `base`); node offsets in the result are relative to its first node.
+fn build_subtree(prims: &[BuildPrim], order: &mut [u32], base: usize, depth: usize) -> Vec<Node> {
+    let n = order.len();
+    let mut bounds = Aabb::EMPTY;
+    let mut cbounds = Aabb::EMPTY;
+    for &i in order.iter() {
+        let p = &prims[i as usize];
+        bounds = bounds.union(p.bounds);
+        cbounds = cbounds.grow(p.centroid);
+    }
+    if n <= 1 {
+        return vec![leaf(bounds, base, n)];
+    }
+    // Past MAX_SAH_DEPTH, split by count so the tree stays within the
+    // traversal stack whatever the input.
+    let split = if depth < MAX_SAH_DEPTH { find_split(prims, order, &cbounds, &bounds) } else { None };
+    let mid = match split {
+        Some((axis, bin, cost)) => {
+            if n <= MAX_LEAF && cost >= n as f32 {
+                return vec![leaf(bounds, base, n)];
+            }
+            let (lo, ext) = (cbounds.min[axis], cbounds.extent()[axis]);
+            let scale = BINS as f32 / ext;
+            let m = partition(order, |i| bin_of(prims[i as usize].centroid[axis], lo, scale) <= bin);
+            if m == 0 || m == n {
+                n / 2
+            } else {
+                m
+            }
+        }
+        None => {
+            // All centroids coincide (or too deep): a leaf if it fits, else split by count.
+            if n <= MAX_LEAF {
+                return vec![leaf(bounds, base, n)];
+            }
+            n / 2
+        }
+    };
+    let axis = split.map(|s| s.0).unwrap_or(0);
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let (left, right) = if n >= PARALLEL_MIN {
+        rayon::join(
+            || build_subtree(prims, left_order, base, depth + 1),
+            || build_subtree(prims, right_order, base + mid, depth + 1),
+        )
+    } else {
+        (
+            build_subtree(prims, left_order, base, depth + 1),
+            build_subtree(prims, right_order, base + mid, depth + 1),
+        )
+    };
+    let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
+    let right_start = 1 + left.len();
+    nodes.push(Node { min: bounds.min.into(), max: bounds.max.into(), offset: right_start as u32, count: 0, axis: axis as u16 });
+    relocate(&mut nodes, left, 1);
+    relocate(&mut nodes, right, right_start);
+    nodes
+}
+
+fn relocate(out: &mut Vec<Node>, sub: Vec<Node>, shift: usize) {
+    out.extend(sub.into_iter().map(|mut nd| {
+        if nd.count == 0 {
+            nd.offset += shift as u32;
+        }
+        nd
+    }));
+}
+
+#[inline]
+fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
+    (((c - lo) * scale) as usize).min(BINS - 1)
+}
+
+/// Best (axis, last bin of the left side, SAH cost in units of triangle
+/// tests relative to the node's area) over all axes; None when the centroid
+/// box is a point.
+fn find_split(prims: &[BuildPrim], order: &[u32], cb: &Aabb, bounds: &Aabb) -> Option<(usize, usize, f32)> {
+    let ext = cb.extent();
+    let mut best: Option<(usize, usize, f32)> = None;
+    let node_area = bounds.half_area().max(f32::MIN_POSITIVE);
+    for axis in 0..3 {
+        if !(ext[axis] > 0.0) {
+            continue;
+        }
+        let lo = cb.min[axis];
+        let scale = BINS as f32 / ext[axis];
+        let mut bin_bounds = [Aabb::EMPTY; BINS];
+        let mut bin_count = [0usize; BINS];
+        for &i in order {
+            let p = &prims[i as usize];
+            let b = bin_of(p.centroid[axis], lo, scale);
+            bin_bounds[b] = bin_bounds[b].union(p.bounds);
+            bin_count[b] += 1;
+        }
+        // Sweep from the right to get suffix areas, then from the left.
+        let mut right_area = [0.0f32; BINS];
+        let mut right_count = [0usize; BINS];
+        let (mut acc, mut cnt) = (Aabb::EMPTY, 0usize);
+        for b in (1..BINS).rev() {
+            acc = acc.union(bin_bounds[b]);
+            cnt += bin_count[b];
+            right_area[b] = acc.half_area();
+            right_count[b] = cnt;
+        }
+        let (mut acc, mut cnt) = (Aabb::EMPTY, 0usize);
+        for b in 0..BINS - 1 {
+            acc = acc.union(bin_bounds[b]);
+            cnt += bin_count[b];
+            if cnt == 0 || right_count[b + 1] == 0 {
+                continue;
+            }
+            let cost = TRAVERSAL_COST
+                + (acc.half_area() * cnt as f32 + right_area[b + 1] * right_count[b + 1] as f32) / node_area;
+            if best.is_none_or(|(_, _, c)| cost < c) {
+                best = Some((axis, b, cost));
+            }
+        }
+    }
+    best
+}
+
+fn partition(order: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
+    let mut i = 0;
+    for j in 0..order.len() {
+        if pred(order[j]) {
+            order.swap(i, j);
+            i += 1;
+        }
+    }
+    i
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Pcg32;
+
+    fn random_soup(n: usize, seed: u64) -> Vec<[Vec3; 3]> {
+        let mut r = Pcg32::new(seed, 0);
+        let mut v = || Vec3::new(r.next_f32(), r.next_f32(), r.next_f32());
+        (0..n)
+            .map(|_| {
+                let c = v() * 10.0;
+                [c, c + v() - 0.5, c + v() - 0.5]
+            })
+            .collect()
+    }
+
+    fn brute(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(u32, f32)> {
+        let pre = RayPrecomp::new(ray.o, ray.d);
+        let mut best: Option<(u32, f32)> = None;
+        for (i, t) in tris.iter().enumerate() {
+            let tm = best.map_or(ray.t_max, |b| b.1);
+            if let Some(h) = intersect_triangle(&pre, t, tm) {
+                best = Some((i as u32, h.t));
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn closest_hit_equals_brute_force_on_random_soup() {
+        let tris = random_soup(5000, 1);
+        let bvh = Bvh::build(&tris);
+        let mut r = Pcg32::new(2, 0);
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let o = Vec3::new(r.next_f32(), r.next_f32(), r.next_f32()) * 14.0 - 2.0;
+            let d = crate::math::warp::uniform_sphere(r.next_f32(), r.next_f32());
+            let ray = Ray::new(o, d);
+            let a = bvh.intersect(&ray).map(|h| (h.prim, h.t));
+            let b = brute(&tris, &ray);
+            assert_eq!(a.map(|x| x.1), b.map(|x| x.1));
+            assert_eq!(bvh.occluded(&ray), b.is_some());
+            hits += a.is_some() as usize;
+        }
+        assert!(hits > 500, "test rays should mostly hit: {hits}");
+        let s = bvh.stats();
+        assert!(s.max_depth < 64 && s.leaves > 5000 / MAX_LEAF / 2);
+    }
+
+    #[test]
+    fn empty_and_degenerate_inputs() {
+        let empty = Bvh::build(&[]);
+        assert!(empty.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).is_none());
+        // Many triangles with identical centroids still build and hit.
+        let t = [Vec3::new(-1.0, -1.0, 5.0), Vec3::new(1.0, -1.0, 5.0), Vec3::new(0.0, 1.0, 5.0)];
+        let bvh = Bvh::build(&vec![t; 100]);
+        assert!(bvh.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).is_some());
+    }
+}

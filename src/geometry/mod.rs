@@ -1,0 +1,13 @@
+//! Triangles, bounding boxes and the BVH over them.
+//!
+//! The BVH knows nothing about materials: it stores positions in leaf order
+//! and answers closest-hit and any-hit queries with a primitive index and
+//! barycentrics. The scene owns everything else about a triangle.
+
+mod aabb;
+mod bvh;
+mod triangle;
+
+pub use aabb::Aabb;
+pub use bvh::{Bvh, BvhStats, Hit};
+pub use triangle::{intersect_triangle, RayPrecomp, TriHit};

@@ -1,0 +1,111 @@
+//! Watertight ray-triangle intersection (Woop, Benthin & Wald 2013, "Watertight
+//! Ray/Triangle Intersection", as in pbrt-v4): the ray is sheared so that it
+//! points along +z, the 2D edge functions are evaluated exactly once per edge
+//! (and in double precision when one is exactly zero), so a ray through a
+//! shared edge or vertex hits at least one of the triangles meeting there.
+
+use glam::Vec3;
+
+/// Per-ray data shared by every triangle test of one traversal.
+#[derive(Clone, Copy, Debug)]
+pub struct RayPrecomp {
+    pub o: Vec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+}
+
+impl RayPrecomp {
+    pub fn new(o: Vec3, d: Vec3) -> RayPrecomp {
+        let a = d.abs();
+        let kz = if a.x > a.y { if a.x > a.z { 0 } else { 2 } } else if a.y > a.z { 1 } else { 2 };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        // Keep the winding: swap when the dominant component is negative.
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let sz = 1.0 / d[kz];
+        RayPrecomp { o, kx, ky, kz, sx: -d[kx] * sz, sy: -d[ky] * sz, sz }
+    }
+}
+
+/// t along the ray, and barycentrics of vertices 1 and 2 (b0 = 1 - b1 - b2).
+#[derive(Clone, Copy, Debug)]
+pub struct TriHit {
+    pub t: f32,
+    pub b1: f32,
+    pub b2: f32,
+}
+
+#[inline(always)]
+pub fn intersect_triangle(r: &RayPrecomp, v: &[Vec3; 3], t_max: f32) -> Option<TriHit> {
+    let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+    let a = v[0] - r.o;
+    let b = v[1] - r.o;
+    let c = v[2] - r.o;
+    let ax = a[kx] + r.sx * a[kz];
+    let ay = a[ky] + r.sy * a[kz];
+    let bx = b[kx] + r.sx * b[kz];
+    let by = b[ky] + r.sy * b[kz];
+    let cx = c[kx] + r.sx * c[kz];
+    let cy = c[ky] + r.sy * c[kz];
+
+    let mut u = cx * by - cy * bx;
+    let mut vv = ax * cy - ay * cx;
+    let mut w = bx * ay - by * ax;
+    if u == 0.0 || vv == 0.0 || w == 0.0 {
+        u = (cx as f64 * by as f64 - cy as f64 * bx as f64) as f32;
+        vv = (ax as f64 * cy as f64 - ay as f64 * cx as f64) as f32;
+        w = (bx as f64 * ay as f64 - by as f64 * ax as f64) as f32;
+    }
+    if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + vv + w;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let az = r.sz * a[kz];
+    let bz = r.sz * b[kz];
+    let cz = r.sz * c[kz];
+    let t_scaled = u * az + vv * bz + w * cz;
+    // Reject t <= 0 and t >= t_max without dividing (sign of det decides).
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+        return None;
+    }
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let t = t_scaled * inv;
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    // u weights vertex 0 (edge b-c), vv vertex 1, w vertex 2.
+    Some(TriHit { t, b1: vv * inv, b2: w * inv })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hits_centre_and_reports_barycentrics() {
+        let tri = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let o = Vec3::new(0.25, 0.5, 2.0);
+        let h = intersect_triangle(&RayPrecomp::new(o, -Vec3::Z), &tri, f32::INFINITY).unwrap();
+        assert!((h.t - 2.0).abs() < 1e-6);
+        assert!((h.b1 - 0.25).abs() < 1e-6 && (h.b2 - 0.5).abs() < 1e-6);
+        // Back side is hit too (no culling) and t_max is honoured.
+        let back = intersect_triangle(&RayPrecomp::new(Vec3::new(0.25, 0.5, -1.0), Vec3::Z), &tri, 10.0);
+        assert!(back.is_some());
+        assert!(intersect_triangle(&RayPrecomp::new(o, -Vec3::Z), &tri, 1.9).is_none());
+        // Misses outside and behind.
+        assert!(intersect_triangle(&RayPrecomp::new(Vec3::new(0.8, 0.8, 2.0), -Vec3::Z), &tri, 10.0).is_none());
+        assert!(intersect_triangle(&RayPrecomp::new(o, Vec3::Z), &tri, 10.0).is_none());
+    }
+}

@@ -1,0 +1,57 @@
+//! Small maths kit: colours, rays, local frames, warps, random numbers.
+//!
+//! Conventions: directions are `glam::Vec3` (unit length unless a name says
+//! otherwise), colours are [`Rgb`] so that one can never be passed for the
+//! other. Local shading frames have z along the normal (pbrt's convention).
+
+mod frame;
+mod offset;
+mod rgb;
+mod rng;
+pub mod warp;
+
+pub use frame::Frame;
+pub use offset::offset_ray_origin;
+pub use rgb::Rgb;
+pub use rng::{hash_u64, Pcg32};
+
+pub use glam::{Vec2, Vec3};
+
+pub const PI: f32 = std::f32::consts::PI;
+pub const INV_PI: f32 = std::f32::consts::FRAC_1_PI;
+pub const INV_2PI: f32 = 0.5 * std::f32::consts::FRAC_1_PI;
+pub const INV_4PI: f32 = 0.25 * std::f32::consts::FRAC_1_PI;
+
+/// A ray `o + t d`, valid for `t` in `(0, t_max)`. `d` need not be unit length
+/// for intersection, but every ray the integrators make has a unit `d`.
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub t_max: f32,
+}
+
+impl Ray {
+    pub fn new(o: Vec3, d: Vec3) -> Ray {
+        Ray { o, d, t_max: f32::INFINITY }
+    }
+
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.o + self.d * t
+    }
+}
+
+/// Power heuristic with beta = 2 (Veach), for one sample from each strategy.
+#[inline]
+pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
+    let a = pdf_a * pdf_a;
+    let b = pdf_b * pdf_b;
+    if a.is_infinite() {
+        return 1.0;
+    }
+    if a + b == 0.0 {
+        0.0
+    } else {
+        a / (a + b)
+    }
+}

@@ -1,0 +1,117 @@
+//! Scenes: the description formats, and the built scene the integrators
+//! trace against.
+
+pub mod build;
+pub mod desc;
+pub mod mtl;
+pub mod obj;
+pub mod xml;
+
+pub use build::{build_scene, load_scene, read_desc};
+pub use desc::SceneDesc;
+
+use crate::bxdf::Material;
+use crate::camera::Camera;
+use crate::geometry::Bvh;
+use crate::light::{AreaLight, PowerLightSampler};
+use crate::math::{Ray, Vec2, Vec3};
+use obj::NONE;
+
+/// What a triangle is made of. Indices are `NONE` where absent.
+#[derive(Clone, Copy, Debug)]
+pub struct Prim {
+    pub material: u32,
+    pub light: u32,
+    pub normals: u32,
+    pub uvs: u32,
+}
+
+/// A ray's closest hit with the surface attributes shading needs.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    pub p: Vec3,
+    pub t: f32,
+    /// Unit geometric normal, flipped to the side of the vertex normals
+    /// where the mesh has them (they say which side is outside; some
+    /// windings disagree), else the winding's.
+    pub ng: Vec3,
+    /// Unit interpolated shading normal (ng where the mesh has none).
+    pub ns: Vec3,
+    pub uv: Vec2,
+    pub prim: u32,
+    pub material: u32,
+    pub light: u32,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct SceneStats {
+    pub triangles: usize,
+    pub dropped_degenerate: usize,
+    pub dropped_non_finite: usize,
+    pub emissive_triangles: usize,
+}
+
+pub struct Scene {
+    pub camera: Camera,
+    pub max_depth: u32,
+    pub spp: u32,
+    pub seed: u64,
+    pub(crate) bvh: Bvh,
+    pub(crate) tris: Vec<[Vec3; 3]>,
+    pub(crate) prims: Vec<Prim>,
+    pub(crate) normals: Vec<[Vec3; 3]>,
+    pub(crate) uvs: Vec<[Vec2; 3]>,
+    pub materials: Vec<Material>,
+    pub material_names: Vec<String>,
+    pub lights: Vec<AreaLight>,
+    pub light_sampler: PowerLightSampler,
+    pub stats: SceneStats,
+}
+
+impl Scene {
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
+    pub fn triangles(&self) -> &[[Vec3; 3]] {
+        &self.tris
+    }
+
+    pub fn has_lights(&self) -> bool {
+        !self.light_sampler.is_empty()
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let h = self.bvh.intersect(ray)?;
+        let prim = self.prims[h.prim as usize];
+        let v = &self.tris[h.prim as usize];
+        let b0 = 1.0 - h.b1 - h.b2;
+        // Interpolating the vertices is more accurate than o + t d far away.
+        let p = v[0] * b0 + v[1] * h.b1 + v[2] * h.b2;
+        let mut ng = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        let mut ns = ng;
+        if prim.normals != NONE {
+            let n = &self.normals[prim.normals as usize];
+            let interp = (n[0] * b0 + n[1] * h.b1 + n[2] * h.b2).normalize_or_zero();
+            if interp != Vec3::ZERO {
+                ns = interp;
+                if ns.dot(ng) < 0.0 {
+                    ng = -ng;
+                }
+            }
+        }
+        let uv = if prim.uvs != NONE {
+            let t = &self.uvs[prim.uvs as usize];
+            t[0] * b0 + t[1] * h.b1 + t[2] * h.b2
+        } else {
+            Vec2::ZERO
+        };
+        Some(SurfaceHit { p, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
+    }
+
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.bvh.occluded(ray)
+    }
+}
