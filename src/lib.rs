@@ -6,6 +6,7 @@
 //! and rendered pass by pass by an [`integrator::Integrator`] into a
 //! [`film::Film`].
 
+pub mod bench;
 pub mod bxdf;
 pub mod camera;
 pub mod error;

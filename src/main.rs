@@ -23,6 +23,14 @@ struct Cli {
 enum Command {
     /// Render a scene to a linear EXR and a tone-mapped sRGB PNG.
     Render(RenderArgs),
+    /// Compare an image with a reference: relMSE, RMSE, MAE.
+    Compare {
+        test: PathBuf,
+        reference: PathBuf,
+        /// Also compare k x k block averages (shows bias under the noise).
+        #[arg(long)]
+        blocks: Option<u32>,
+    },
 }
 
 #[derive(Args)]
@@ -74,6 +82,7 @@ fn main() {
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Render(a) => cmd_render(a),
+        Command::Compare { test, reference, blocks } => cmd_compare(&test, &reference, blocks),
     };
     match r {
         Ok(code) => std::process::exit(code),
@@ -190,4 +199,17 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
         exr.display()
     );
     Ok(if out.cancelled { 130 } else { 0 })
+}
+
+fn cmd_compare(test: &Path, reference: &Path, blocks: Option<u32>) -> Result<i32> {
+    use caustic::bench::metrics::{block_average, compare};
+    let t = caustic::image_io::read_image(test)?;
+    let r = caustic::image_io::read_image(reference)?;
+    let e = compare(&t, &r, None).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
+    println!("relMSE {:.6e}  RMSE {:.6e}  MAE {:.6e}", e.rel_mse, e.rmse, e.mae);
+    if let Some(k) = blocks.filter(|&k| k > 1) {
+        let e = compare(&block_average(&t, k), &block_average(&r, k), None).map_err(|m| anyhow::anyhow!(m))?;
+        println!("{k}x{k} blocks: relMSE {:.6e}  RMSE {:.6e}  MAE {:.6e}", e.rel_mse, e.rmse, e.mae);
+    }
+    Ok(0)
 }

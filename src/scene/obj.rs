@@ -216,10 +216,10 @@ mod tests {
     #[test]
     fn bad_numbers_are_located() {
         let p = write("b.obj", "v 0 0 0\nv 1 0 0\n  v 0 x 0\nf 1 2 3\n");
-        let e = load_obj(&p).unwrap_err().to_string();
+        let e = load_obj(&p).err().unwrap().to_string();
         assert!(e.contains("b.obj:3:3") && e.contains("expected a vertex position"), "{e}");
         let p = write("c.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
-        let e = load_obj(&p).unwrap_err().to_string();
+        let e = load_obj(&p).err().unwrap().to_string();
         assert!(e.contains("c.obj:4:1") && e.contains("expected a face"), "{e}");
     }
 

@@ -335,11 +335,11 @@ mod tests {
     fn errors_name_line_column_and_expectation() {
         let s = "<?xml version=\"1.0\"?>\n<camera type=\"perspective\" width=\"12x\" height=\"7\" fovy=\"40\">\n</camera>\n";
         let e = parse(s).unwrap_err().to_string();
-        assert!(e.contains("s.xml:2:36") && e.contains("width=\"12x\" is not a valid non-negative integer"), "{e}");
+        assert!(e.contains("s.xml:2:35") && e.contains("width=\"12x\" is not a valid non-negative integer"), "{e}");
 
         let s = "<camera width=\"1\" height=\"1\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"0\"/><lookt x=\"0\" y=\"0\" z=\"1\"/></camera>";
         let e = parse(s).unwrap_err().to_string();
-        assert!(e.contains(":1:66") && e.contains("did you mean 'lookat'"), "{e}");
+        assert!(e.contains(":1:64") && e.contains("did you mean 'lookat'"), "{e}");
 
         let s = "<?xml version=\"1.0\"?>\n<camera>\n<eye x=\"0\" y=\"0\" z=\"0\">\n</camera>";
         let e = parse(s).unwrap_err().to_string();
@@ -347,6 +347,6 @@ mod tests {
 
         let s = "<camera width=\"1\" height=\"1\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"0\"/><lookat x=\"0\" y=\"0\" z=\"1\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<light mtlname=\"L\" radiance=\"1, 2\"/>";
         let e = parse(s).unwrap_err().to_string();
-        assert!(e.contains(":2:29") && e.contains("expected 3"), "{e}");
+        assert!(e.contains(":2:30") && e.contains("expected 3"), "{e}");
     }
 }

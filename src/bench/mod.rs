@@ -1,0 +1,4 @@
+//! Measuring accuracy: image error metrics (and, later, the time-vs-error
+//! harness).
+
+pub mod metrics;

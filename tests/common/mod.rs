@@ -1,0 +1,70 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use caustic::film::Film;
+use caustic::image_io::RgbImage;
+use caustic::integrator::PathIntegrator;
+use caustic::render::{render, RenderSettings};
+use caustic::scene::{build_scene, read_desc, Scene};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// `../shared/<sub>` when present. Absent: a printed notice and None, except
+/// under CI=true, where the data must be there and its absence fails.
+pub fn shared(sub: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("shared").join(sub);
+    if p.exists() {
+        return Some(p);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("{} is missing, and CI=true requires it", p.display());
+    }
+    eprintln!("SKIPPED: {} is absent (tests that need the shared data skip outside CI)", p.display());
+    None
+}
+
+pub fn repo(sub: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(sub)
+}
+
+/// Loads a scene file at a given film size.
+pub fn load(path: &Path, size: Option<(u32, u32)>) -> Scene {
+    let mut desc = read_desc(path).unwrap_or_else(|e| panic!("{e}"));
+    if let Some((w, h)) = size {
+        desc.camera.width = w;
+        desc.camera.height = h;
+    }
+    build_scene(&desc).unwrap_or_else(|e| panic!("{e}")).0
+}
+
+pub struct Rendered {
+    pub image: RgbImage,
+    pub film: Film,
+    pub nonfinite: u64,
+    pub samples: u64,
+}
+
+pub fn render_with(scene: &Scene, integrator: &PathIntegrator, spp: u32, seed: u64) -> Rendered {
+    let settings = RenderSettings { spp, seed, pass_spp: spp.min(4) };
+    let out = render(scene, integrator, &settings, &AtomicBool::new(false), &|_| {});
+    assert!(!out.cancelled);
+    let image = RgbImage { width: out.film.width, height: out.film.height, pixels: out.film.image() };
+    Rendered { image, film: out.film, nonfinite: out.stats.nonfinite, samples: out.stats.samples }
+}
+
+pub fn render_path(scene: &Scene, spp: u32, seed: u64) -> Rendered {
+    render_with(scene, &PathIntegrator { max_depth: scene.max_depth, ..Default::default() }, spp, seed)
+}
+
+/// Every scene folder of ../shared/datasets with its XML.
+pub fn dataset_scenes() -> Vec<PathBuf> {
+    let Some(dir) = shared("datasets") else { return Vec::new() };
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir() && !p.file_name().unwrap().to_string_lossy().starts_with('_'))
+        .flat_map(|d| std::fs::read_dir(d).unwrap().filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "xml")).collect::<Vec<_>>())
+        .collect();
+    v.sort();
+    v
+}

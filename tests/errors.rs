@@ -1,0 +1,70 @@
+//! Bad input gets a clear error and a non-zero exit, never a panic.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("caustic-errors-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const CAMERA: &str = "<?xml version=\"1.0\"?>\n<camera type=\"perspective\" width=\"8\" height=\"8\" fovy=\"40\">\n<eye x=\"0\" y=\"0\" z=\"5\"/>\n<lookat x=\"0\" y=\"0\" z=\"0\"/>\n<up x=\"0\" y=\"1\" z=\"0\"/>\n</camera>\n";
+
+fn caustic(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_caustic")).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
+}
+
+#[test]
+fn missing_obj_is_an_error_naming_what_was_expected() {
+    let d = tmp_dir("noobj");
+    let xml = d.join("scene.xml");
+    std::fs::write(&xml, CAMERA).unwrap();
+    let (code, err) = caustic(&["render", xml.to_str().unwrap(), "--spp", "1", "--out", d.join("o.png").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("scene.xml") && err.contains("expected") && err.contains("scene.obj"), "{err}");
+}
+
+#[test]
+fn light_naming_an_unknown_material_warns_with_suggestion() {
+    let d = tmp_dir("badlight");
+    std::fs::write(d.join("s.obj"), "mtllib s.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl Lamp\nf 1 2 3\n").unwrap();
+    std::fs::write(d.join("s.mtl"), "newmtl Lamp\nKd 0 0 0\n").unwrap();
+    std::fs::write(d.join("s.xml"), format!("{CAMERA}<light mtlname=\"Lmap\" radiance=\"1, 1, 1\"/>\n")).unwrap();
+    let (_, warnings) = caustic::scene::load_scene(&d.join("s.xml")).unwrap();
+    assert!(
+        warnings.iter().any(|w| w.contains("s.xml:7:1") && w.contains("'Lmap'") && w.contains("did you mean 'Lamp'")),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn bad_numbers_and_bad_flags_exit_non_zero_with_position() {
+    let d = tmp_dir("badnum");
+    std::fs::write(d.join("s.obj"), "v 0 0 0\n").unwrap();
+    std::fs::write(d.join("s.xml"), CAMERA.replace("fovy=\"40\"", "fovy=\"4O\"")).unwrap();
+    let (code, err) = caustic(&["render", d.join("s.xml").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("s.xml:2:") && err.contains("fovy=\"4O\" is not a valid number"), "{err}");
+    let (code, err) = caustic(&["render", d.join("s.xml").to_str().unwrap(), "--size", "12by4"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("expected WxH"), "{err}");
+}
+
+#[test]
+fn render_writes_png_and_exr_atomically() {
+    let scene = common::repo("datasets/cornell-box/cornell-box.xml");
+    let d = tmp_dir("out");
+    let (code, err) = caustic(&["render", scene.to_str().unwrap(), "--spp", "2", "--size", "16x16", "--out", d.join("c.png").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let exr = caustic::image_io::read_exr(&d.join("c.exr")).unwrap();
+    assert_eq!((exr.width, exr.height), (16, 16));
+    assert!(d.join("c.png").is_file());
+    let leftovers = std::fs::read_dir(&d).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("tmp")).count();
+    assert_eq!(leftovers, 0);
+}

@@ -1,0 +1,89 @@
+//! Watertightness and robustness of ray casting.
+
+use caustic::geometry::Bvh;
+use caustic::math::{offset_ray_origin, warp, Pcg32, Ray, Vec3};
+
+/// A closed icosphere (subdivided icosahedron): vertices shared exactly
+/// between neighbouring triangles.
+fn icosphere(subdiv: u32, radius: f32, centre: Vec3) -> Vec<[Vec3; 3]> {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut verts: Vec<Vec3> = [
+        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
+        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
+        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[usize; 3]> = vec![
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ];
+    for _ in 0..subdiv {
+        let mut cache = std::collections::HashMap::new();
+        let mut mid = |a: usize, b: usize, verts: &mut Vec<Vec3>| {
+            *cache.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                verts.push(((verts[a] + verts[b]) * 0.5).normalize());
+                verts.len() - 1
+            })
+        };
+        faces = faces
+            .iter()
+            .flat_map(|&[a, b, c]| {
+                let (ab, bc, ca) = (mid(a, b, &mut verts), mid(b, c, &mut verts), mid(c, a, &mut verts));
+                [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    faces.iter().map(|f| f.map(|i| verts[i] * radius + centre)).collect()
+}
+
+#[test]
+fn rays_through_shared_edges_and_vertices_never_slip_through() {
+    // From points inside a closed mesh, rays aimed exactly at vertices and
+    // at points on shared edges must all hit.
+    for (scale, centre) in [(1.0, Vec3::ZERO), (1e-3, Vec3::new(0.3, -0.2, 0.1)), (1e3, Vec3::new(1e3, 5e2, -2e3))] {
+        let mesh = icosphere(3, scale, centre);
+        let bvh = Bvh::build(&mesh);
+        let mut rng = Pcg32::new(4, 4);
+        let mut tested = 0;
+        for tri in mesh.iter().step_by(3) {
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                for target in [a, (a + b) * 0.5, a + (b - a) * 0.25] {
+                    let o = centre + warp::uniform_sphere(rng.next_f32(), rng.next_f32()) * (0.3 * scale * rng.next_f32());
+                    let ray = Ray::new(o, (target - o).normalize());
+                    assert!(bvh.intersect(&ray).is_some(), "scale {scale}: ray {ray:?} slipped through toward {target:?}");
+                    assert!(bvh.occluded(&ray));
+                    tested += 1;
+                }
+            }
+        }
+        assert!(tested > 1000);
+    }
+}
+
+#[test]
+fn offset_origins_do_not_self_intersect_at_any_scale() {
+    // A ray leaving a surface point (offset by the robust origin offset)
+    // must not hit the triangle it starts on, from 1e-3 to 1e3 scale and far
+    // from the origin.
+    for scale in [1e-3f32, 1.0, 1e3] {
+        for offset in [Vec3::ZERO, Vec3::splat(1e4 * scale)] {
+            let tri = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.1, 0.0), Vec3::new(0.2, 1.0, 0.3)].map(|v| v * scale + offset);
+            let ng = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+            let bvh = Bvh::build(&[tri]);
+            let mut rng = Pcg32::new(1, 2);
+            for _ in 0..2000 {
+                let (b1, b2) = warp::uniform_triangle(rng.next_f32(), rng.next_f32());
+                let p = tri[0] + (tri[1] - tri[0]) * b1 + (tri[2] - tri[0]) * b2;
+                let mut d = warp::uniform_sphere(rng.next_f32(), rng.next_f32());
+                if d.dot(ng) < 0.0 {
+                    d = -d;
+                }
+                let ray = Ray::new(offset_ray_origin(p, ng), d);
+                assert!(bvh.intersect(&ray).is_none(), "scale {scale}, offset {offset:?}: self-intersection");
+            }
+        }
+    }
+}
