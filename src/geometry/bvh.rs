@@ -4,9 +4,9 @@
 //! index), triangles copied into leaf order so a leaf reads contiguous memory.
 
 use super::aabb::Aabb;
-use super::triangle::{intersect_triangle, RayPrecomp, TriHit};
+use super::triangle::{intersect_triangle_a, RayPrecomp, TriHit};
 use crate::math::Ray;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 const BINS: usize = 16;
 const MAX_LEAF: usize = 4;
@@ -51,8 +51,8 @@ pub struct BvhStats {
 
 pub struct Bvh {
     nodes: Vec<Node>,
-    /// Triangles in leaf order.
-    tris: Vec<[Vec3; 3]>,
+    /// Triangles in leaf order, 16-byte aligned for SIMD loads.
+    tris: Vec<[Vec3A; 3]>,
     /// Leaf order -> original primitive index.
     prim_ids: Vec<u32>,
     bounds: Aabb,
@@ -80,7 +80,7 @@ impl Bvh {
         } else {
             build_subtree(&prims, &mut order, 0, 0)
         };
-        let tris_sorted = order.iter().map(|&i| tris[i as usize]).collect();
+        let tris_sorted = order.iter().map(|&i| tris[i as usize].map(Vec3A::from)).collect();
         Bvh { nodes, tris: tris_sorted, prim_ids: order, bounds }
     }
 
@@ -127,42 +127,55 @@ impl Bvh {
             return None;
         }
         let pre = RayPrecomp::new(ray.o, ray.d);
-        let inv_d = ray.d.recip();
-        let neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
+        let (o, inv_d) = (Vec3A::from(ray.o), Vec3A::from(ray.d.recip()));
         let mut t_max = ray.t_max;
         let mut best: Option<(u32, TriHit)> = None;
-        let mut stack = [0u32; 64];
+        // Pending subtrees with their entry distance, so a subtree behind
+        // the closest hit so far is skipped without touching its node.
+        let mut stack = [(0u32, 0.0f32); 64];
         let mut sp = 0usize;
-        let mut idx = 0usize;
+        let Some(t_root) = slab(&self.nodes[0], o, inv_d, t_max) else { return None };
+        let mut cur = (0u32, t_root);
         loop {
-            let node = &self.nodes[idx];
-            if slab(node, ray.o, inv_d, t_max) {
+            if cur.1 <= t_max {
+                let node = &self.nodes[cur.0 as usize];
                 if node.count > 0 {
                     let first = node.offset as usize;
                     for i in first..first + node.count as usize {
-                        if let Some(h) = intersect_triangle(&pre, &self.tris[i], t_max) {
+                        if let Some(h) = intersect_triangle_a(&pre, &self.tris[i], t_max) {
                             t_max = h.t;
                             best = Some((i as u32, h));
                         }
                     }
                 } else {
-                    // Visit the near child first.
-                    if neg[node.axis as usize] {
-                        stack[sp] = idx as u32 + 1;
-                        idx = node.offset as usize;
-                    } else {
-                        stack[sp] = node.offset;
-                        idx += 1;
+                    let (l, r) = (cur.0 + 1, node.offset);
+                    let tl = slab(&self.nodes[l as usize], o, inv_d, t_max);
+                    let tr = slab(&self.nodes[r as usize], o, inv_d, t_max);
+                    match (tl, tr) {
+                        (Some(a), Some(b)) => {
+                            let (near, far) = if a <= b { ((l, a), (r, b)) } else { ((r, b), (l, a)) };
+                            stack[sp] = far;
+                            sp += 1;
+                            cur = near;
+                            continue;
+                        }
+                        (Some(a), None) => {
+                            cur = (l, a);
+                            continue;
+                        }
+                        (None, Some(b)) => {
+                            cur = (r, b);
+                            continue;
+                        }
+                        (None, None) => {}
                     }
-                    sp += 1;
-                    continue;
                 }
             }
             if sp == 0 {
                 break;
             }
             sp -= 1;
-            idx = stack[sp] as usize;
+            cur = stack[sp];
         }
         best.map(|(i, h)| Hit { prim: self.prim_ids[i as usize], t: h.t, b1: h.b1, b2: h.b2 })
     }
@@ -173,25 +186,43 @@ impl Bvh {
             return false;
         }
         let pre = RayPrecomp::new(ray.o, ray.d);
-        let inv_d = ray.d.recip();
+        let (o, inv_d) = (Vec3A::from(ray.o), Vec3A::from(ray.d.recip()));
+        let t_max = ray.t_max;
+        if slab(&self.nodes[0], o, inv_d, t_max).is_none() {
+            return false;
+        }
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
         let mut idx = 0usize;
         loop {
             let node = &self.nodes[idx];
-            if slab(node, ray.o, inv_d, ray.t_max) {
-                if node.count > 0 {
-                    let first = node.offset as usize;
-                    for i in first..first + node.count as usize {
-                        if intersect_triangle(&pre, &self.tris[i], ray.t_max).is_some() {
-                            return true;
-                        }
+            if node.count > 0 {
+                let first = node.offset as usize;
+                for i in first..first + node.count as usize {
+                    if intersect_triangle_a(&pre, &self.tris[i], t_max).is_some() {
+                        return true;
                     }
-                } else {
-                    stack[sp] = node.offset;
-                    sp += 1;
-                    idx += 1;
-                    continue;
+                }
+            } else {
+                let (l, r) = (idx + 1, node.offset as usize);
+                let hl = slab(&self.nodes[l], o, inv_d, t_max).is_some();
+                let hr = slab(&self.nodes[r], o, inv_d, t_max).is_some();
+                match (hl, hr) {
+                    (true, true) => {
+                        stack[sp] = r as u32;
+                        sp += 1;
+                        idx = l;
+                        continue;
+                    }
+                    (true, false) => {
+                        idx = l;
+                        continue;
+                    }
+                    (false, true) => {
+                        idx = r;
+                        continue;
+                    }
+                    (false, false) => {}
                 }
             }
             if sp == 0 {
@@ -203,20 +234,21 @@ impl Bvh {
     }
 }
 
-/// Ray-box slab test. The far distance is scaled by 1 + 2 gamma(3) (pbrt-v4)
-/// so that rounding never culls a box the ray grazes.
+/// Ray-box slab test: the entry distance when the ray overlaps the box
+/// within (0, t_max). The far distance is scaled by 1 + 2 gamma(3)
+/// (pbrt-v4) so that rounding never culls a box the ray grazes.
 #[inline(always)]
-fn slab(n: &Node, o: Vec3, inv_d: Vec3, t_max: f32) -> bool {
-    let min = Vec3::from(n.min);
-    let max = Vec3::from(n.max);
-    let t0 = (min - o) * inv_d;
-    let t1 = (max - o) * inv_d;
-    let tn = t0.min(t1);
-    let tf = t0.max(t1);
-    let t_near = tn.x.max(tn.y).max(tn.z).max(0.0);
-    let t_far = tf.x.min(tf.y).min(tf.z).min(t_max) * (1.0 + 2.0 * gamma(3));
-    // NaN (0 * inf on a slab plane) compares false: treat as overlap via !(a > b).
-    !(t_near > t_far)
+fn slab(n: &Node, o: Vec3A, inv_d: Vec3A, t_max: f32) -> Option<f32> {
+    let t0 = (Vec3A::from(n.min) - o) * inv_d;
+    let t1 = (Vec3A::from(n.max) - o) * inv_d;
+    let t_near = t0.min(t1).max_element().max(0.0);
+    let t_far = t0.max(t1).min_element().min(t_max) * (1.0 + 2.0 * gamma(3));
+    // NaN (0 * inf on a slab plane) compares false: counted as overlap.
+    if t_near > t_far {
+        None
+    } else {
+        Some(t_near)
+    }
 }
 
 const fn gamma(n: i32) -> f32 {

@@ -4,18 +4,19 @@
 //! (and in double precision when one is exactly zero), so a ray through a
 //! shared edge or vertex hits at least one of the triangles meeting there.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
-/// Per-ray data shared by every triangle test of one traversal.
+/// Per-ray data shared by every triangle test of one traversal. The shear
+/// that maps the ray to +z is stored as three row vectors, so transforming a
+/// vertex is three dot products (no data-dependent indexing). The unused
+/// row entries are exactly zero, so each dot product rounds exactly like
+/// pbrt's `p[kx] + Sx * p[kz]`.
 #[derive(Clone, Copy, Debug)]
 pub struct RayPrecomp {
-    pub o: Vec3,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    pub o: Vec3A,
+    mx: Vec3A,
+    my: Vec3A,
+    mz: Vec3A,
 }
 
 impl RayPrecomp {
@@ -29,7 +30,16 @@ impl RayPrecomp {
             std::mem::swap(&mut kx, &mut ky);
         }
         let sz = 1.0 / d[kz];
-        RayPrecomp { o, kx, ky, kz, sx: -d[kx] * sz, sy: -d[ky] * sz, sz }
+        let (sx, sy) = (-d[kx] * sz, -d[ky] * sz);
+        let row = |k: usize, v: f32, z: f32| {
+            let mut r = [0.0f32; 3];
+            r[k] = v;
+            r[kz] = z;
+            Vec3A::from(r)
+        };
+        let mut mz = [0.0f32; 3];
+        mz[kz] = sz;
+        RayPrecomp { o: o.into(), mx: row(kx, 1.0, sx), my: row(ky, 1.0, sy), mz: Vec3A::from(mz) }
     }
 }
 
@@ -43,16 +53,18 @@ pub struct TriHit {
 
 #[inline(always)]
 pub fn intersect_triangle(r: &RayPrecomp, v: &[Vec3; 3], t_max: f32) -> Option<TriHit> {
-    let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+    intersect_triangle_a(r, &v.map(Vec3A::from), t_max)
+}
+
+/// The same test on SIMD-aligned vertices (the BVH's leaf storage).
+#[inline(always)]
+pub fn intersect_triangle_a(r: &RayPrecomp, v: &[Vec3A; 3], t_max: f32) -> Option<TriHit> {
     let a = v[0] - r.o;
     let b = v[1] - r.o;
     let c = v[2] - r.o;
-    let ax = a[kx] + r.sx * a[kz];
-    let ay = a[ky] + r.sy * a[kz];
-    let bx = b[kx] + r.sx * b[kz];
-    let by = b[ky] + r.sy * b[kz];
-    let cx = c[kx] + r.sx * c[kz];
-    let cy = c[ky] + r.sy * c[kz];
+    let (ax, ay) = (a.dot(r.mx), a.dot(r.my));
+    let (bx, by) = (b.dot(r.mx), b.dot(r.my));
+    let (cx, cy) = (c.dot(r.mx), c.dot(r.my));
 
     let mut u = cx * by - cy * bx;
     let mut vv = ax * cy - ay * cx;
@@ -69,10 +81,7 @@ pub fn intersect_triangle(r: &RayPrecomp, v: &[Vec3; 3], t_max: f32) -> Option<T
     if det == 0.0 || !det.is_finite() {
         return None;
     }
-    let az = r.sz * a[kz];
-    let bz = r.sz * b[kz];
-    let cz = r.sz * c[kz];
-    let t_scaled = u * az + vv * bz + w * cz;
+    let t_scaled = u * a.dot(r.mz) + vv * b.dot(r.mz) + w * c.dot(r.mz);
     // Reject t <= 0 and t >= t_max without dividing (sign of det decides).
     if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
         return None;
