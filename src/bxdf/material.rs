@@ -1,12 +1,17 @@
 //! Materials: BxDF parameters that may be textures, resolved per hit.
+//! Constant parameters cost no texture lookup.
 
-use super::{Bxdf, DiffuseBxdf};
-use crate::math::Vec2;
+use super::{Bxdf, DielectricBxdf, DiffuseBxdf, MirrorBxdf, PhongBxdf};
+use crate::math::{Rgb, Vec2};
 use crate::texture::TexParam;
 
 #[derive(Clone, Debug)]
 pub enum Material {
     Diffuse { reflectance: TexParam },
+    /// `scale` keeps kd + ks <= 1 per channel (1 when already so).
+    Phong { kd: TexParam, ks: TexParam, exponent: f32, scale: f32 },
+    Mirror { reflectance: TexParam },
+    Dielectric { eta: f32, tint: Rgb },
 }
 
 impl Material {
@@ -15,13 +20,30 @@ impl Material {
     pub fn bxdf(&self, uv: Vec2) -> Bxdf {
         match self {
             Material::Diffuse { reflectance } => Bxdf::Diffuse(DiffuseBxdf { r: reflectance.eval(uv) }),
+            Material::Phong { kd, ks, exponent, scale } => {
+                Bxdf::Phong(PhongBxdf { kd: kd.eval(uv) * *scale, ks: ks.eval(uv) * *scale, n: *exponent })
+            }
+            Material::Mirror { reflectance } => Bxdf::Mirror(MirrorBxdf { r: reflectance.eval(uv) }),
+            Material::Dielectric { eta, tint } => Bxdf::Dielectric(DielectricBxdf { eta: *eta, tint: *tint }),
         }
     }
 
     /// Whether any parameter is a texture (then hits need UVs).
     pub fn uses_uv(&self) -> bool {
         match self {
-            Material::Diffuse { reflectance } => !reflectance.is_const(),
+            Material::Diffuse { reflectance } | Material::Mirror { reflectance } => !reflectance.is_const(),
+            Material::Phong { kd, ks, .. } => !kd.is_const() || !ks.is_const(),
+            Material::Dielectric { .. } => false,
+        }
+    }
+
+    /// A short name of the model, for logs.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Material::Diffuse { .. } => "diffuse",
+            Material::Phong { .. } => "phong",
+            Material::Mirror { .. } => "mirror",
+            Material::Dielectric { .. } => "dielectric",
         }
     }
 }

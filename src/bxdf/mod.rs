@@ -13,11 +13,17 @@
 //! Built-ins are dispatched through the [`Bxdf`] enum (static dispatch in
 //! the hot loop).
 
+mod dielectric;
 mod diffuse;
 mod material;
+mod mirror;
+mod phong;
 
+pub use dielectric::{fresnel_dielectric, refract, DielectricBxdf};
 pub use diffuse::DiffuseBxdf;
 pub use material::Material;
+pub use mirror::MirrorBxdf;
+pub use phong::PhongBxdf;
 
 use crate::math::{Rgb, Vec3};
 
@@ -67,12 +73,18 @@ pub trait BxdfModel {
 #[derive(Clone, Copy, Debug)]
 pub enum Bxdf {
     Diffuse(DiffuseBxdf),
+    Phong(PhongBxdf),
+    Mirror(MirrorBxdf),
+    Dielectric(DielectricBxdf),
 }
 
 macro_rules! dispatch {
     ($self:ident, $b:ident => $e:expr) => {
         match $self {
             Bxdf::Diffuse($b) => $e,
+            Bxdf::Phong($b) => $e,
+            Bxdf::Mirror($b) => $e,
+            Bxdf::Dielectric($b) => $e,
         }
     };
 }

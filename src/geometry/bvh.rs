@@ -395,6 +395,7 @@ fn partition(order: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use super::super::triangle::intersect_triangle;
     use super::*;
     use crate::math::Pcg32;
 

@@ -39,6 +39,9 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
     let mut materials: Vec<Material> = Vec::new();
     let mut material_names: Vec<String> = Vec::new();
     let mut default_material: Option<u32> = None;
+    // (material, Ke) from the MTL files; an XML <light> for the same
+    // material takes precedence.
+    let mut mtl_emission: Vec<(u32, Rgb)> = Vec::new();
 
     for shape in &desc.shapes {
         let ShapeDesc::Obj { path } = shape;
@@ -50,7 +53,11 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
         stats.dropped_non_finite += mesh.dropped_non_finite;
         let base = materials.len() as u32;
         for m in &mesh.materials {
-            materials.push(mtl::convert(m, &mesh, &textures, &mut warnings)?);
+            let c = mtl::convert(m, &mesh, &textures, &mut warnings)?;
+            if let Some(e) = c.emission {
+                mtl_emission.push((materials.len() as u32, e));
+            }
+            materials.push(c.material);
             material_names.push(m.name.clone());
         }
         let (nbase, uvbase) = (normals.len() as u32, uvs.len() as u32);
@@ -80,7 +87,7 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
     }
 
     // Area lights: by material name.
-    let mut emitting: HashMap<u32, (Rgb, bool)> = HashMap::new();
+    let mut emitting: HashMap<u32, (Rgb, bool)> = mtl_emission.iter().map(|&(id, e)| (id, (e, false))).collect();
     for l in &desc.lights {
         let LightDesc::Area { material, radiance, two_sided, origin } = l;
         let ids: Vec<u32> = material_names.iter().enumerate().filter(|(_, n)| *n == material).map(|(i, _)| i as u32).collect();

@@ -44,6 +44,14 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
         Ok(m) => (m, None),
         Err(e) => (Vec::new(), Some(format!("{e}"))),
     };
+    // tobj gives a corner without `vn`/`vt` the file's first or previous
+    // one; find which faces really have them, to not invent attributes.
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let faces = scan_faces(&text);
+    let total_tris: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
+    let face_of_tri: Option<Vec<FaceAttrs>> = (faces.iter().map(|f| f.tris as usize).sum::<usize>() == total_tris)
+        .then(|| faces.iter().flat_map(|f| std::iter::repeat_n(*f, f.tris as usize)).collect());
+    let mut tri_cursor = 0usize;
     let mtl_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut m = ObjMesh {
         path: path.to_path_buf(),
@@ -78,6 +86,8 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
             _ => NONE,
         };
         for (f, idx) in mesh.indices.chunks_exact(3).enumerate() {
+            let attrs = face_of_tri.as_ref().map_or(FaceAttrs { tris: 1, vt: true, vn: true }, |v| v[tri_cursor]);
+            tri_cursor += 1;
             let v = [pos(idx[0]), pos(idx[1]), pos(idx[2])];
             if !v.iter().all(|p| p.is_finite()) {
                 m.dropped_non_finite += 1;
@@ -90,7 +100,7 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
             }
             let ng = ng.normalize();
             let corner = |k: usize, list: &[u32]| list.get(f * 3 + k).copied();
-            let n = if mesh.normal_indices.is_empty() {
+            let n = if mesh.normal_indices.is_empty() || !attrs.vn {
                 None
             } else {
                 let ns: Option<Vec<Vec3>> = (0..3).map(|k| corner(k, &mesh.normal_indices).and_then(nrm)).collect();
@@ -99,7 +109,7 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
                     [fix(ns[0]), fix(ns[1]), fix(ns[2])]
                 })
             };
-            let uv = if mesh.texcoord_indices.is_empty() {
+            let uv = if mesh.texcoord_indices.is_empty() || !attrs.vt {
                 None
             } else {
                 let ts: Option<Vec<Vec2>> = (0..3).map(|k| corner(k, &mesh.texcoord_indices).and_then(tex)).collect();
@@ -127,6 +137,37 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
         }
     }
     Ok(m)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct FaceAttrs {
+    /// Triangles the face becomes (a polygon of k corners gives k - 2).
+    tris: u32,
+    vt: bool,
+    vn: bool,
+}
+
+/// Per `f` line in file order (tobj's order too): whether every corner has
+/// a texture coordinate and a normal.
+fn scan_faces(text: &str) -> Vec<FaceAttrs> {
+    let mut v = Vec::new();
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("f") {
+            continue;
+        }
+        let corners: Vec<&str> = words.collect();
+        if corners.len() < 3 {
+            continue;
+        }
+        let part = |c: &str, i: usize| c.split('/').nth(i).is_some_and(|s| !s.is_empty());
+        v.push(FaceAttrs {
+            tris: corners.len() as u32 - 2,
+            vt: corners.iter().all(|c| part(c, 1)),
+            vn: corners.iter().all(|c| part(c, 2)),
+        });
+    }
+    v
 }
 
 /// tobj's errors carry no position: find the first line of the kind the
@@ -211,6 +252,22 @@ mod tests {
         assert_eq!(m.normals[0], [Vec3::Z, Vec3::Z, Vec3::Z]);
         assert_eq!(m.uv_ids[0], NONE);
         assert!(m.mtl_error.is_none() || m.materials.is_empty());
+    }
+
+    #[test]
+    fn faces_without_normals_or_uvs_get_none() {
+        // tobj fills missing corners with another face's normal and UV.
+        let p = write(
+            "m.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvt 0.5 0.5\nf 1/1/1 2/1/1 3/1/1\nf 1 2 4\nf 1/1 3/1 4/1\n",
+        );
+        let m = load_obj(&p).unwrap();
+        assert_eq!(m.tris.len(), 3);
+        assert_ne!(m.normal_ids[0], NONE);
+        assert_ne!(m.uv_ids[0], NONE);
+        assert_eq!((m.normal_ids[1], m.uv_ids[1]), (NONE, NONE));
+        assert_eq!(m.normal_ids[2], NONE);
+        assert_ne!(m.uv_ids[2], NONE);
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod furnace;
+
 use caustic::film::Film;
 use caustic::image_io::RgbImage;
 use caustic::integrator::PathIntegrator;
