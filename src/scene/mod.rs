@@ -110,6 +110,25 @@ impl Scene {
         Some(SurfaceHit { p, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
     }
 
+    /// The material seen through each pixel's centre (`NONE` where the
+    /// camera ray escapes), row by row: regions for per-material error
+    /// tables.
+    pub fn materials_at_pixel_centres(&self) -> Vec<u32> {
+        let (w, h) = (self.camera.width, self.camera.height);
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let ray = self.camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+                self.intersect(&ray).map_or(NONE, |h| h.material)
+            })
+            .collect()
+    }
+
+    /// Index of the material called `name`.
+    pub fn material_id(&self, name: &str) -> Option<u32> {
+        self.material_names.iter().position(|n| n == name).map(|i| i as u32)
+    }
+
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.bvh.occluded(ray)
