@@ -1,4 +1,5 @@
-//! Bad input gets a clear error and a non-zero exit, never a panic.
+//! The command line: bad input gets a clear error and a non-zero exit, never
+//! a panic; outputs are written atomically; Ctrl-C keeps what was rendered.
 
 mod common;
 
@@ -67,4 +68,30 @@ fn render_writes_png_and_exr_atomically() {
     assert!(d.join("c.png").is_file());
     let leftovers = std::fs::read_dir(&d).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("tmp")).count();
     assert_eq!(leftovers, 0);
+}
+
+#[test]
+fn interrupt_writes_what_was_rendered_and_says_how_much() {
+    let scene = common::repo("datasets/cornell-box/cornell-box.xml");
+    let d = tmp_dir("sigint");
+    let out = d.join("c.exr");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_caustic"))
+        .args(["render", scene.to_str().unwrap(), "--spp", "100000", "--size", "64x64", "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let res = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&res.stdout);
+    assert_eq!(res.status.code(), Some(130), "{stdout} {}", String::from_utf8_lossy(&res.stderr));
+    assert!(stdout.contains("interrupted, 100000 requested"), "{stdout}");
+    let img = caustic::image_io::read_exr(&out).unwrap();
+    assert!(caustic::bench::metrics::mean(&img) > 0.01, "the partial image must hold the finished passes");
+    // The EXR's header records the spp reached.
+    let meta = exr::meta::MetaData::read_from_file(&out, false).unwrap();
+    let comment = meta.headers[0].own_attributes.comments.as_ref().unwrap().to_string();
+    assert!(comment.contains("(interrupted) of 100000 requested"), "{comment}");
 }
