@@ -72,3 +72,26 @@ fn bvh_closest_hit_equals_brute_force_on_the_datasets_meshes() {
         assert!(hits > n_rays / 2, "{}: too few hits ({hits}) to test anything", path.display());
     }
 }
+
+#[test]
+fn a_light_lying_in_the_ceiling_plane_wins_over_the_ceiling() {
+    // cornell-box-walls: the light quad is coplanar with the ceiling. Rays
+    // from the room toward any point of the light must see the light, not
+    // the ceiling (else MIS loses the BSDF half of its light).
+    let Some(dir) = shared("datasets/cornell-box-walls") else { return };
+    let scene = load(&dir.join("cornell-box-walls_cg24.xml"), Some((16, 16)));
+    let mut rng = Pcg32::new(3, 3);
+    let (mut seen, mut total) = (0, 0);
+    for light in &scene.lights {
+        for _ in 0..500 {
+            let (b1, b2) = warp::uniform_triangle(rng.next_f32(), rng.next_f32());
+            let p = light.p0 + light.e1 * b1 + light.e2 * b2;
+            let o = Vec3::new(278.0 + 100.0 * (rng.next_f32() - 0.5), 200.0, 280.0 + 100.0 * (rng.next_f32() - 0.5));
+            let ray = Ray::new(o, (p - o).normalize());
+            let hit = scene.intersect(&ray).unwrap();
+            seen += (hit.light != caustic::scene::obj::NONE) as usize;
+            total += 1;
+        }
+    }
+    assert_eq!(seen, total, "{} of {total} rays toward the light hit the ceiling", total - seen);
+}

@@ -9,7 +9,7 @@ use crate::camera::Camera;
 use crate::error::{Error, Location, Result};
 use crate::geometry::Bvh;
 use crate::light::{AreaLight, PowerLightSampler};
-use crate::math::{Rgb, Vec3};
+use crate::math::Rgb;
 use crate::texture::{TexParam, TextureCache};
 use std::collections::HashMap;
 use std::path::Path;
@@ -104,13 +104,19 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
     }
     let mut lights = Vec::new();
     let mut used = vec![false; materials.len()];
+    // One-sided lights move off the surface they may lie in by a hair
+    // (1e-5 of the scene's size), toward the side they light: a light quad
+    // in the ceiling's plane (cornell-box-walls) must be what rays see, not
+    // the ceiling, or BSDF-sampled paths miss it at random.
+    let extent = tris.iter().flatten().fold(crate::geometry::Aabb::EMPTY, |b, &p| b.grow(p));
+    let nudge = 1e-5 * extent.diagonal();
     for (i, prim) in prims.iter_mut().enumerate() {
         let Some(&(radiance, two_sided)) = emitting.get(&prim.material) else { continue };
         used[prim.material as usize] = true;
         if radiance.is_black() {
             continue;
         }
-        let v = tris[i];
+        let mut v = tris[i];
         // Emit on the side the vertex normals face (the winding's where
         // there are none).
         let mut n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
@@ -119,6 +125,10 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
             if (ns[0] + ns[1] + ns[2]).dot(n) < 0.0 {
                 n = -n;
             }
+        }
+        if !two_sided {
+            v = v.map(|p| p + n * nudge.max(64.0 * ulp(p.abs().max_element())));
+            tris[i] = v;
         }
         prim.light = lights.len() as u32;
         lights.push(AreaLight::new(v, n, radiance, two_sided));
@@ -155,12 +165,7 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
     Ok((scene, warnings))
 }
 
-/// Bounds of the scene's geometry (empty scenes give a unit box at 0).
-pub fn scene_extent(scene: &Scene) -> (Vec3, Vec3) {
-    let b = scene.bvh.bounds();
-    if b.is_empty() {
-        (Vec3::ZERO, Vec3::ONE)
-    } else {
-        (b.min, b.max)
-    }
+/// Spacing of f32 values around `x` (x >= 0).
+fn ulp(x: f32) -> f32 {
+    f32::from_bits(x.to_bits() + 1) - x
 }
