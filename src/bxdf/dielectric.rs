@@ -115,6 +115,25 @@ mod tests {
     }
 
     #[test]
+    fn radiance_is_divided_by_eta_squared_on_refraction_and_importance_is_not() {
+        let b = DielectricBxdf { eta: 1.5, tint: Rgb::new(1.0, 0.5, 0.25) };
+        let wo = Vec3::new(0.6, 0.0, 0.8);
+        for (mode, scale) in [(TransportMode::Radiance, 1.0 / 2.25), (TransportMode::Importance, 1.0)] {
+            // uc = 0.999 picks refraction (R is 0.04 here).
+            let s = b.sample_f(wo, 0.999, [0.5, 0.5], mode).unwrap();
+            assert!(s.delta && s.wi.z < 0.0 && s.eta == 1.5);
+            let w = s.f * (s.wi.z.abs() / s.pdf);
+            assert!((w.r() - scale).abs() < 1e-5 && (w.g() - 0.5 * scale).abs() < 1e-5, "{mode:?}: {w:?}");
+            // From inside (wo below the surface) the relative IOR is 1/1.5,
+            // so radiance grows by 2.25 on the way out.
+            let s = b.sample_f(s.wi, 0.999, [0.5, 0.5], mode).unwrap();
+            assert!(s.wi.z > 0.0);
+            let w = s.f * (s.wi.z.abs() / s.pdf);
+            assert!((w.r() - 1.0 / scale).abs() < 1e-4, "{mode:?} from inside: {w:?}");
+        }
+    }
+
+    #[test]
     fn refraction_obeys_snell() {
         let wo = Vec3::new(0.6, 0.0, 0.8);
         let (wt, etap) = refract(wo, 1.5).unwrap();

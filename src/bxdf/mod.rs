@@ -13,6 +13,9 @@
 //! Built-ins are dispatched through the [`Bxdf`] enum (static dispatch in
 //! the hot loop).
 
+mod cases;
+#[cfg(test)]
+mod conformance;
 mod dielectric;
 mod diffuse;
 mod material;
