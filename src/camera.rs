@@ -1,8 +1,10 @@
-//! Perspective pinhole camera with a right-handed look-at frame: with the
-//! camera looking along +z and up +y, image right is -x (the Cornell box's
-//! LeftWall at x = 556 is on the image's left).
+//! Perspective camera with a right-handed look-at frame: with the camera
+//! looking along +z and up +y, image right is -x (the Cornell box's
+//! LeftWall at x = 556 is on the image's left). A pinhole unless the
+//! description gives an aperture: then a thin lens of that radius focused
+//! at `focus_distance` (default: the look-at distance).
 
-use crate::math::{Ray, Vec3};
+use crate::math::{warp, Ray, Vec3};
 use crate::scene::desc::CameraDesc;
 
 #[derive(Clone, Debug)]
@@ -15,17 +17,55 @@ pub struct Camera {
     tan_half: f32,
     pub width: u32,
     pub height: u32,
+    pub aperture: f32,
+    pub focus_distance: f32,
 }
 
 impl Camera {
     /// The film size may differ from the description's (`--size`); the
     /// vertical field of view is kept.
     pub fn new(d: &CameraDesc, width: u32, height: u32) -> Camera {
-        let eye = Vec3::from(d.eye);
-        let forward = (Vec3::from(d.look_at) - eye).normalize();
-        let right = forward.cross(Vec3::from(d.up)).normalize();
+        let (eye, forward, up_hint, look_dist) = match d.matrix {
+            // Camera to world, row-major; the camera looks down -z, +y up.
+            Some(m) => {
+                let col = |c: usize| Vec3::new(m[0][c], m[1][c], m[2][c]);
+                (col(3), -col(2).normalize(), col(1), 1.0)
+            }
+            None => {
+                let eye = Vec3::from(d.eye);
+                let to = Vec3::from(d.look_at) - eye;
+                (eye, to.normalize(), Vec3::from(d.up), to.length())
+            }
+        };
+        let right = forward.cross(up_hint).normalize();
         let up = right.cross(forward);
-        Camera { eye, forward, right, up, tan_half: (d.fovy.to_radians() * 0.5).tan(), width, height }
+        Camera {
+            eye,
+            forward,
+            right,
+            up,
+            tan_half: (d.fovy.to_radians() * 0.5).tan(),
+            width,
+            height,
+            aperture: d.aperture.max(0.0),
+            focus_distance: d.focus_distance.unwrap_or(look_dist).max(1e-6),
+        }
+    }
+
+    /// Like `generate_ray`, through a point of the lens picked by `u` (the
+    /// same as the pinhole ray when there is no aperture).
+    #[inline]
+    pub fn generate_ray_lens(&self, x: f32, y: f32, u: [f32; 2]) -> Ray {
+        let pinhole = self.generate_ray(x, y);
+        if self.aperture <= 0.0 {
+            return pinhole;
+        }
+        // Points at the focus distance along the view axis stay sharp.
+        let t = self.focus_distance / pinhole.d.dot(self.forward);
+        let focus = pinhole.at(t);
+        let lens = warp::concentric_disk(u[0], u[1]) * self.aperture;
+        let o = self.eye + self.right * lens.x + self.up * lens.y;
+        Ray::new(o, (focus - o).normalize())
     }
 
     /// Ray through film position (x, y) in pixels, (0, 0) the top-left corner.
@@ -45,7 +85,17 @@ mod tests {
 
     #[test]
     fn image_right_is_minus_x_when_looking_down_plus_z() {
-        let d = CameraDesc { eye: [278.0, 273.0, -800.0], look_at: [278.0, 273.0, -799.0], up: [0.0, 1.0, 0.0], fovy: 39.3077, width: 64, height: 64 };
+        let d = CameraDesc {
+            eye: [278.0, 273.0, -800.0],
+            look_at: [278.0, 273.0, -799.0],
+            up: [0.0, 1.0, 0.0],
+            matrix: None,
+            fovy: 39.3077,
+            width: 64,
+            height: 64,
+            aperture: 0.0,
+            focus_distance: None,
+        };
         let c = Camera::new(&d, 64, 64);
         let centre = c.generate_ray(32.0, 32.0);
         assert!((centre.d - Vec3::Z).length() < 1e-6);
@@ -54,5 +104,24 @@ mod tests {
         // The top edge of the film is exactly fovy/2 above the axis.
         let top = c.generate_ray(32.0, 0.0).d;
         assert!((top.y.atan2(top.z).to_degrees() - 39.3077 / 2.0).abs() < 1e-3);
+        // The same camera as a matrix (columns right, up, back, eye).
+        let m = CameraDesc {
+            matrix: Some([[-1.0, 0.0, 0.0, 278.0], [0.0, 1.0, 0.0, 273.0], [0.0, 0.0, -1.0, -800.0], [0.0, 0.0, 0.0, 1.0]]),
+            ..d.clone()
+        };
+        let cm = Camera::new(&m, 64, 64);
+        for (x, y) in [(3.0, 5.0), (60.0, 33.0)] {
+            assert!((cm.generate_ray(x, y).d - c.generate_ray(x, y).d).length() < 1e-6);
+        }
+        // A thin lens keeps points on the focal plane where the pinhole has them.
+        let lens = Camera::new(&CameraDesc { aperture: 5.0, focus_distance: Some(800.0), ..d }, 64, 64);
+        let pin = c.generate_ray(20.0, 40.0);
+        let focal = pin.at(800.0 / pin.d.dot(Vec3::Z));
+        for u in [[0.1, 0.9], [0.7, 0.3]] {
+            let r = lens.generate_ray_lens(20.0, 40.0, u);
+            assert!(r.o != c.eye);
+            let t = (focal.z - r.o.z) / r.d.z;
+            assert!((r.at(t) - focal).length() < 1e-2);
+        }
     }
 }

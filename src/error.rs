@@ -34,6 +34,31 @@ impl fmt::Display for Location {
     }
 }
 
+/// Where a description item was written: metadata for messages, which two
+/// descriptions of the same scene in different files need not share (it
+/// always compares equal).
+#[derive(Clone, Debug, Default)]
+pub struct Origin(pub Option<Location>);
+
+impl PartialEq for Origin {
+    fn eq(&self, _: &Origin) -> bool {
+        true
+    }
+}
+
+impl Origin {
+    pub fn at(loc: Location) -> Origin {
+        Origin(Some(loc))
+    }
+    /// "file:line:col: " or "".
+    pub fn prefix(&self) -> String {
+        self.0.as_ref().map(|l| format!("{l}: ")).unwrap_or_default()
+    }
+    pub fn location(&self) -> Location {
+        self.0.clone().unwrap_or_default()
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// Bad content at a known place in a file.

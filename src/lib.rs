@@ -16,6 +16,8 @@ pub mod image_io;
 pub mod integrator;
 pub mod light;
 pub mod math;
+pub mod plugin;
+pub mod registry;
 pub mod render;
 pub mod scene;
 pub mod texture;

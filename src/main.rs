@@ -3,9 +3,10 @@
 
 use anyhow::{bail, Context, Result};
 use caustic::image_io::{write_exr, write_png, RgbImage};
-use caustic::integrator::{PathIntegrator, Strategy};
+use caustic::registry::{ParamValue, Params, Registries};
 use caustic::render::{render, RenderSettings};
-use caustic::scene::{build_scene, read_desc};
+use caustic::scene::desc::NamedDesc;
+use caustic::scene::{build_integrator, build_scene_with, read_desc};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Render a scene to a linear EXR and a tone-mapped sRGB PNG.
     Render(RenderArgs),
+    /// List every registered BxDF, texture, light and integrator with its parameters.
+    Plugins,
     /// Compare an image with a reference: relMSE, RMSE, MAE.
     Compare {
         test: PathBuf,
@@ -35,8 +38,15 @@ enum Command {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// Scene file (.xml in the course-homework layout).
+    /// Scene file: .xml (course homework layout or native tags) or .ron.
     scene: PathBuf,
+    /// Integrator by registry name (see `caustic plugins`) [default: the scene's, else path].
+    #[arg(long)]
+    integrator: Option<String>,
+    /// Integrator parameter NAME=VALUE (repeatable); VALUE is an int, float,
+    /// true/false, r,g,b or a string.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
     /// Samples per pixel [default: the scene's, else 64].
     #[arg(long)]
     spp: Option<u32>,
@@ -59,9 +69,30 @@ struct RenderArgs {
     /// Exposure of the PNG in stops (the EXR is always linear).
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
-    /// Path tracer sampling strategy: mis, light (light sampling only) or bsdf (BSDF sampling only).
-    #[arg(long, default_value = "mis")]
-    strategy: Strategy,
+    /// Path tracer sampling strategy: mis, light (light sampling only) or
+    /// bsdf (BSDF sampling only); shorthand for --set strategy=...
+    #[arg(long)]
+    strategy: Option<String>,
+}
+
+/// `--set` values: int, float, bool, "r,g,b", else a string.
+fn parse_value(v: &str) -> ParamValue {
+    if let Ok(i) = v.parse::<i64>() {
+        return ParamValue::Int(i);
+    }
+    if let Ok(x) = v.parse::<f64>() {
+        return ParamValue::Float(x);
+    }
+    match v {
+        "true" => return ParamValue::Bool(true),
+        "false" => return ParamValue::Bool(false),
+        _ => {}
+    }
+    let parts: Vec<Option<f32>> = v.split(',').map(|t| t.trim().parse().ok()).collect();
+    if parts.len() == 3 && parts.iter().all(Option::is_some) {
+        return ParamValue::Rgb([parts[0].unwrap(), parts[1].unwrap(), parts[2].unwrap()]);
+    }
+    ParamValue::String(v.to_string())
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -82,6 +113,7 @@ fn main() {
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Render(a) => cmd_render(a),
+        Command::Plugins => cmd_plugins(),
         Command::Compare { test, reference, blocks } => cmd_compare(&test, &reference, blocks),
     };
     match r {
@@ -124,6 +156,24 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
     if a.spp == Some(0) {
         bail!("--spp must be at least 1");
     }
+    // The integrator: --integrator replaces the scene's; --set, --strategy
+    // and --max-depth adjust whichever is used.
+    let mut integ = match a.integrator {
+        Some(kind) => NamedDesc { kind, params: Params::new(), origin: Default::default() },
+        None => desc.integrator.clone().unwrap_or(NamedDesc { kind: "path".into(), params: Params::new(), origin: Default::default() }),
+    };
+    for kv in &a.set {
+        let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected NAME=VALUE"))?;
+        integ.params.set(k.trim(), parse_value(v.trim()), None);
+    }
+    if let Some(s) = &a.strategy {
+        integ.params.set("strategy", ParamValue::String(s.clone()), None);
+    }
+    if let (Some(d), "path") = (a.max_depth, integ.kind.as_str()) {
+        integ.params.set("max_depth", ParamValue::Int(d as i64), None);
+    }
+    desc.integrator = Some(integ);
+    let registries = Registries::with_builtins();
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(t) = a.threads {
@@ -135,7 +185,8 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
         b.build().context("cannot start the worker threads")?
     };
     let load_start = std::time::Instant::now();
-    let (scene, _warnings) = pool.install(|| build_scene(&desc))?;
+    let integrator = build_integrator(&desc, &registries)?;
+    let (scene, _warnings) = pool.install(|| build_scene_with(&desc, &registries))?;
     log::info!(
         "{}: {} triangles, {} emissive, {} materials, loaded in {:.2} s",
         a.scene.display(),
@@ -167,22 +218,29 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% {per_sec} ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let integrator = PathIntegrator { max_depth: scene.max_depth, strategy: a.strategy, ..Default::default() };
     let settings = RenderSettings { spp: scene.spp, seed: scene.seed, pass_spp: 1 };
     let progress = |n: u64| bar.inc(n);
-    let out = pool.install(|| render(&scene, &integrator, &settings, &cancel, &progress));
+    if let Some(t) = desc.render.max_time.filter(|t| *t > 0.0) {
+        // A time limit stops at the end of the pass that crosses it, like Ctrl-C.
+        let cancel = cancel.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs_f32(t));
+            cancel.store(true, Ordering::SeqCst);
+        });
+    }
+    let out = pool.install(|| render(&scene, integrator.as_ref(), &settings, &cancel, &progress));
     bar.finish_and_clear();
 
     let img = RgbImage { width: w, height: h, pixels: out.film.image() };
     let comment = format!(
-        "caustic {}: {} spp{} of {} requested, seed {}, max_depth {}, strategy {:?}",
+        "caustic {}: {} spp{} of {} requested, seed {}, integrator {} {}",
         env!("CARGO_PKG_VERSION"),
         out.spp,
         if out.cancelled { " (interrupted)" } else { "" },
         scene.spp,
         scene.seed,
-        scene.max_depth,
-        a.strategy
+        desc.integrator.as_ref().map_or("path", |i| i.kind.as_str()),
+        desc.integrator.as_ref().map(|i| i.params.values.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")).unwrap_or_default()
     );
     write_exr(&exr, &img, &comment)?;
     write_png(&png, &img, a.exposure)?;
@@ -211,5 +269,29 @@ fn cmd_compare(test: &Path, reference: &Path, blocks: Option<u32>) -> Result<i32
         let e = compare(&block_average(&t, k), &block_average(&r, k), None).map_err(|m| anyhow::anyhow!(m))?;
         println!("{k}x{k} blocks: relMSE {:.6e}  RMSE {:.6e}  MAE {:.6e}", e.rel_mse, e.rmse, e.mae);
     }
+    Ok(0)
+}
+
+fn cmd_plugins() -> Result<i32> {
+    let r = Registries::with_builtins();
+    let print = |kind: &str, entries: Vec<(&str, &str, &str, Vec<&caustic::registry::ParamSpec>)>| {
+        println!("{kind}:");
+        for (name, doc, origin, params) in entries {
+            println!("  {name:<14} {doc}{}", if origin == "built-in" { String::new() } else { format!(" [{origin}]") });
+            for p in params {
+                let default = p.default.as_ref().map_or("required".to_string(), |d| format!("default {d}"));
+                println!("      {:<16} {:<16} {:<22} {}", p.name, p.kind.name(), default, p.doc);
+            }
+        }
+    };
+    macro_rules! list {
+        ($reg:expr) => {
+            $reg.entries().map(|(n, e)| (n, e.doc, e.origin.as_str(), e.params.iter().collect())).collect()
+        };
+    }
+    print("bxdfs", list!(r.bxdfs));
+    print("textures", list!(r.textures));
+    print("lights", list!(r.lights));
+    print("integrators", list!(r.integrators));
     Ok(0)
 }

@@ -82,7 +82,10 @@ fn a_light_lying_in_the_ceiling_plane_wins_over_the_ceiling() {
     let scene = load(&dir.join("cornell-box-walls_cg24.xml"), Some((16, 16)));
     let mut rng = Pcg32::new(3, 3);
     let (mut seen, mut total) = (0, 0);
-    for light in &scene.lights {
+    for light in scene.lights.iter().filter_map(|l| match l {
+        caustic::light::Light::Area(a) => Some(a),
+        _ => None,
+    }) {
         for _ in 0..500 {
             let (b1, b2) = warp::uniform_triangle(rng.next_f32(), rng.next_f32());
             let p = light.p0 + light.e1 * b1 + light.e2 * b2;

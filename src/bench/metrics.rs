@@ -30,7 +30,7 @@ pub struct Mask {
 }
 
 impl Mask {
-    fn contains(&self, x: u32, y: u32) -> bool {
+    pub fn contains(&self, x: u32, y: u32) -> bool {
         x >= self.x0 && x < self.x1 && y >= self.y0 && y < self.y1
     }
 }

@@ -1,4 +1,4 @@
-//! The BxDF settings the conformance suite (`conformance.rs`) runs over.
+//! The BxDF settings the conformance suite (`conformance/`) runs over.
 //!
 //! Adding a line here is all a new BxDF or parameter setting needs: every
 //! property test (chi-square, pdf normalisation, furnace, reciprocity,
@@ -19,7 +19,7 @@ pub(crate) struct Case {
     /// Unique, human-readable; it also seeds the case's random numbers, so
     /// adding a case does not change the samples any other case sees.
     pub name: String,
-    pub bxdf: Bxdf,
+    pub bxdf: Bxdf<'static>,
     /// Scatters all incident energy for every `wo` (white diffuse, white
     /// mirror, dielectric): the furnace test then demands albedo = 1 rather
     /// than albedo <= 1.
@@ -27,11 +27,11 @@ pub(crate) struct Case {
 }
 
 impl Case {
-    pub fn new(name: impl Into<String>, bxdf: Bxdf) -> Case {
+    pub fn new(name: impl Into<String>, bxdf: Bxdf<'static>) -> Case {
         Case { name: name.into(), bxdf, lossless: false }
     }
 
-    pub fn lossless(name: impl Into<String>, bxdf: Bxdf) -> Case {
+    pub fn lossless(name: impl Into<String>, bxdf: Bxdf<'static>) -> Case {
         Case { name: name.into(), bxdf, lossless: true }
     }
 }

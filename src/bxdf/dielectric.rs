@@ -13,7 +13,8 @@
 //! | `eta` | float > 0 | IOR inside / outside (MTL `Ni`) |
 //! | `tint` | rgb | transmission colour (the course's MTL `Tr`) |
 
-use super::{BsdfSample, BxdfFlags, BxdfModel, TransportMode};
+use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
+use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
 use crate::math::{Rgb, Vec3};
 
 #[derive(Clone, Copy, Debug)]
@@ -93,6 +94,23 @@ impl BxdfModel for DielectricBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: true, transmission: true, specular_only: true }
     }
+}
+
+pub(super) fn entry() -> Entry<Material, BuildContext> {
+    builtin(
+        "smooth dielectric interface (glass, water)",
+        vec![
+            param("eta", ParamKind::Float, ParamValue::Float(1.5), "IOR inside / outside"),
+            param("tint", ParamKind::Rgb, ParamValue::Float(1.0), "transmission colour"),
+        ],
+        |p, _| {
+            let eta = p.float("eta") as f32;
+            if !(eta > 0.0 && eta.is_finite()) {
+                return Err(crate::Error::Invalid(format!("dielectric: eta {eta} must be a positive number")));
+            }
+            Ok(Material::Dielectric { eta, tint: p.rgb("tint").map(|c| c.clamp(0.0, 1.0)) })
+        },
+    )
 }
 
 #[cfg(test)]

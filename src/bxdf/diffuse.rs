@@ -4,7 +4,8 @@
 //! |---|---|---|
 //! | `reflectance` | rgb or texture | albedo R in [0, 1] (MTL `Kd` / `map_Kd`) |
 
-use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, TransportMode};
+use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
+use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
 use crate::math::{warp, Rgb, Vec3, INV_PI};
 
 #[derive(Clone, Copy, Debug)]
@@ -45,4 +46,12 @@ impl BxdfModel for DiffuseBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: true, transmission: false, specular_only: false }
     }
+}
+
+pub(super) fn entry() -> Entry<Material, BuildContext> {
+    builtin(
+        "Lambertian diffuse reflection",
+        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo in [0, 1]")],
+        |p, ctx: &BuildContext| Ok(Material::Diffuse { reflectance: ctx.tex_param(p, "reflectance")? }),
+    )
 }

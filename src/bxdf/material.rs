@@ -1,9 +1,10 @@
 //! Materials: BxDF parameters that may be textures, resolved per hit.
 //! Constant parameters cost no texture lookup.
 
-use super::{Bxdf, DielectricBxdf, DiffuseBxdf, MirrorBxdf, PhongBxdf};
+use super::{Bxdf, DielectricBxdf, DiffuseBxdf, MirrorBxdf, PhongBxdf, PluginBxdf, PluginMaterial};
 use crate::math::{Rgb, Vec2};
 use crate::texture::TexParam;
+use std::sync::Arc;
 
 #[derive(Clone, Debug)]
 pub enum Material {
@@ -12,12 +13,15 @@ pub enum Material {
     Phong { kd: TexParam, ks: TexParam, exponent: f32, scale: f32 },
     Mirror { reflectance: TexParam },
     Dielectric { eta: f32, tint: Rgb },
+    /// A plugin's material (see [`super::plugin`]): the only `dyn` BxDF.
+    Plugin(Arc<dyn PluginMaterial>),
 }
 
 impl Material {
-    /// The BxDF at texture coordinate `uv`.
+    /// The BxDF at texture coordinate `uv`. It borrows `self` (a plugin
+    /// BxDF is a reference to its material), and never allocates.
     #[inline]
-    pub fn bxdf(&self, uv: Vec2) -> Bxdf {
+    pub fn bxdf(&self, uv: Vec2) -> Bxdf<'_> {
         match self {
             Material::Diffuse { reflectance } => Bxdf::Diffuse(DiffuseBxdf { r: reflectance.eval(uv) }),
             Material::Phong { kd, ks, exponent, scale } => {
@@ -25,6 +29,7 @@ impl Material {
             }
             Material::Mirror { reflectance } => Bxdf::Mirror(MirrorBxdf { r: reflectance.eval(uv) }),
             Material::Dielectric { eta, tint } => Bxdf::Dielectric(DielectricBxdf { eta: *eta, tint: *tint }),
+            Material::Plugin(m) => Bxdf::Plugin(PluginBxdf { material: &**m, uv }),
         }
     }
 
@@ -34,6 +39,10 @@ impl Material {
             Material::Diffuse { reflectance } | Material::Mirror { reflectance } => !reflectance.is_const(),
             Material::Phong { kd, ks, .. } => !kd.is_const() || !ks.is_const(),
             Material::Dielectric { .. } => false,
+            Material::Plugin(m) => m.guarded_uses_uv().unwrap_or_else(|p| {
+                crate::plugin::record_panic(&p);
+                true
+            }),
         }
     }
 
@@ -44,6 +53,7 @@ impl Material {
             Material::Phong { .. } => "phong",
             Material::Mirror { .. } => "mirror",
             Material::Dielectric { .. } => "dielectric",
+            Material::Plugin(_) => "plugin",
         }
     }
 }

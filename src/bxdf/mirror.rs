@@ -5,7 +5,8 @@
 //! |---|---|---|
 //! | `reflectance` | rgb or texture | mirror colour (MTL `Ks`) |
 
-use super::{BsdfSample, BxdfFlags, BxdfModel, TransportMode};
+use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
+use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
 use crate::math::{Rgb, Vec3};
 
 #[derive(Clone, Copy, Debug)]
@@ -34,4 +35,12 @@ impl BxdfModel for MirrorBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: true, transmission: false, specular_only: true }
     }
+}
+
+pub(super) fn entry() -> Entry<Material, BuildContext> {
+    builtin(
+        "perfect specular reflection",
+        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(1.0), "mirror colour")],
+        |p, ctx: &BuildContext| Ok(Material::Mirror { reflectance: ctx.tex_param(p, "reflectance")? }),
+    )
 }

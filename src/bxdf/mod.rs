@@ -11,24 +11,28 @@
 //! and `f` such that `f * |cos(wi)| / pdf` is the sample's throughput weight.
 //!
 //! Built-ins are dispatched through the [`Bxdf`] enum (static dispatch in
-//! the hot loop).
+//! the hot loop); a plugin's BxDF is the enum's one `dyn` variant
+//! ([`plugin`]), a reference to its material plus the hit's uv, so making a
+//! `Bxdf` at a hit never allocates.
 
 mod cases;
-#[cfg(test)]
-mod conformance;
+pub mod conformance;
 mod dielectric;
 mod diffuse;
 mod material;
 mod mirror;
 mod phong;
+pub mod plugin;
 
 pub use dielectric::{fresnel_dielectric, refract, DielectricBxdf};
 pub use diffuse::DiffuseBxdf;
 pub use material::Material;
 pub use mirror::MirrorBxdf;
-pub use phong::PhongBxdf;
+pub use phong::{phong_material, PhongBxdf};
+pub use plugin::{bxdf_entry, ConstantModel, PluginBxdf, PluginMaterial, TexturedModel};
 
 use crate::math::{Rgb, Vec3};
+use crate::registry::BxdfRegistry;
 
 /// Which quantity a path carries: radiance from the camera, or importance
 /// from a light. Only non-symmetric BxDFs (refraction) care.
@@ -72,13 +76,15 @@ pub trait BxdfModel {
     fn flags(&self) -> BxdfFlags;
 }
 
-/// A BxDF with its parameters resolved at one hit point.
+/// A BxDF with its parameters resolved at one hit point; it borrows the
+/// material it came from (only plugin BxDFs use the borrow).
 #[derive(Clone, Copy, Debug)]
-pub enum Bxdf {
+pub enum Bxdf<'a> {
     Diffuse(DiffuseBxdf),
     Phong(PhongBxdf),
     Mirror(MirrorBxdf),
     Dielectric(DielectricBxdf),
+    Plugin(PluginBxdf<'a>),
 }
 
 macro_rules! dispatch {
@@ -88,11 +94,12 @@ macro_rules! dispatch {
             Bxdf::Phong($b) => $e,
             Bxdf::Mirror($b) => $e,
             Bxdf::Dielectric($b) => $e,
+            Bxdf::Plugin($b) => $e,
         }
     };
 }
 
-impl BxdfModel for Bxdf {
+impl BxdfModel for Bxdf<'_> {
     #[inline]
     fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
         dispatch!(self, b => b.f(wo, wi, mode))
@@ -109,6 +116,16 @@ impl BxdfModel for Bxdf {
     fn flags(&self) -> BxdfFlags {
         dispatch!(self, b => b.flags())
     }
+}
+
+/// Registers the built-in BxDFs (one line each; the entry lives beside the
+/// BxDF).
+pub fn register_builtins(r: &mut BxdfRegistry) -> crate::Result<()> {
+    r.register("diffuse", diffuse::entry())?;
+    r.register("phong", phong::entry())?;
+    r.register("mirror", mirror::entry())?;
+    r.register("dielectric", dielectric::entry())?;
+    Ok(())
 }
 
 #[inline]

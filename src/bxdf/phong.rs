@@ -16,7 +16,9 @@
 //! | `ks` | rgb or texture | specular albedo (MTL `Ks`, `map_Ks`) |
 //! | `exponent` | float >= 0 | Phong exponent n (MTL `Ns`) |
 
-use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, TransportMode};
+use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
+use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
+use crate::texture::TexParam;
 use crate::math::{warp, Frame, Rgb, Vec3, INV_2PI, INV_PI};
 
 #[derive(Clone, Copy, Debug)]
@@ -95,4 +97,38 @@ impl BxdfModel for PhongBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: true, transmission: false, specular_only: false }
     }
+}
+
+/// A Phong material with kd + ks scaled to at most 1 per channel; the
+/// warning says by how much when it had to.
+pub fn phong_material(kd: TexParam, ks: TexParam, exponent: f32) -> (Material, Option<String>) {
+    let m = (kd.max_value() + ks.max_value()).max_component();
+    let (scale, warning) = if m > 1.0 {
+        (1.0 / m, Some(format!("Kd + Ks reaches {m:.3} > 1; both scaled by {:.3} to conserve energy", 1.0 / m)))
+    } else {
+        (1.0, None)
+    };
+    (Material::Phong { kd, ks, exponent, scale }, warning)
+}
+
+pub(super) fn entry() -> Entry<Material, BuildContext> {
+    builtin(
+        "modified Phong: Lambert plus a normalised cosine-power lobe (Lafortune & Willems)",
+        vec![
+            param("kd", ParamKind::Spectrum, ParamValue::Float(0.5), "diffuse albedo"),
+            param("ks", ParamKind::Spectrum, ParamValue::Float(0.2), "specular albedo"),
+            param("exponent", ParamKind::Float, ParamValue::Float(20.0), "Phong exponent (MTL Ns)"),
+        ],
+        |p, ctx: &BuildContext| {
+            let n = p.float("exponent") as f32;
+            if !(n >= 0.0 && n.is_finite()) {
+                return Err(crate::Error::Invalid(format!("phong: exponent {n} must be a non-negative number")));
+            }
+            let (m, warning) = phong_material(ctx.tex_param(p, "kd")?, ctx.tex_param(p, "ks")?, n);
+            if let Some(w) = warning {
+                log::warn!("phong: {w}");
+            }
+            Ok(m)
+        },
+    )
 }

@@ -11,6 +11,7 @@
 use super::{PixelIntegrator, PassContext, PassStats, Integrator, render_pixel_pass};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::film::Film;
+use crate::light::Light;
 use crate::math::{offset_ray_origin, power_heuristic, Frame, Pcg32, Ray, Rgb};
 use crate::scene::obj::NONE;
 use crate::scene::Scene;
@@ -66,12 +67,18 @@ impl PixelIntegrator for PathIntegrator {
         let mut eta_scale = 1.0f32;
         loop {
             *rays += 1;
-            let Some(hit) = scene.intersect(&ray) else { break };
-            let wo_w = -ray.d;
-
-            if hit.light != NONE {
-                let light = &scene.lights[hit.light as usize];
-                let le = light.emitted(wo_w);
+            let hit = scene.intersect(&ray);
+            // Emission reached by BSDF sampling (or seen directly), weighted
+            // against light sampling where light sampling could have made it.
+            let emitted = match &hit {
+                Some(h) if h.light != NONE => match &scene.lights[h.light as usize] {
+                    Light::Area(l) => Some((h.light, l.emitted(-ray.d), l.pdf(prev_p, h.p))),
+                    _ => None,
+                },
+                Some(_) => None,
+                None => scene.environment().map(|(i, env)| (i, env.radiance, env.pdf())),
+            };
+            if let Some((li, le, pdf_dir)) = emitted {
                 if !le.is_black() {
                     let w = if depth == 0 || prev_delta {
                         1.0
@@ -79,15 +86,14 @@ impl PixelIntegrator for PathIntegrator {
                         match self.strategy {
                             Strategy::Bsdf => 1.0,
                             Strategy::Light => 0.0,
-                            Strategy::Mis => {
-                                let light_pdf = scene.light_sampler.pmf(hit.light as usize) * light.pdf(prev_p, hit.p);
-                                power_heuristic(prev_pdf, light_pdf)
-                            }
+                            Strategy::Mis => power_heuristic(prev_pdf, scene.light_sampler.pmf(li as usize) * pdf_dir),
                         }
                     };
                     l += beta * le * w;
                 }
             }
+            let Some(hit) = hit else { break };
+            let wo_w = -ray.d;
             if depth >= self.max_depth {
                 break;
             }
@@ -106,7 +112,7 @@ impl PixelIntegrator for PathIntegrator {
                 if let Some((li, pmf)) = scene.light_sampler.sample(rng.next_f32()) {
                     let u = rng.next_2d();
                     let light = &scene.lights[li];
-                    if let Some(ls) = light.sample(hit.p, u) {
+                    if let Some(ls) = light.sample(hit.p, u, &scene.sphere) {
                         let cos_gi = ng.dot(ls.wi);
                         let wi = frame.to_local(ls.wi);
                         // The geometric normal decides reflection versus
@@ -117,13 +123,17 @@ impl PixelIntegrator for PathIntegrator {
                         let f = if allowed && cos_gi != 0.0 { bxdf.f(wo, wi, mode) } else { Rgb::BLACK };
                         if !f.is_black() {
                             let origin = offset_ray_origin(hit.p, if cos_gi > 0.0 { ng } else { -ng });
-                            let target = offset_ray_origin(ls.p, ls.n);
-                            let shadow = Ray { o: origin, d: target - origin, t_max: 1.0 };
+                            let shadow = if ls.infinite {
+                                Ray { o: origin, d: ls.wi, t_max: f32::INFINITY }
+                            } else {
+                                let target = offset_ray_origin(ls.p, ls.n);
+                                Ray { o: origin, d: target - origin, t_max: 1.0 }
+                            };
                             *rays += 1;
                             if !scene.occluded(&shadow) {
                                 let light_pdf = pmf * ls.pdf;
                                 let w = match self.strategy {
-                                    Strategy::Mis => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),
+                                    Strategy::Mis if !light.is_delta() => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),
                                     _ => 1.0,
                                 };
                                 l += beta * f * ls.radiance * (wi.z.abs() * w / light_pdf);

@@ -2,9 +2,130 @@
 //!
 //! Area lights are emissive triangles: each is sampled uniformly by area
 //! and emits a constant radiance on the side its emission normal faces (or
-//! both). Lights are picked in proportion to their power.
+//! both). Point, spot and directional lights are delta lights (reached only
+//! by light sampling); the constant environment surrounds the scene. Lights
+//! are picked in proportion to their power.
+
+mod infinite;
+mod point;
+
+pub use infinite::{DirectionalLight, EnvironmentLight};
+pub use point::{PointLight, SpotLight};
 
 use crate::math::{warp, Rgb, Vec3};
+use crate::registry::{builtin, param, LightRegistry, ParamKind as K, ParamValue as V};
+
+/// Any light. Area lights are made from materials; the others come from
+/// the light registry by name.
+#[derive(Clone, Copy, Debug)]
+pub enum Light {
+    Area(AreaLight),
+    Point(PointLight),
+    Spot(SpotLight),
+    Directional(DirectionalLight),
+    Environment(EnvironmentLight),
+}
+
+/// Where the scene is, for lights at infinity (their power, and where a
+/// directional light's rays start).
+#[derive(Clone, Copy, Debug)]
+pub struct SceneSphere {
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl Light {
+    /// Samples incident light at `p_ref`. For delta lights `pdf` is 1 and
+    /// `radiance` is the incident radiance's Dirac weight.
+    #[inline]
+    pub fn sample(&self, p_ref: Vec3, u: [f32; 2], sphere: &SceneSphere) -> Option<LightSample> {
+        match self {
+            Light::Area(l) => l.sample(p_ref, u),
+            Light::Point(l) => l.sample(p_ref),
+            Light::Spot(l) => l.sample(p_ref),
+            Light::Directional(l) => Some(l.sample(sphere)),
+            Light::Environment(l) => Some(l.sample(u)),
+        }
+    }
+
+    pub fn is_delta(&self) -> bool {
+        matches!(self, Light::Point(_) | Light::Spot(_) | Light::Directional(_))
+    }
+
+    pub fn power(&self, sphere: &SceneSphere) -> f32 {
+        match self {
+            Light::Area(l) => l.power(),
+            Light::Point(l) => l.power(),
+            Light::Spot(l) => l.power(),
+            Light::Directional(l) => l.power(sphere),
+            Light::Environment(l) => l.power(sphere),
+        }
+    }
+}
+
+/// Registers point, spot, directional and environment lights.
+pub fn register_builtins(r: &mut LightRegistry) -> crate::Result<()> {
+    r.register(
+        "point",
+        builtin(
+            "isotropic point light",
+            vec![
+                param("position", K::Vector, V::Rgb([0.0; 3]), "position (x, y, z)"),
+                param("intensity", K::Rgb, V::Rgb([1.0; 3]), "radiant intensity, W/sr per channel"),
+            ],
+            |p, _| Ok(Light::Point(PointLight { p: p.vector("position"), intensity: p.rgb("intensity") })),
+        ),
+    )?;
+    r.register(
+        "spot",
+        builtin(
+            "spot light with a smooth falloff between two cone half-angles",
+            vec![
+                param("position", K::Vector, V::Rgb([0.0; 3]), "position (x, y, z)"),
+                param("look_at", K::Vector, V::Rgb([0.0, -1.0, 0.0]), "point the cone's axis goes through"),
+                param("intensity", K::Rgb, V::Rgb([1.0; 3]), "radiant intensity on the axis, W/sr"),
+                param("cutoff", K::Float, V::Float(30.0), "half-angle of the cone, degrees"),
+                param("falloff_start", K::Float, V::Float(25.0), "half-angle where the falloff begins, degrees"),
+            ],
+            |p, _| {
+                let pos = p.vector("position");
+                let axis = (p.vector("look_at") - pos).normalize_or_zero();
+                if axis == Vec3::ZERO {
+                    return Err(crate::Error::Invalid("spot light: look_at equals position".into()));
+                }
+                let cutoff = (p.float("cutoff") as f32).clamp(0.01, 90.0).to_radians();
+                let start = (p.float("falloff_start") as f32).to_radians().clamp(0.0, cutoff);
+                Ok(Light::Spot(SpotLight { p: pos, axis, intensity: p.rgb("intensity"), cos_cutoff: cutoff.cos(), cos_start: start.cos() }))
+            },
+        ),
+    )?;
+    r.register(
+        "directional",
+        builtin(
+            "light from one direction at infinity (the sun)",
+            vec![
+                param("direction", K::Vector, V::Rgb([0.0, -1.0, 0.0]), "direction the light travels"),
+                param("irradiance", K::Rgb, V::Rgb([1.0; 3]), "irradiance on a surface facing it, W/m^2"),
+            ],
+            |p, _| {
+                let d = p.vector("direction").normalize_or_zero();
+                if d == Vec3::ZERO {
+                    return Err(crate::Error::Invalid("directional light: direction is zero".into()));
+                }
+                Ok(Light::Directional(DirectionalLight { w: -d, irradiance: p.rgb("irradiance") }))
+            },
+        ),
+    )?;
+    r.register(
+        "environment",
+        builtin(
+            "constant radiance from every direction at infinity",
+            vec![param("radiance", K::Rgb, V::Rgb([1.0; 3]), "radiance, W/(sr m^2)")],
+            |p, _| Ok(Light::Environment(EnvironmentLight { radiance: p.rgb("radiance") })),
+        ),
+    )?;
+    Ok(())
+}
 
 #[derive(Clone, Copy, Debug)]
 pub struct AreaLight {
@@ -29,8 +150,11 @@ pub struct LightSample {
     /// light is two-sided.
     pub n: Vec3,
     pub radiance: Rgb,
-    /// Solid-angle pdf of `wi` given that this light was chosen.
+    /// Solid-angle pdf of `wi` given that this light was chosen (1 for
+    /// delta lights).
     pub pdf: f32,
+    /// At infinity: shadow rays have no end point.
+    pub infinite: bool,
 }
 
 impl AreaLight {
@@ -80,7 +204,7 @@ impl AreaLight {
         if !pdf.is_finite() {
             return None;
         }
-        Some(LightSample { p, wi, dist, n, radiance: self.radiance, pdf })
+        Some(LightSample { p, wi, dist, n, radiance: self.radiance, pdf, infinite: false })
     }
 
     /// Solid-angle pdf of reaching point `p` on this light from `p_ref` by
@@ -107,8 +231,8 @@ pub struct PowerLightSampler {
 }
 
 impl PowerLightSampler {
-    pub fn new(lights: &[AreaLight]) -> PowerLightSampler {
-        let powers: Vec<f64> = lights.iter().map(|l| l.power().max(0.0) as f64).collect();
+    pub fn new(lights: &[Light], sphere: &SceneSphere) -> PowerLightSampler {
+        let powers: Vec<f64> = lights.iter().map(|l| l.power(sphere).max(0.0) as f64).collect();
         let total: f64 = powers.iter().sum();
         if !(total > 0.0) {
             return PowerLightSampler::default();
@@ -165,8 +289,8 @@ mod tests {
 
     #[test]
     fn selection_is_proportional_to_power() {
-        let lights = [quad_light(1.0, 1.0), quad_light(3.0, 1.0), quad_light(0.0, 1.0), quad_light(1.0, 2.0)];
-        let s = PowerLightSampler::new(&lights);
+        let lights = [quad_light(1.0, 1.0), quad_light(3.0, 1.0), quad_light(0.0, 1.0), quad_light(1.0, 2.0)].map(Light::Area);
+        let s = PowerLightSampler::new(&lights, &SceneSphere { center: Vec3::ZERO, radius: 1.0 });
         // Powers 1 : 3 : 0 : 4.
         assert!((s.pmf(0) - 0.125).abs() < 1e-6 && (s.pmf(1) - 0.375).abs() < 1e-6);
         assert_eq!(s.pmf(2), 0.0);

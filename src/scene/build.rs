@@ -1,83 +1,193 @@
-//! SceneDesc -> Scene: loads meshes and textures, converts materials,
-//! makes area lights of the triangles the lights name, builds the BVH.
+//! SceneDesc -> Scene: resolves every name through the registries, loads
+//! meshes and textures, makes area lights of the triangles the lights name,
+//! builds the BVH.
+//!
+//! Material names: a scene material (RON `materials`, XML `<material>`)
+//! replaces the MTL material of the same name in every OBJ, and an OBJ's
+//! `materials` map (XML `<override mtl= material=>`) points MTL names at
+//! scene materials for that OBJ only.
 
-use super::desc::{LightDesc, SceneDesc, ShapeDesc};
+use super::desc::{FileDesc, ItemDesc, LightDesc, SceneDesc, ShapeDesc, TransformOp};
 use super::obj::{load_obj, NONE};
 use super::{mtl, Prim, Scene, SceneStats};
 use crate::bxdf::Material;
 use crate::camera::Camera;
-use crate::error::{Error, Location, Result};
-use crate::geometry::Bvh;
-use crate::light::{AreaLight, PowerLightSampler};
-use crate::math::Rgb;
+use crate::error::{suggest, Error, Location, Result};
+use crate::geometry::{Aabb, Bvh};
+use crate::integrator::Integrator;
+use crate::light::{AreaLight, Light, PowerLightSampler, SceneSphere};
+use crate::math::{Rgb, Vec2, Vec3};
+use crate::registry::{BuildContext, IntegratorContext, Params, Registries, TextureContext};
 use crate::texture::{TexParam, TextureCache};
-use std::collections::HashMap;
-use std::path::Path;
+use glam::{Mat3, Mat4};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
 
-/// Reads a scene file by its extension.
+/// Reads a scene file (.xml or .ron) with its includes merged.
 pub fn read_desc(path: &Path) -> Result<SceneDesc> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("xml") => super::xml::read_xml_file(path),
-        _ => Err(Error::at(Location::file(path), "unknown scene format: expected a .xml file")),
-    }
+    let file: FileDesc = super::include::read_file(path, &mut Vec::new())?;
+    file.into_scene(path)
 }
 
-/// Reads and builds a scene; returns it with the warnings met on the way
-/// (also logged).
+/// Reads and builds a scene with the built-in registries; returns it with
+/// the warnings met on the way (also logged).
 pub fn load_scene(path: &Path) -> Result<(Scene, Vec<String>)> {
     build_scene(&read_desc(path)?)
 }
 
+/// Builds with the built-in registries.
 pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
-    let mut warnings = Vec::new();
-    let textures = TextureCache::default();
-    let mut stats = SceneStats::default();
-    let mut tris = Vec::new();
-    let mut prims = Vec::new();
-    let mut normals = Vec::new();
-    let mut uvs = Vec::new();
-    let mut materials: Vec<Material> = Vec::new();
-    let mut material_names: Vec<String> = Vec::new();
-    let mut default_material: Option<u32> = None;
-    // (material, Ke) from the MTL files; an XML <light> for the same
-    // material takes precedence.
-    let mut mtl_emission: Vec<(u32, Rgb)> = Vec::new();
+    build_scene_with(desc, &Registries::with_builtins())
+}
 
-    for shape in &desc.shapes {
-        let ShapeDesc::Obj { path } = shape;
-        let mesh = load_obj(path)?;
-        if let Some(e) = &mesh.mtl_error {
-            warnings.push(format!("{}: cannot read its MTL ({e}); every triangle is grey diffuse", path.display()));
-        }
-        stats.dropped_degenerate += mesh.dropped_degenerate;
-        stats.dropped_non_finite += mesh.dropped_non_finite;
-        let base = materials.len() as u32;
-        for m in &mesh.materials {
-            let c = mtl::convert(m, &mesh, &textures, &mut warnings)?;
-            if let Some(e) = c.emission {
-                mtl_emission.push((materials.len() as u32, e));
-            }
-            materials.push(c.material);
-            material_names.push(m.name.clone());
-        }
-        let (nbase, uvbase) = (normals.len() as u32, uvs.len() as u32);
-        for i in 0..mesh.tris.len() {
-            let material = if mesh.material_ids[i] == NONE {
-                *default_material.get_or_insert_with(|| {
-                    materials.push(Material::Diffuse { reflectance: TexParam::Const(Rgb::splat(0.5)) });
-                    material_names.push("(default)".into());
-                    (materials.len() - 1) as u32
-                })
-            } else {
-                base + mesh.material_ids[i]
-            };
-            let off = |id: u32, b: u32| if id == NONE { NONE } else { id + b };
-            prims.push(Prim { material, light: NONE, normals: off(mesh.normal_ids[i], nbase), uvs: off(mesh.uv_ids[i], uvbase) });
-        }
-        tris.extend_from_slice(&mesh.tris);
-        normals.extend_from_slice(&mesh.normals);
-        uvs.extend_from_slice(&mesh.uvs);
+/// The integrator a description names (`path` when it names none), with
+/// the scene's max_depth as its default.
+pub fn build_integrator(desc: &SceneDesc, registries: &Registries) -> Result<Box<dyn Integrator>> {
+    let ctx = IntegratorContext { max_depth: desc.render.max_depth };
+    match &desc.integrator {
+        Some(i) => registries.integrators.create(&i.kind, &i.params, &ctx, &i.origin.location()),
+        None => registries.integrators.create("path", &Params::new(), &ctx, &Location::default()),
     }
+}
+
+/// The triangles of all shapes with their attributes, before lights and
+/// the BVH.
+#[derive(Default)]
+struct Geometry {
+    tris: Vec<[Vec3; 3]>,
+    prims: Vec<Prim>,
+    normals: Vec<[Vec3; 3]>,
+    uvs: Vec<[Vec2; 3]>,
+}
+
+impl Geometry {
+    fn push(&mut self, v: [Vec3; 3], n: Option<[Vec3; 3]>, uv: Option<[Vec2; 3]>, material: u32) {
+        let normals = n.map_or(NONE, |n| {
+            self.normals.push(n);
+            (self.normals.len() - 1) as u32
+        });
+        let uvs = uv.map_or(NONE, |t| {
+            self.uvs.push(t);
+            (self.uvs.len() - 1) as u32
+        });
+        self.tris.push(v);
+        self.prims.push(Prim { material, light: NONE, normals, uvs });
+    }
+}
+
+/// Scene materials by name, growing as MTL materials are added.
+struct Materials {
+    list: Vec<Material>,
+    names: Vec<String>,
+    by_name: HashMap<String, u32>,
+    /// From scene `materials`: replace MTL materials of the same name.
+    scene_defined: HashMap<String, u32>,
+}
+
+impl Materials {
+    fn add(&mut self, name: &str, m: Material) -> u32 {
+        self.list.push(m);
+        self.names.push(name.to_string());
+        let id = (self.list.len() - 1) as u32;
+        self.by_name.entry(name.to_string()).or_insert(id);
+        id
+    }
+
+    fn scene_material(&self, name: &str, what: &str) -> Result<u32> {
+        self.scene_defined.get(name).copied().ok_or_else(|| {
+            Error::Invalid(format!(
+                "{what} names material '{name}', which the scene does not define{}",
+                suggest(name, self.scene_defined.keys().map(String::as_str))
+            ))
+        })
+    }
+}
+
+pub fn build_scene_with(desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
+    let mut warnings = Vec::new();
+    // Readers make texture file names absolute, so one context serves all;
+    // its cache loads each image once, for MTL maps too.
+    let tctx = TextureContext { base_dir: PathBuf::new(), cache: TextureCache::default() };
+    let cache = &tctx.cache;
+    let ctx = BuildContext { textures: build_textures(&desc.textures, registries, &tctx)? };
+    let mut mats = Materials { list: Vec::new(), names: Vec::new(), by_name: HashMap::new(), scene_defined: HashMap::new() };
+    for m in &desc.materials {
+        let made = registries.bxdfs.create(&m.kind, &m.params, &ctx, &m.origin.location()).map_err(|e| prefix(e, &m.origin.prefix(), "material", &m.name))?;
+        let id = mats.add(&m.name, made);
+        mats.scene_defined.insert(m.name.clone(), id);
+    }
+
+    let mut stats = SceneStats::default();
+    let mut geo = Geometry::default();
+    let mut mtl_emission: Vec<(u32, Rgb)> = Vec::new();
+    let mut default_material: Option<u32> = None;
+    for shape in &desc.shapes {
+        match shape {
+            ShapeDesc::Obj { path, materials: overrides, transform } => {
+                let mesh = load_obj(path)?;
+                if let Some(e) = &mesh.mtl_error {
+                    warnings.push(format!("{}: cannot read its MTL ({e}); every triangle is grey diffuse", path.display()));
+                }
+                stats.dropped_degenerate += mesh.dropped_degenerate;
+                stats.dropped_non_finite += mesh.dropped_non_finite;
+                for mtl_name in overrides.keys() {
+                    if !mesh.materials.iter().any(|m| &m.name == mtl_name) {
+                        warnings.push(format!(
+                            "{}: override of MTL material '{mtl_name}', which it does not define{}",
+                            path.display(),
+                            suggest(mtl_name, mesh.materials.iter().map(|m| m.name.as_str()))
+                        ));
+                    }
+                }
+                let mut ids = Vec::with_capacity(mesh.materials.len());
+                for m in &mesh.materials {
+                    let id = if let Some(target) = overrides.get(&m.name) {
+                        mats.scene_material(target, &format!("{}: override of '{}'", path.display(), m.name))?
+                    } else if let Some(&id) = mats.scene_defined.get(&m.name) {
+                        id
+                    } else {
+                        let c = mtl::convert(m, &mesh, cache, &mut warnings)?;
+                        let id = mats.add(&m.name, c.material);
+                        if let Some(e) = c.emission {
+                            mtl_emission.push((id, e));
+                        }
+                        id
+                    };
+                    ids.push(id);
+                }
+                let xf = Xform::new(transform);
+                for i in 0..mesh.tris.len() {
+                    let material = match mesh.material_ids[i] {
+                        NONE => *default_material.get_or_insert_with(|| mats.add("(default)", Material::Diffuse { reflectance: TexParam::Const(Rgb::splat(0.5)) })),
+                        m => ids[m as usize],
+                    };
+                    let n = (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
+                    let uv = (mesh.uv_ids[i] != NONE).then(|| mesh.uvs[mesh.uv_ids[i] as usize]);
+                    geo.push(xf.points(mesh.tris[i]), n, uv, material);
+                }
+            }
+            ShapeDesc::Sphere { center, radius, material, transform } => {
+                let id = mats.scene_material(material, "sphere")?;
+                let xf = Xform::new(transform);
+                for (v, n, uv) in tessellate_sphere(Vec3::from(*center), *radius) {
+                    geo.push(xf.points(v), Some(xf.normals(n)), Some(uv), id);
+                }
+            }
+            ShapeDesc::Quad { material, transform } => {
+                let id = mats.scene_material(material, "quad")?;
+                let xf = Xform::new(transform);
+                let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
+                let t = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+                let n = xf.normals([Vec3::Z; 3]);
+                geo.push(xf.points([p[0], p[1], p[2]]), Some(n), Some([t[0], t[1], t[2]]), id);
+                geo.push(xf.points([p[0], p[2], p[3]]), Some(n), Some([t[0], t[2], t[3]]), id);
+            }
+        }
+    }
+    // Transforms can make triangles degenerate (a zero scale).
+    let before = geo.tris.len();
+    drop_degenerate(&mut geo);
+    stats.dropped_degenerate += before - geo.tris.len();
     let dropped = stats.dropped_degenerate + stats.dropped_non_finite;
     if dropped > 0 {
         warnings.push(format!(
@@ -86,61 +196,29 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
         ));
     }
 
-    // Area lights: by material name.
-    let mut emitting: HashMap<u32, (Rgb, bool)> = mtl_emission.iter().map(|&(id, e)| (id, (e, false))).collect();
-    for l in &desc.lights {
-        let LightDesc::Area { material, radiance, two_sided, origin } = l;
-        let ids: Vec<u32> = material_names.iter().enumerate().filter(|(_, n)| *n == material).map(|(i, _)| i as u32).collect();
-        let loc = origin.as_ref().map(|o| format!("{o}: ")).unwrap_or_default();
-        if ids.is_empty() {
-            warnings.push(format!(
-                "{loc}light names material '{material}', which no OBJ defines{}",
-                crate::error::suggest(material, material_names.iter().map(String::as_str))
-            ));
-        }
-        for id in ids {
-            emitting.insert(id, (*radiance, *two_sided));
-        }
-    }
-    let mut lights = Vec::new();
-    let mut used = vec![false; materials.len()];
-    // One-sided lights move off the surface they may lie in by a hair
-    // (1e-5 of the scene's size), toward the side they light: a light quad
-    // in the ceiling's plane (cornell-box-walls) must be what rays see, not
-    // the ceiling, or BSDF-sampled paths miss it at random.
-    let extent = tris.iter().flatten().fold(crate::geometry::Aabb::EMPTY, |b, &p| b.grow(p));
-    let nudge = 1e-5 * extent.diagonal();
-    for (i, prim) in prims.iter_mut().enumerate() {
-        let Some(&(radiance, two_sided)) = emitting.get(&prim.material) else { continue };
-        used[prim.material as usize] = true;
-        if radiance.is_black() {
-            continue;
-        }
-        let mut v = tris[i];
-        // Emit on the side the vertex normals face (the winding's where
-        // there are none).
-        let mut n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
-        if prim.normals != NONE {
-            let ns = normals[prim.normals as usize];
-            if (ns[0] + ns[1] + ns[2]).dot(n) < 0.0 {
-                n = -n;
-            }
-        }
-        if !two_sided {
-            v = v.map(|p| p + n * nudge.max(64.0 * ulp(p.abs().max_element())));
-            tris[i] = v;
-        }
-        prim.light = lights.len() as u32;
-        lights.push(AreaLight::new(v, n, radiance, two_sided));
-    }
-    for (id, _) in emitting.iter().filter(|(id, _)| !used[**id as usize]) {
-        warnings.push(format!("light material '{}' is defined but no triangle uses it", material_names[*id as usize]));
-    }
-    stats.triangles = tris.len();
+    let (mut lights, named) = area_lights(desc, &mats, &mtl_emission, &mut geo, &mut warnings);
     stats.emissive_triangles = lights.len();
+    let mut environment = None;
+    for n in named {
+        let l = registries.lights.create(&n.kind, &n.params, &ctx, &n.origin.location()).map_err(|e| prefix(e, &n.origin.prefix(), "light", &n.kind))?;
+        if matches!(l, Light::Environment(_)) {
+            if environment.is_some() {
+                return Err(Error::Invalid(format!("{}a second environment light: a scene has at most one", n.origin.prefix())));
+            }
+            environment = Some(lights.len() as u32);
+        }
+        lights.push(l);
+    }
+    stats.triangles = geo.tris.len();
 
-    let bvh = Bvh::build(&tris);
-    let light_sampler = PowerLightSampler::new(&lights);
+    let bvh = Bvh::build(&geo.tris);
+    let b = bvh.bounds();
+    let sphere = if b.is_empty() {
+        SceneSphere { center: Vec3::ZERO, radius: 1.0 }
+    } else {
+        SceneSphere { center: b.center(), radius: (0.5 * b.diagonal()).max(1e-6) }
+    };
+    let light_sampler = PowerLightSampler::new(&lights, &sphere);
     let cam = &desc.camera;
     let camera = Camera::new(cam, cam.width, cam.height);
     for w in &warnings {
@@ -152,20 +230,211 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
         spp: desc.render.spp.unwrap_or(64),
         seed: desc.render.seed.unwrap_or(0),
         bvh,
-        tris,
-        prims,
-        normals,
-        uvs,
-        materials,
-        material_names,
+        tris: geo.tris,
+        prims: geo.prims,
+        normals: geo.normals,
+        uvs: geo.uvs,
+        materials: mats.list,
+        material_names: mats.names,
         lights,
         light_sampler,
+        environment,
+        sphere,
         stats,
     };
     Ok((scene, warnings))
 }
 
+/// "file:line:col: material 'x': " in front of a registry error.
+fn prefix(e: Error, at: &str, what: &str, name: &str) -> Error {
+    let msg = e.to_string();
+    if msg.starts_with(at) && !at.is_empty() {
+        Error::Invalid(msg)
+    } else {
+        Error::Invalid(format!("{at}{what} '{name}': {msg}"))
+    }
+}
+
+fn build_textures(items: &[ItemDesc], registries: &Registries, tctx: &TextureContext) -> Result<BTreeMap<String, TexParam>> {
+    let mut out = BTreeMap::new();
+    for t in items {
+        let tex = registries.textures.create(&t.kind, &t.params, tctx, &t.origin.location()).map_err(|e| prefix(e, &t.origin.prefix(), "texture", &t.name))?;
+        if out.insert(t.name.clone(), tex).is_some() {
+            return Err(Error::Invalid(format!("{}texture '{}' is defined twice", t.origin.prefix(), t.name)));
+        }
+    }
+    Ok(out)
+}
+
+/// Area lights for the materials the description's area lights name (and
+/// MTL `Ke`); returns them with the named (registry) lights still to make.
+fn area_lights<'d>(
+    desc: &'d SceneDesc,
+    mats: &Materials,
+    mtl_emission: &[(u32, Rgb)],
+    geo: &mut Geometry,
+    warnings: &mut Vec<String>,
+) -> (Vec<Light>, Vec<&'d crate::scene::desc::NamedDesc>) {
+    let mut emitting: HashMap<u32, (Rgb, bool)> = mtl_emission.iter().map(|&(id, e)| (id, (e, false))).collect();
+    let mut named = Vec::new();
+    for l in &desc.lights {
+        match l {
+            LightDesc::Area { material, radiance, two_sided, origin } => {
+                let ids: Vec<u32> = mats.names.iter().enumerate().filter(|(_, n)| *n == material).map(|(i, _)| i as u32).collect();
+                if ids.is_empty() {
+                    warnings.push(format!(
+                        "{}light names material '{material}', which no OBJ or scene defines{}",
+                        origin.prefix(),
+                        suggest(material, mats.names.iter().map(String::as_str))
+                    ));
+                }
+                for id in ids {
+                    emitting.insert(id, (*radiance, *two_sided));
+                }
+            }
+            LightDesc::Named(n) => named.push(n),
+        }
+    }
+    let mut lights = Vec::new();
+    let mut used = vec![false; mats.list.len()];
+    // One-sided lights move off the surface they may lie in by a hair
+    // (1e-5 of the scene's size), toward the side they light: a light quad
+    // in the ceiling's plane (cornell-box-walls) must be what rays see, not
+    // the ceiling, or BSDF-sampled paths miss it at random.
+    let extent = geo.tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+    let nudge = 1e-5 * extent.diagonal();
+    for (i, prim) in geo.prims.iter_mut().enumerate() {
+        let Some(&(radiance, two_sided)) = emitting.get(&prim.material) else { continue };
+        used[prim.material as usize] = true;
+        if radiance.is_black() {
+            continue;
+        }
+        let mut v = geo.tris[i];
+        // Emit on the side the vertex normals face (the winding's where
+        // there are none).
+        let mut n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        if prim.normals != NONE {
+            let ns = geo.normals[prim.normals as usize];
+            if (ns[0] + ns[1] + ns[2]).dot(n) < 0.0 {
+                n = -n;
+            }
+        }
+        if !two_sided {
+            v = v.map(|p| p + n * nudge.max(64.0 * ulp(p.abs().max_element())));
+            geo.tris[i] = v;
+        }
+        prim.light = lights.len() as u32;
+        lights.push(Light::Area(AreaLight::new(v, n, radiance, two_sided)));
+    }
+    for (id, _) in emitting.iter().filter(|(id, _)| !used[**id as usize]) {
+        warnings.push(format!("light material '{}' is defined but no triangle uses it", mats.names[*id as usize]));
+    }
+    (lights, named)
+}
+
 /// Spacing of f32 values around `x` (x >= 0).
 fn ulp(x: f32) -> f32 {
     f32::from_bits(x.to_bits() + 1) - x
+}
+
+fn drop_degenerate(geo: &mut Geometry) {
+    let keep: Vec<bool> = geo
+        .tris
+        .iter()
+        .map(|v| {
+            let c = (v[1] - v[0]).cross(v[2] - v[0]);
+            c.length_squared() > 0.0 && c.is_finite()
+        })
+        .collect();
+    if keep.iter().all(|&k| k) {
+        return;
+    }
+    let mut k = keep.iter();
+    geo.tris.retain(|_| *k.next().unwrap());
+    let mut k = keep.iter();
+    geo.prims.retain(|_| *k.next().unwrap());
+}
+
+/// A shape's transform: points by the matrix, normals by its inverse
+/// transpose.
+struct Xform {
+    m: Mat4,
+    n: Mat3,
+    identity: bool,
+}
+
+impl Xform {
+    fn new(ops: &[TransformOp]) -> Xform {
+        let mut m = Mat4::IDENTITY;
+        // Ops apply in order: the first is applied to the object first.
+        for op in ops {
+            let t = match op {
+                TransformOp::Translate(v) => Mat4::from_translation(Vec3::from(*v)),
+                TransformOp::Scale(v) => Mat4::from_scale(Vec3::from(*v)),
+                TransformOp::Rotate { axis, degrees } => Mat4::from_axis_angle(Vec3::from(*axis).normalize_or_zero(), degrees.to_radians()),
+                TransformOp::Matrix(r) => Mat4::from_cols_array_2d(r).transpose(),
+            };
+            m = t * m;
+        }
+        let n = Mat3::from_mat4(m).inverse().transpose();
+        Xform { m, n, identity: ops.is_empty() }
+    }
+
+    fn points(&self, v: [Vec3; 3]) -> [Vec3; 3] {
+        if self.identity {
+            v
+        } else {
+            v.map(|p| self.m.transform_point3(p))
+        }
+    }
+
+    fn normals(&self, n: [Vec3; 3]) -> [Vec3; 3] {
+        if self.identity {
+            n
+        } else {
+            n.map(|x| (self.n * x).normalize_or_zero())
+        }
+    }
+}
+
+/// A UV sphere: 64 segments around, 32 from pole to pole, exact normals,
+/// u along the longitude and v from the south pole (0) to the north (1).
+fn tessellate_sphere(c: Vec3, r: f32) -> Vec<([Vec3; 3], [Vec3; 3], [Vec2; 3])> {
+    const SEG: u32 = 64;
+    const RINGS: u32 = 32;
+    let dir = |i: u32, j: u32| {
+        let phi = 2.0 * crate::math::PI * i as f32 / SEG as f32;
+        let theta = crate::math::PI * j as f32 / RINGS as f32;
+        Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin())
+    };
+    let uv = |i: u32, j: u32| Vec2::new(i as f32 / SEG as f32, 1.0 - j as f32 / RINGS as f32);
+    let mut out = Vec::new();
+    for j in 0..RINGS {
+        for i in 0..SEG {
+            let corners = [(i, j), (i, j + 1), (i + 1, j + 1), (i + 1, j)];
+            for tri in [[0, 1, 2], [0, 2, 3]] {
+                let d = tri.map(|k| dir(corners[k].0, corners[k].1));
+                let t = tri.map(|k| uv(corners[k].0, corners[k].1));
+                out.push((d.map(|d| c + d * r), d, t));
+            }
+        }
+    }
+    out
+}
+
+/// Files a built scene depends on besides the scene file and its includes:
+/// OBJ and MTL files and textures (for watching).
+pub fn dependencies(desc: &SceneDesc) -> Vec<PathBuf> {
+    let mut v = desc.include.clone();
+    for s in &desc.shapes {
+        if let ShapeDesc::Obj { path, .. } = s {
+            v.push(path.clone());
+        }
+    }
+    for t in &desc.textures {
+        if let Some(crate::registry::ParamValue::String(f)) = t.params.get("filename") {
+            v.push(PathBuf::from(f));
+        }
+    }
+    v
 }

@@ -3,17 +3,19 @@
 
 pub mod build;
 pub mod desc;
+pub mod include;
 pub mod mtl;
 pub mod obj;
+pub mod ron;
 pub mod xml;
 
-pub use build::{build_scene, load_scene, read_desc};
+pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc};
 pub use desc::SceneDesc;
 
 use crate::bxdf::Material;
 use crate::camera::Camera;
 use crate::geometry::Bvh;
-use crate::light::{AreaLight, PowerLightSampler};
+use crate::light::{EnvironmentLight, Light, PowerLightSampler, SceneSphere};
 use crate::math::{Ray, Vec2, Vec3};
 use obj::NONE;
 
@@ -63,8 +65,14 @@ pub struct Scene {
     pub(crate) uvs: Vec<[Vec2; 3]>,
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
-    pub lights: Vec<AreaLight>,
+    /// Area lights first (a triangle's `Prim::light` indexes them), then
+    /// the lights the scene names.
+    pub lights: Vec<Light>,
     pub light_sampler: PowerLightSampler,
+    /// Index in `lights` of the environment, if there is one: rays that
+    /// escape see it.
+    pub environment: Option<u32>,
+    pub sphere: SceneSphere,
     pub stats: SceneStats,
 }
 
@@ -79,6 +87,16 @@ impl Scene {
 
     pub fn has_lights(&self) -> bool {
         !self.light_sampler.is_empty()
+    }
+
+    /// The environment light and its index, if the scene has one.
+    #[inline]
+    pub fn environment(&self) -> Option<(u32, &EnvironmentLight)> {
+        let i = self.environment?;
+        match &self.lights[i as usize] {
+            Light::Environment(e) => Some((i, e)),
+            _ => None,
+        }
     }
 
     #[inline]

@@ -121,15 +121,11 @@ fn by_convention(
 
 /// Phong with kd + ks scaled to at most 1 per channel (warned once).
 fn phong(kd: TexParam, ks: TexParam, ns: f32, warn: &mut dyn FnMut(String)) -> Material {
-    let sum = kd.max_value() + ks.max_value();
-    let m = sum.max_component();
-    let scale = if m > 1.0 {
-        warn(format!("Kd + Ks reaches {m:.3} > 1; both scaled by {:.3} to conserve energy", 1.0 / m));
-        1.0 / m
-    } else {
-        1.0
-    };
-    Material::Phong { kd, ks, exponent: ns, scale }
+    let (m, warning) = crate::bxdf::phong_material(kd, ks, ns);
+    if let Some(w) = warning {
+        warn(w);
+    }
+    m
 }
 
 fn parse_rgb(s: &str) -> Option<Rgb> {

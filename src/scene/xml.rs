@@ -10,23 +10,35 @@
 //!
 //! Extra, optional: `<light ... two_sided="true"/>` for files whose lights
 //! must emit on both sides.
+//!
+//! The native schema (the same as the RON one, see docs/scene-dsl.md) is
+//! read from the same file, so a homework XML can gain an `<integrator>` or
+//! a `<material>` override without leaving XML: `<render>`, `<integrator>`,
+//! `<texture>`, `<material>`, `<shape>`, `<light type=..>`, `<include>`,
+//! with parameters as `<float|integer|boolean|rgb|string name= value=/>`
+//! and `<ref name= texture=/>`. When a file (with its includes) has no
+//! `<shape>`, the OBJ of its own base name is the geometry.
 
-use super::desc::{CameraDesc, LightDesc, RenderDesc, SceneDesc, ShapeDesc};
-use crate::error::{suggest, Error, Location, Result};
+use super::desc::{CameraDesc, FileDesc, ItemDesc, LightDesc, NamedDesc, RenderDesc, ShapeDesc, TransformOp};
+use crate::error::{suggest, Error, Location, Origin, Result};
 use crate::math::Rgb;
+use crate::registry::{ParamValue, Params};
 use roxmltree::{Document, Node};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+const TOP_LEVEL: [&str; 8] = ["camera", "light", "render", "integrator", "texture", "material", "shape", "include"];
 
 const ROOT_OPEN: &str = "<caustic-root>";
 
-pub fn read_xml_file(path: &Path) -> Result<SceneDesc> {
+pub fn read_xml_file(path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_xml(&text, path)
+    parse_xml(&text, path, stack)
 }
 
-/// Parses homework XML text; `path` names the file in messages and anchors
-/// relative paths.
-pub fn parse_xml(text: &str, path: &Path) -> Result<SceneDesc> {
+/// Parses scene XML text; `path` names the file in messages and anchors
+/// relative paths; `stack` holds the files including this one.
+pub fn parse_xml(text: &str, path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
     // The files have several top-level elements: wrap them in a root. The
     // root's opening tag goes right after the XML declaration, on its line,
     // so every later line keeps its number.
@@ -37,7 +49,13 @@ pub fn parse_xml(text: &str, path: &Path) -> Result<SceneDesc> {
         Error::at(Location::new(path, p.row, col), format!("malformed XML: {e}"))
     })?;
     let r = Reader { doc: &doc, path, decl_end };
-    r.scene()
+    let desc = r.scene()?;
+    let mut desc = super::include::expand(desc, path, stack)?;
+    // The homework layout: no shapes means the OBJ of the same base name.
+    if desc.shapes.is_empty() && stack.is_empty() {
+        desc.shapes.push(ShapeDesc::Obj { path: find_obj(path)?, materials: BTreeMap::new(), transform: Vec::new() });
+    }
+    Ok(desc)
 }
 
 fn wrap(text: &str) -> (usize, String) {
@@ -83,30 +101,166 @@ impl<'a, 'i> Reader<'a, 'i> {
         Error::at(self.loc(node), msg)
     }
 
-    fn scene(&self) -> Result<SceneDesc> {
+    fn scene(&self) -> Result<FileDesc> {
         let root = self.doc.root_element();
-        let mut camera = None;
-        let mut lights = Vec::new();
+        let dir = self.path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let mut d = FileDesc::default();
         for el in root.children().filter(|n| n.is_element()) {
             match el.tag_name().name() {
                 "camera" => {
-                    if camera.is_some() {
+                    if d.camera.is_some() {
                         return Err(self.err(el, "a second <camera>: a scene has exactly one"));
                     }
-                    camera = Some(self.camera(el)?);
+                    d.camera = Some(self.camera(el)?);
                 }
-                "light" => lights.push(self.light(el)?),
+                "light" => d.lights.push(self.light(el)?),
+                "render" => d.render = self.render(el)?,
+                "integrator" => {
+                    self.check_attrs(el, &["type"])?;
+                    d.integrator = Some(NamedDesc { kind: self.req_attr(el, "type")?.to_string(), params: self.params(el)?, origin: Origin::at(self.loc(el)) })
+                }
+                "texture" | "material" => {
+                    self.check_attrs(el, &["name", "type"])?;
+                    let item = ItemDesc {
+                        name: self.req_attr(el, "name")?.to_string(),
+                        kind: self.req_attr(el, "type")?.to_string(),
+                        params: self.params(el)?,
+                        origin: Origin::at(self.loc(el)),
+                    };
+                    if el.tag_name().name() == "texture" { d.textures.push(item) } else { d.materials.push(item) }
+                }
+                "shape" => d.shapes.push(self.shape(el)?),
+                "include" => {
+                    self.check_attrs(el, &["filename"])?;
+                    d.include.push(PathBuf::from(self.req_attr(el, "filename")?));
+                }
                 other => {
                     return Err(self.err(
                         el,
-                        format!("unexpected element <{other}>: expected <camera> or <light>{}", suggest(other, ["camera", "light"])),
+                        format!("unexpected element <{other}>: expected one of {}{}", TOP_LEVEL.join(", "), suggest(other, TOP_LEVEL)),
                     ))
                 }
             }
         }
-        let camera = camera.ok_or_else(|| Error::at(Location::file(self.path), "no <camera> element: a scene needs one"))?;
-        let obj = find_obj(self.path)?;
-        Ok(SceneDesc { camera, render: RenderDesc::default(), shapes: vec![ShapeDesc::Obj { path: obj }], lights })
+        super::ron::resolve_paths(&mut d, &dir);
+        Ok(d)
+    }
+
+    fn req_attr(&self, el: Node<'a, 'i>, name: &str) -> Result<&'a str> {
+        el.attribute(name).ok_or_else(|| self.err(el, format!("<{}> has no {name} attribute", el.tag_name().name())))
+    }
+
+    fn render(&self, el: Node) -> Result<RenderDesc> {
+        self.check_attrs(el, &["spp", "max_depth", "seed", "max_time"])?;
+        Ok(RenderDesc {
+            spp: self.opt_num(el, "spp")?,
+            max_depth: self.opt_num(el, "max_depth")?,
+            seed: self.opt_num(el, "seed")?,
+            max_time: self.opt_num(el, "max_time")?,
+        })
+    }
+
+    /// `<float|integer|boolean|rgb|string name= value=/>` and `<ref name= texture=/>` children.
+    fn params(&self, el: Node) -> Result<Params> {
+        let mut p = Params::new();
+        for c in el.children().filter(|n| n.is_element()) {
+            let tag = c.tag_name().name();
+            if tag == "ref" {
+                self.check_attrs(c, &["name", "texture"])?;
+                let name = self.req_attr(c, "name")?;
+                p.set(name, ParamValue::Texture { texture: self.req_attr(c, "texture")?.to_string() }, Some(self.loc(c)));
+                continue;
+            }
+            const KINDS: [&str; 7] = ["float", "integer", "boolean", "rgb", "vector", "string", "ref"];
+            if !KINDS[..6].contains(&tag) {
+                return Err(self.err(c, format!("unexpected element <{tag}> in <{}>: expected a parameter ({}){}", el.tag_name().name(), KINDS.join(", "), suggest(tag, KINDS))));
+            }
+            self.check_attrs(c, &["name", "value"])?;
+            let name = self.req_attr(c, "name")?;
+            let text = self.req_attr(c, "value")?;
+            let loc = self.attr_loc(c, "value");
+            let bad = |what: &str| Error::at(loc.clone(), format!("{tag} '{name}' value=\"{text}\" is not {what}"));
+            let v = match tag {
+                "float" => ParamValue::Float(text.trim().parse().map_err(|_| bad("a number"))?),
+                "integer" => ParamValue::Int(text.trim().parse().map_err(|_| bad("an integer"))?),
+                "boolean" => ParamValue::Bool(match text.trim() { "true" => true, "false" => false, _ => return Err(bad("true or false")) }),
+                "rgb" | "vector" => {
+                    let v = parse_list(text, &loc)?;
+                    match v.as_slice() {
+                        [r, g, b] => ParamValue::Rgb([*r, *g, *b]),
+                        [x] => ParamValue::Rgb([*x; 3]),
+                        _ => return Err(bad("3 numbers (r, g, b)")),
+                    }
+                }
+                _ => ParamValue::String(text.to_string()),
+            };
+            p.set(name, v, Some(self.loc(c)));
+        }
+        Ok(p)
+    }
+
+    fn shape(&self, el: Node) -> Result<ShapeDesc> {
+        const TYPES: [&str; 3] = ["obj", "sphere", "quad"];
+        let kind = self.req_attr(el, "type")?;
+        let mut transform = Vec::new();
+        let mut materials = BTreeMap::new();
+        for c in el.children().filter(|n| n.is_element()) {
+            let tag = c.tag_name().name();
+            match tag {
+                "translate" | "scale" => {
+                    self.check_attrs(c, &["value", "x", "y", "z"])?;
+                    let v = self.vec3(c)?;
+                    transform.push(if tag == "translate" { TransformOp::Translate(v) } else { TransformOp::Scale(v) });
+                }
+                "rotate" => {
+                    self.check_attrs(c, &["axis", "degrees"])?;
+                    let loc = self.attr_loc(c, "axis");
+                    let a = parse_list(self.req_attr(c, "axis")?, &loc)?;
+                    if a.len() != 3 {
+                        return Err(Error::at(loc, "axis: expected 3 numbers"));
+                    }
+                    let degrees = self.opt_num(c, "degrees")?.ok_or_else(|| self.err(c, "<rotate> has no degrees attribute"))?;
+                    transform.push(TransformOp::Rotate { axis: [a[0], a[1], a[2]], degrees });
+                }
+                "matrix" => transform.push(TransformOp::Matrix(self.matrix(c)?)),
+                "override" if kind == "obj" => {
+                    self.check_attrs(c, &["mtl", "material"])?;
+                    materials.insert(self.req_attr(c, "mtl")?.to_string(), self.req_attr(c, "material")?.to_string());
+                }
+                other => return Err(self.err(c, format!("unexpected element <{other}> in <shape>: expected translate, rotate, scale, matrix{}", if kind == "obj" { " or override" } else { "" }))),
+            }
+        }
+        Ok(match kind {
+            "obj" => {
+                self.check_attrs(el, &["type", "filename"])?;
+                ShapeDesc::Obj { path: PathBuf::from(self.req_attr(el, "filename")?), materials, transform }
+            }
+            "sphere" => {
+                self.check_attrs(el, &["type", "center", "radius", "material"])?;
+                let loc = self.attr_loc(el, "center");
+                let c = el.attribute("center").map(|t| parse_list(t, &loc)).transpose()?.unwrap_or(vec![0.0; 3]);
+                if c.len() != 3 {
+                    return Err(Error::at(loc, "center: expected 3 numbers"));
+                }
+                let radius = self.opt_num(el, "radius")?.unwrap_or(1.0);
+                ShapeDesc::Sphere { center: [c[0], c[1], c[2]], radius, material: self.req_attr(el, "material")?.to_string(), transform }
+            }
+            "quad" => {
+                self.check_attrs(el, &["type", "material"])?;
+                ShapeDesc::Quad { material: self.req_attr(el, "material")?.to_string(), transform }
+            }
+            other => return Err(Error::at(self.attr_loc(el, "type"), format!("unknown shape type '{other}': expected one of {}{}", TYPES.join(", "), suggest(other, TYPES)))),
+        })
+    }
+
+    fn matrix(&self, el: Node) -> Result<[[f32; 4]; 4]> {
+        self.check_attrs(el, &["value"])?;
+        let loc = self.attr_loc(el, "value");
+        let v = parse_list(self.req_attr(el, "value")?, &loc)?;
+        if v.len() != 16 {
+            return Err(Error::at(loc, format!("matrix has {} numbers: expected 16 (row-major 4x4)", v.len())));
+        }
+        Ok([[v[0], v[1], v[2], v[3]], [v[4], v[5], v[6], v[7]], [v[8], v[9], v[10], v[11]], [v[12], v[13], v[14], v[15]]])
     }
 
     fn camera(&self, el: Node) -> Result<CameraDesc> {
@@ -115,7 +269,8 @@ impl<'a, 'i> Reader<'a, 'i> {
                 return Err(Error::at(self.attr_loc(el, "type"), format!("camera type '{t}' is not supported: expected 'perspective'")));
             }
         }
-        self.check_attrs(el, &["type", "width", "height", "fovy"])?;
+        self.check_attrs(el, &["type", "width", "height", "fovy", "aperture", "focus_distance"])?;
+        let mut matrix = None;
         let mut eye = None;
         let mut look_at = None;
         let mut up = None;
@@ -127,6 +282,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                 "eye" => eye = Some(self.vec3(c)?),
                 "lookat" => look_at = Some(self.vec3(c)?),
                 "up" => up = Some(self.vec3(c)?),
+                "matrix" => matrix = Some(self.matrix(c)?),
                 "fovy" => fovy = Some(self.value_num(c)?),
                 "width" => width = Some(self.value_num(c)?),
                 "height" => height = Some(self.value_num(c)?),
@@ -134,21 +290,25 @@ impl<'a, 'i> Reader<'a, 'i> {
                     return Err(self.err(
                         c,
                         format!(
-                            "unexpected element <{other}> in <camera>: expected one of eye, lookat, up, fovy, width, height{}",
-                            suggest(other, ["eye", "lookat", "up", "fovy", "width", "height"])
+                            "unexpected element <{other}> in <camera>: expected one of eye, lookat, up, matrix, fovy, width, height{}",
+                            suggest(other, ["eye", "lookat", "up", "matrix", "fovy", "width", "height"])
                         ),
                     ))
                 }
             }
         }
         let need = |what: &str| self.err(el, format!("<camera> has no {what}"));
+        let with_matrix = matrix.is_some();
         let cam = CameraDesc {
-            eye: eye.ok_or_else(|| need("<eye>"))?,
-            look_at: look_at.ok_or_else(|| need("<lookat>"))?,
-            up: up.ok_or_else(|| need("<up>"))?,
+            eye: if with_matrix { eye.unwrap_or_default() } else { eye.ok_or_else(|| need("<eye>"))? },
+            look_at: if with_matrix { look_at.unwrap_or([0.0, 0.0, -1.0]) } else { look_at.ok_or_else(|| need("<lookat>"))? },
+            up: if with_matrix { up.unwrap_or([0.0, 1.0, 0.0]) } else { up.ok_or_else(|| need("<up>"))? },
+            matrix,
             fovy: fovy.ok_or_else(|| need("fovy"))?,
             width: width.ok_or_else(|| need("width"))?,
             height: height.ok_or_else(|| need("height"))?,
+            aperture: self.opt_num(el, "aperture")?.unwrap_or(0.0),
+            focus_distance: self.opt_num(el, "focus_distance")?,
         };
         if !(cam.fovy > 0.0 && cam.fovy < 180.0) {
             return Err(self.err(el, format!("fovy {} is out of range: expected degrees in (0, 180)", cam.fovy)));
@@ -158,13 +318,17 @@ impl<'a, 'i> Reader<'a, 'i> {
         }
         let (e, l, u) = (glam::Vec3::from(cam.eye), glam::Vec3::from(cam.look_at), glam::Vec3::from(cam.up));
         let f = l - e;
-        if !(f.length_squared() > 0.0) || !(f.cross(u).length_squared() > 0.0) {
+        if !with_matrix && (!(f.length_squared() > 0.0) || !(f.cross(u).length_squared() > 0.0)) {
             return Err(self.err(el, "degenerate camera: eye equals lookat, or up is parallel to the view direction"));
         }
         Ok(cam)
     }
 
     fn light(&self, el: Node) -> Result<LightDesc> {
+        if let Some(kind) = el.attribute("type") {
+            self.check_attrs(el, &["type"])?;
+            return Ok(LightDesc::Named(NamedDesc { kind: kind.to_string(), params: self.params(el)?, origin: Origin::at(self.loc(el)) }));
+        }
         self.check_attrs(el, &["mtlname", "radiance", "two_sided"])?;
         let material = el
             .attribute("mtlname")
@@ -188,7 +352,7 @@ impl<'a, 'i> Reader<'a, 'i> {
             Some("false") | Some("0") => false,
             Some(o) => return Err(Error::at(self.attr_loc(el, "two_sided"), format!("two_sided='{o}': expected true or false"))),
         };
-        Ok(LightDesc::Area { material, radiance, two_sided, origin: Some(self.loc(el)) })
+        Ok(LightDesc::Area { material, radiance, two_sided, origin: Origin::at(self.loc(el)) })
     }
 
     fn check_attrs(&self, el: Node, allowed: &[&str]) -> Result<()> {
@@ -299,12 +463,12 @@ pub fn find_obj(xml: &Path) -> Result<PathBuf> {
 mod tests {
     use super::*;
 
-    fn parse(s: &str) -> Result<SceneDesc> {
+    fn parse(s: &str) -> Result<crate::scene::desc::SceneDesc> {
         // find_obj needs a folder with an OBJ: use a temp dir.
         let dir = std::env::temp_dir().join(format!("caustic-xml-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("s.obj"), "").unwrap();
-        parse_xml(s, &dir.join("s.xml"))
+        parse_xml(s, &dir.join("s.xml"), &mut Vec::new())?.into_scene(&dir.join("s.xml"))
     }
 
     #[test]
@@ -319,6 +483,7 @@ mod tests {
                 assert_eq!(*radiance, Rgb::new(2.74, 2.15, 0.92));
                 assert!(!two_sided);
             }
+            other => panic!("{other:?}"),
         }
     }
 

@@ -1,0 +1,45 @@
+//! Fixture of `tests/plugins.rs`: bxdf `panics_in_factory` panics when
+//! created; bxdf `panics_when_sampled` is created fine and panics in every
+//! call. The host must turn the first into an error and the second into
+//! black, counted samples, and go on.
+
+use caustic::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, PluginMaterial, TransportMode};
+use caustic::math::{Rgb, Vec2, Vec3};
+use caustic::plugin::Plugin;
+use caustic::registry::Registries;
+
+struct PanicsWhenSampled;
+
+impl PluginMaterial for PanicsWhenSampled {
+    fn f(&self, _: Vec2, _: Vec3, _: Vec3, _: TransportMode) -> Rgb {
+        panic!("test_panic: f")
+    }
+    fn sample_f(&self, _: Vec2, _: Vec3, _: f32, _: [f32; 2], _: TransportMode) -> Option<BsdfSample> {
+        panic!("test_panic: sample_f")
+    }
+    fn pdf(&self, _: Vec2, _: Vec3, _: Vec3, _: TransportMode) -> f32 {
+        panic!("test_panic: pdf")
+    }
+    fn flags(&self, _: Vec2) -> BxdfFlags {
+        panic!("test_panic: flags")
+    }
+}
+
+pub struct TestPanic;
+
+impl Plugin for TestPanic {
+    fn name(&self) -> &str {
+        "test_panic"
+    }
+    fn build(&self, r: &mut Registries) -> caustic::Result<()> {
+        r.bxdfs.register(
+            "panics_in_factory",
+            bxdf_entry("panics when created", vec![], |_, _| -> caustic::Result<PanicsWhenSampled> {
+                panic!("test_panic: deliberate panic in a factory")
+            }),
+        )?;
+        r.bxdfs.register("panics_when_sampled", bxdf_entry("panics in every call", vec![], |_, _| Ok(PanicsWhenSampled)))
+    }
+}
+
+caustic::export_plugin!(TestPanic);

@@ -1,0 +1,55 @@
+//! Debug views: what the camera ray hits, without light transport.
+//!
+//! | integrator | shows |
+//! |---|---|
+//! | `normals` | shading normal facing the camera, mapped from [-1, 1] to [0, 1] |
+//! | `albedo` | the directional albedo of the first surface (one BSDF sample per camera sample) |
+//! | `depth` | distance to the first hit along the ray, in scene units (0 where the ray escapes) |
+
+use super::{render_pixel_pass, Integrator, PassContext, PassStats, PixelIntegrator};
+use crate::bxdf::{BxdfModel, TransportMode};
+use crate::film::Film;
+use crate::math::{Frame, Pcg32, Ray, Rgb};
+use crate::scene::Scene;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DebugView {
+    Normals,
+    Albedo,
+    Depth,
+}
+
+#[derive(Clone, Debug)]
+pub struct DebugIntegrator {
+    pub view: DebugView,
+}
+
+impl Integrator for DebugIntegrator {
+    fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
+        render_pixel_pass(self, scene, film, ctx)
+    }
+}
+
+impl PixelIntegrator for DebugIntegrator {
+    fn li(&self, scene: &Scene, ray: Ray, rng: &mut Pcg32, rays: &mut u64) -> Rgb {
+        *rays += 1;
+        let Some(hit) = scene.intersect(&ray) else { return Rgb::BLACK };
+        match self.view {
+            DebugView::Depth => Rgb::splat(hit.t * ray.d.length()),
+            DebugView::Normals => {
+                let n = if hit.ns.dot(ray.d) > 0.0 { -hit.ns } else { hit.ns };
+                Rgb::new(0.5 * (n.x + 1.0), 0.5 * (n.y + 1.0), 0.5 * (n.z + 1.0))
+            }
+            DebugView::Albedo => {
+                let bxdf = scene.materials[hit.material as usize].bxdf(hit.uv);
+                let ns = if !bxdf.flags().transmission && hit.ng.dot(ray.d) > 0.0 { -hit.ns } else { hit.ns };
+                let frame = Frame::from_z(ns);
+                let wo = frame.to_local(-ray.d);
+                match bxdf.sample_f(wo, rng.next_f32(), rng.next_2d(), TransportMode::Radiance) {
+                    Some(s) => s.f * (s.wi.z.abs() / s.pdf),
+                    None => Rgb::BLACK,
+                }
+            }
+        }
+    }
+}

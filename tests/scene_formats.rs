@@ -1,0 +1,99 @@
+//! The scene DSL (RON) and the XML reader produce the same descriptions,
+//! and every error names its file, line and column.
+
+mod common;
+
+use caustic::scene::{build_scene, read_desc};
+use common::repo;
+use std::path::PathBuf;
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("caustic-fmt-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn the_same_scene_in_ron_and_xml_gives_identical_descriptions() {
+    for name in ["cornell-box", "cornell-override"] {
+        let ron = read_desc(&repo(&format!("scenes/{name}.ron"))).unwrap();
+        let xml = read_desc(&repo(&format!("scenes/{name}.xml"))).unwrap();
+        assert_eq!(ron, xml, "{name}");
+    }
+    // And the native Cornell box is the default scene's description.
+    let native = read_desc(&repo("scenes/cornell-box.xml")).unwrap();
+    let homework = read_desc(&repo("datasets/cornell-box/cornell-box.xml")).unwrap();
+    assert_eq!(native.camera, homework.camera);
+    assert_eq!(native.lights, homework.lights);
+}
+
+#[test]
+fn every_scene_under_scenes_builds() {
+    for e in std::fs::read_dir(repo("scenes")).unwrap() {
+        let p = e.unwrap().path();
+        let desc = read_desc(&p).unwrap_or_else(|e| panic!("{e}"));
+        let (scene, _) = build_scene(&desc).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(scene.stats.triangles > 0 && scene.has_lights(), "{}", p.display());
+        caustic::scene::build_integrator(&desc, &caustic::registry::Registries::with_builtins()).unwrap();
+    }
+}
+
+const CAM: &str = "camera: (eye: (0.0, 0.0, 5.0), look_at: (0.0, 0.0, 0.0), fovy: 40.0, width: 8, height: 8),";
+
+#[test]
+fn unknown_names_and_parameters_are_located_and_suggested() {
+    let p = tmp(
+        "typo.ron",
+        &format!("(\n    {CAM}\n    materials: [\n        (name: \"m\", type: \"phong\", params: {{\"exponnent\": 5.0}}),\n    ],\n)\n"),
+    );
+    let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
+    assert!(e.contains("typo.ron:4:45") && e.contains("unknown parameter 'exponnent' for bxdf 'phong'; did you mean 'exponent'?"), "{e}");
+
+    let p = tmp("badtype.ron", &format!("(\n    {CAM}\n    materials: [(name: \"m\", type: \"difuse\")],\n)\n"));
+    let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
+    assert!(e.contains("badtype.ron:3:") && e.contains("unknown bxdf 'difuse'; did you mean 'diffuse'?") && e.contains("registered: dielectric, diffuse"), "{e}");
+
+    let p = tmp("wrongtype.xml", "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<material name=\"g\" type=\"dielectric\">\n  <string name=\"eta\" value=\"high\"/>\n</material>\n<shape type=\"sphere\" material=\"g\"/>\n");
+    let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
+    assert!(e.contains("wrongtype.xml:3:3") && e.contains("parameter 'eta' of bxdf 'dielectric' is string \"high\": expected float"), "{e}");
+
+    let p = tmp("integ.ron", &format!("(\n    {CAM}\n    integrator: (type: \"pathh\"),\n)\n"));
+    let e = caustic::scene::build_integrator(&read_desc(&p).unwrap(), &caustic::registry::Registries::with_builtins()).err().unwrap().to_string();
+    assert!(e.contains("integ.ron:3:5") && e.contains("did you mean 'path'?"), "{e}");
+}
+
+#[test]
+fn syntax_errors_missing_files_and_include_cycles() {
+    let p = tmp("syntax.ron", &format!("(\n    {CAM}\n    render: (spp: \"many\"),\n)\n"));
+    let e = read_desc(&p).err().unwrap().to_string();
+    assert!(e.contains("syntax.ron:3:") && e.to_lowercase().contains("expected"), "{e}");
+
+    let p = tmp("missing.ron", &format!("(\n    {CAM}\n    shapes: [Obj(path: \"nowhere.obj\")],\n)\n"));
+    let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
+    assert!(e.contains("nowhere.obj") && e.contains("not found"), "{e}");
+
+    tmp("a.ron", &format!("(\n    {CAM}\n    include: [\"b.ron\"],\n)\n"));
+    let b = tmp("b.ron", "(include: [\"a.ron\"])\n");
+    let e = read_desc(&b.with_file_name("a.ron")).err().unwrap().to_string();
+    assert!(e.contains("include cycle") && e.contains("a.ron -> ") && e.contains("b.ron -> "), "{e}");
+
+    let p = tmp("unknownfield.ron", &format!("(\n    {CAM}\n    lihgts: [],\n)\n"));
+    let e = read_desc(&p).err().unwrap().to_string();
+    assert!(e.contains("unknownfield.ron:3:") && e.contains("lihgts"), "{e}");
+}
+
+#[test]
+fn includes_merge_materials_from_another_file() {
+    let lib = tmp("lib.xml", "<material name=\"red\" type=\"diffuse\"><rgb name=\"reflectance\" value=\"0.8 0.1 0.1\"/></material>\n");
+    let main = tmp(
+        "main.ron",
+        &format!("(\n    {CAM}\n    include: [\"lib.xml\"],\n    shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: \"red\")],\n    lights: [Named((type: \"environment\"))],\n)\n"),
+    );
+    let desc = read_desc(&main).unwrap();
+    assert_eq!(desc.materials.len(), 1);
+    assert_eq!(desc.include, vec![lib]);
+    let (scene, _) = build_scene(&desc).unwrap();
+    assert!(scene.environment().is_some());
+}
