@@ -24,16 +24,59 @@ struct Cli {
 enum Command {
     /// Render a scene to a linear EXR and a tone-mapped sRGB PNG.
     Render(RenderArgs),
-    /// List every registered BxDF, texture, light and integrator with its parameters.
-    Plugins,
-    /// Compare an image with a reference: relMSE, RMSE, MAE.
+    /// List every registered BxDF, texture, light and integrator with its
+    /// parameters, and the plugin folders searched.
+    Plugins {
+        /// Plugin libraries to load first (repeatable).
+        #[arg(long = "plugin")]
+        plugins: Vec<PathBuf>,
+    },
+    /// Compare an image with a reference: relMSE, RMSE, MAE, mean FLIP.
     Compare {
         test: PathBuf,
         reference: PathBuf,
         /// Also compare k x k block averages (shows bias under the noise).
         #[arg(long)]
         blocks: Option<u32>,
+        /// Write a false-colour error image (PNG).
+        #[arg(long)]
+        error_image: Option<PathBuf>,
+        /// Metric of the error image: flip or relmse.
+        #[arg(long, default_value = "flip")]
+        error_metric: String,
     },
+    /// Time against error: render scenes at an spp or time ladder with
+    /// several integrator variants, compare with a reference, write a CSV,
+    /// plots and an equal-time table.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Scene files.
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// Integrator variants, comma-separated: path, path:light, path:bsdf.
+    #[arg(long, default_value = "path,path:light,path:bsdf")]
+    integrators: String,
+    /// spp ladder, comma-separated [default: 1,2,4,...,64].
+    #[arg(long)]
+    spp: Option<String>,
+    /// Time ladder in seconds, comma-separated (instead of --spp).
+    #[arg(long, conflicts_with = "spp")]
+    time: Option<String>,
+    /// Reference EXR (one scene); rendered once and cached when absent.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Samples per pixel of a rendered reference.
+    #[arg(long)]
+    reference_spp: Option<u32>,
+    /// Image size WxH [default: the scenes'].
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Output folder.
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -73,6 +116,23 @@ struct RenderArgs {
     /// bsdf (BSDF sampling only); shorthand for --set strategy=...
     #[arg(long)]
     strategy: Option<String>,
+    /// Plugin library to load (repeatable); the folders `caustic plugins`
+    /// lists are searched too.
+    #[arg(long = "plugin")]
+    plugins: Vec<PathBuf>,
+}
+
+/// The built-ins, then every plugin in the search folders, then `extra`.
+fn registries(extra: &[PathBuf]) -> Result<Registries> {
+    let mut r = Registries::with_builtins();
+    let mut files: Vec<PathBuf> = caustic::plugin::search_paths().iter().flat_map(|d| caustic::plugin::plugin_files(d)).collect();
+    files.extend(extra.iter().cloned());
+    for f in files {
+        let p = caustic::plugin::load_plugin(&f, &mut r)?;
+        log::info!("loaded plugin {}", f.display());
+        drop(p);
+    }
+    Ok(r)
 }
 
 /// `--set` values: int, float, bool, "r,g,b", else a string.
@@ -113,8 +173,11 @@ fn main() {
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Render(a) => cmd_render(a),
-        Command::Plugins => cmd_plugins(),
-        Command::Compare { test, reference, blocks } => cmd_compare(&test, &reference, blocks),
+        Command::Plugins { plugins } => cmd_plugins(&plugins),
+        Command::Bench(a) => cmd_bench(a),
+        Command::Compare { test, reference, blocks, error_image, error_metric } => {
+            cmd_compare(&test, &reference, blocks, error_image.as_deref(), &error_metric)
+        }
     };
     match r {
         Ok(code) => std::process::exit(code),
@@ -173,7 +236,7 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
         integ.params.set("max_depth", ParamValue::Int(d as i64), None);
     }
     desc.integrator = Some(integ);
-    let registries = Registries::with_builtins();
+    let registries = registries(&a.plugins)?;
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(t) = a.threads {
@@ -259,21 +322,83 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
     Ok(if out.cancelled { 130 } else { 0 })
 }
 
-fn cmd_compare(test: &Path, reference: &Path, blocks: Option<u32>) -> Result<i32> {
+fn cmd_compare(test: &Path, reference: &Path, blocks: Option<u32>, error_image: Option<&Path>, metric: &str) -> Result<i32> {
     use caustic::bench::metrics::{block_average, compare};
     let t = caustic::image_io::read_image(test)?;
     let r = caustic::image_io::read_image(reference)?;
-    let e = compare(&t, &r, None).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
-    println!("relMSE {:.6e}  RMSE {:.6e}  MAE {:.6e}", e.rel_mse, e.rmse, e.mae);
+    let c = caustic::bench::compare::compare_images(&t, &r, None).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
+    println!("{c}");
     if let Some(k) = blocks.filter(|&k| k > 1) {
         let e = compare(&block_average(&t, k), &block_average(&r, k), None).map_err(|m| anyhow::anyhow!(m))?;
         println!("{k}x{k} blocks: relMSE {:.6e}  RMSE {:.6e}  MAE {:.6e}", e.rel_mse, e.rmse, e.mae);
     }
+    if let Some(path) = error_image {
+        let m: caustic::bench::error_image::ErrorMetric = metric.parse().map_err(|e: String| anyhow::anyhow!(e))?;
+        caustic::bench::error_image::write_error_image(path, &t, &r, m)?;
+        println!("error image -> {}", path.display());
+    }
     Ok(0)
 }
 
-fn cmd_plugins() -> Result<i32> {
-    let r = Registries::with_builtins();
+fn cmd_bench(a: BenchArgs) -> Result<i32> {
+    use caustic::bench::harness::{run_bench, BenchScene, BenchSettings, Ladder, ProgressEvent};
+    use caustic::bench::variant::Variant;
+    let variants = Variant::parse_list(&a.integrators).map_err(|e| anyhow::anyhow!(e))?;
+    let ladder = match (&a.spp, &a.time) {
+        (_, Some(t)) => Ladder::parse_seconds(t),
+        (Some(s), None) => Ladder::parse_spp(s),
+        (None, None) => Ok(Ladder::doubling(64)),
+    }
+    .map_err(|e| anyhow::anyhow!(e))?;
+    if a.reference.is_some() && a.scenes.len() != 1 {
+        bail!("--reference applies to one scene; {} were given", a.scenes.len());
+    }
+    let scenes = a
+        .scenes
+        .iter()
+        .map(|p| BenchScene { reference: a.reference.clone(), ..BenchScene::new(p) })
+        .collect();
+    let mut settings = BenchSettings::new(scenes, variants, ladder);
+    settings.out_dir = a.out.clone();
+    settings.size = a.size;
+    if let Some(r) = a.reference_spp {
+        settings.reference_spp = r;
+    }
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let cancel = cancel.clone();
+        ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst)).context("cannot install the Ctrl-C handler")?;
+    }
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:30} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let progress = |e: ProgressEvent| match e {
+        ProgressEvent::Phase { name, total, .. } => {
+            bar.set_length(total);
+            bar.set_position(0);
+            bar.set_message(name.to_string());
+        }
+        ProgressEvent::Step { scene, variant } => bar.set_message(format!("{scene}: {variant}")),
+        ProgressEvent::Advance(n) => bar.inc(n),
+        ProgressEvent::Note(n) => bar.println(n),
+        ProgressEvent::Rung(_) => {}
+    };
+    let report = run_bench(&settings, &cancel, &progress)?;
+    bar.finish_and_clear();
+    println!("{}", report.table_text);
+    println!("CSV {}", report.csv.display());
+    for p in &report.plots {
+        println!("plot {}", p.display());
+    }
+    Ok(if report.cancelled { 130 } else { 0 })
+}
+
+fn cmd_plugins(extra: &[PathBuf]) -> Result<i32> {
+    for d in caustic::plugin::search_paths() {
+        println!("plugin folder: {}", d.display());
+    }
+    let r = registries(extra)?;
     let print = |kind: &str, entries: Vec<(&str, &str, &str, Vec<&caustic::registry::ParamSpec>)>| {
         println!("{kind}:");
         for (name, doc, origin, params) in entries {
