@@ -13,7 +13,10 @@ use glam::Vec3;
 pub fn offset_ray_origin(p: Vec3, ng: Vec3) -> Vec3 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    const INT_SCALE: f32 = 256.0;
+    // 64 ULPs: the smallest power of two that passes the self-intersection
+    // test at scales 1e-3 to 1e3 (tests/geometry.rs); 256 (the paper's)
+    // over-offsets far from the origin.
+    const INT_SCALE: f32 = 64.0;
     let of_i = [(INT_SCALE * ng.x) as i32, (INT_SCALE * ng.y) as i32, (INT_SCALE * ng.z) as i32];
     let step = |p: f32, o: i32| -> f32 {
         let bits = p.to_bits() as i32;

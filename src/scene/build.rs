@@ -196,7 +196,7 @@ pub fn build_scene_with(desc: &SceneDesc, registries: &Registries) -> Result<(Sc
         ));
     }
 
-    let (mut lights, named) = area_lights(desc, &mats, &mtl_emission, &mut geo, &mut warnings);
+    let (mut lights, named) = area_lights(desc, &mats, &mtl_emission, &mut geo, &mut warnings)?;
     stats.emissive_triangles = lights.len();
     let mut environment = None;
     for n in named {
@@ -266,6 +266,10 @@ fn build_textures(items: &[ItemDesc], registries: &Registries, tctx: &TextureCon
     Ok(out)
 }
 
+/// Radiance beyond this would overflow f32 once multiplied by path
+/// throughputs and divided by pdfs.
+const MAX_RADIANCE: f32 = 1e20;
+
 /// Area lights for the materials the description's area lights name (and
 /// MTL `Ke`); returns them with the named (registry) lights still to make.
 fn area_lights<'d>(
@@ -274,12 +278,19 @@ fn area_lights<'d>(
     mtl_emission: &[(u32, Rgb)],
     geo: &mut Geometry,
     warnings: &mut Vec<String>,
-) -> (Vec<Light>, Vec<&'d crate::scene::desc::NamedDesc>) {
+) -> Result<(Vec<Light>, Vec<&'d crate::scene::desc::NamedDesc>)> {
     let mut emitting: HashMap<u32, (Rgb, bool)> = mtl_emission.iter().map(|&(id, e)| (id, (e, false))).collect();
     let mut named = Vec::new();
     for l in &desc.lights {
         match l {
             LightDesc::Area { material, radiance, two_sided, origin } => {
+                if !radiance.is_finite() || radiance.0.iter().any(|&c| !(0.0..=MAX_RADIANCE).contains(&c)) {
+                    return Err(Error::Invalid(format!(
+                        "{}light '{material}': radiance {:?} must be finite, non-negative and at most {MAX_RADIANCE:e}",
+                        origin.prefix(),
+                        radiance.0
+                    )));
+                }
                 let ids: Vec<u32> = mats.names.iter().enumerate().filter(|(_, n)| *n == material).map(|(i, _)| i as u32).collect();
                 if ids.is_empty() {
                     warnings.push(format!(
@@ -329,7 +340,7 @@ fn area_lights<'d>(
     for (id, _) in emitting.iter().filter(|(id, _)| !used[**id as usize]) {
         warnings.push(format!("light material '{}' is defined but no triangle uses it", mats.names[*id as usize]));
     }
-    (lights, named)
+    Ok((lights, named))
 }
 
 /// Spacing of f32 values around `x` (x >= 0).

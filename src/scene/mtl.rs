@@ -50,7 +50,7 @@ pub fn convert(m: &tobj::Material, mesh: &ObjMesh, textures: &TextureCache, warn
         _ => TexParam::Const(ks),
     };
     let has_ks = !ks_param.max_value().is_black();
-    let emission = m.emissive.map(Rgb).filter(|e| e.is_finite() && e.0.iter().all(|&c| c >= 0.0) && !e.is_black());
+    let emission = m.emissive.map(Rgb).filter(|e| e.is_finite() && e.0.iter().all(|&c| (0.0..=1e20).contains(&c)) && !e.is_black());
 
     let glass = |tint: Option<Rgb>| Material::Dielectric { eta: ni, tint: tint.unwrap_or(Rgb::WHITE).map(|c| c.clamp(0.0, 1.0)) };
     let mirror = || Material::Mirror { reflectance: ks_param.clone() };

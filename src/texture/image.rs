@@ -58,8 +58,11 @@ impl ImageTexture {
         if !uv.is_finite() {
             return self.texel(0, 0);
         }
-        let x = uv.x * self.width as f32 - 0.5;
-        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
+        // Wrap first: huge UVs would otherwise lose all fractional bits in
+        // the texel arithmetic.
+        let (u, v) = (uv.x.rem_euclid(1.0), uv.y.rem_euclid(1.0));
+        let x = u * self.width as f32 - 0.5;
+        let y = (1.0 - v) * self.height as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
         let (xi, yi) = (x0 as i64, y0 as i64);
