@@ -331,7 +331,7 @@ fn area_lights<'d>(
             }
         }
         if !two_sided {
-            v = v.map(|p| p + n * nudge.max(64.0 * ulp(p.abs().max_element())));
+            v = v.map(|p| p + n * nudge.max(8.0 * ulp(p.abs().max_element())));
             geo.tris[i] = v;
         }
         prim.light = lights.len() as u32;
