@@ -184,7 +184,10 @@ pub trait Plugin: Send + Sync {
 // ---------------------------------------------------------------------------
 // Panics
 
-/// What a caught panic said.
+/// What a caught panic said. Boxed so that a guarded call's
+/// `Result<Rgb, PluginPanic>` is 16 bytes (24 with a bare `String`) and
+/// comes back in registers.
+#[allow(clippy::box_collection)]
 pub struct PluginPanic(Box<String>);
 
 impl PluginPanic {
@@ -485,9 +488,12 @@ pub fn load_plugin(path: &Path, registries: &mut Registries) -> Result<LoadedPlu
     let lib = open_copy(path)?;
     // SAFETY: the symbol's type is the one `export_plugin!` defines; a
     // library that exports the name with another type is not a plugin.
-    let entry = unsafe { lib.get::<unsafe extern "C" fn() -> *const PluginHeader>(ENTRY_SYMBOL.as_bytes()) }.map_err(|_| {
-        fail(format!("not a caustic plugin: it exports no `{ENTRY_SYMBOL}` (a plugin crate calls `caustic::export_plugin!`)"))
-    })?;
+    let entry =
+        unsafe { lib.get::<unsafe extern "C" fn() -> *const PluginHeader>(ENTRY_SYMBOL.as_bytes()) }.map_err(|_| {
+            fail(format!(
+                "not a caustic plugin: it exports no `{ENTRY_SYMBOL}` (a plugin crate calls `caustic::export_plugin!`)"
+            ))
+        })?;
     // SAFETY: the entry returns a pointer to a static header.
     let header = unsafe { entry() };
     // SAFETY: read_header reads only the fields its version check allows.
@@ -496,8 +502,7 @@ pub fn load_plugin(path: &Path, registries: &mut Registries) -> Result<LoadedPlu
     check_fingerprint(&package, &info.fingerprint, ABI_FINGERPRINT).map_err(fail)?;
     // SAFETY: same version and fingerprint, so the layout is this build's.
     let create = unsafe { (*header).create };
-    let object: &'static dyn PluginObject =
-        Box::leak(create().map_err(|e| fail(format!("plugin {package}: {e}")))?);
+    let object: &'static dyn PluginObject = Box::leak(create().map_err(|e| fail(format!("plugin {package}: {e}")))?);
     let name = object.name().map_err(|e| fail(format!("plugin {package}: {e}")))?;
     let staged = object.stage(report_panic).map_err(|e| fail(format!("plugin {package}: {e}")))?;
     let registered = registries.merge(staged, &format!("plugin {name} ({shown})"))?;
@@ -558,8 +563,13 @@ unsafe fn read_header(h: *const PluginHeader) -> Result<HeaderInfo, String> {
             "plugin header version {version}, this caustic reads version {PLUGIN_HEADER_VERSION}: rebuild the plugin against this caustic"
         ));
     }
-    let text = |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
-    Ok(HeaderInfo { fingerprint: text((*h).abi_fingerprint), package: text((*h).package), version: text((*h).package_version) })
+    let text =
+        |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
+    Ok(HeaderInfo {
+        fingerprint: text((*h).abi_fingerprint),
+        package: text((*h).package),
+        version: text((*h).package_version),
+    })
 }
 
 /// `liboren_nayar.so` -> `oren_nayar`.
@@ -664,7 +674,9 @@ pub fn find_plugin(name: &str) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, DiffuseBxdf, Material, PluginMaterial, TransportMode};
+    use crate::bxdf::{
+        bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, DiffuseBxdf, Material, PluginMaterial, TransportMode,
+    };
     use crate::error::Location;
     use crate::math::{Rgb, Vec2, Vec3};
     use crate::registry::{param, BuildContext, ParamKind, ParamValue, Params};
@@ -694,7 +706,10 @@ mod tests {
         );
         // A debug host asks for a debug rebuild; garbage is still refused.
         let e = check_fingerprint("x", "garbage", &HOST.replace("profile: release", "profile: debug")).unwrap_err();
-        assert!(e.contains("built with an unknown rustc / profile unknown;") && e.contains("`cargo build -p x`"), "{e}");
+        assert!(
+            e.contains("built with an unknown rustc / profile unknown;") && e.contains("`cargo build -p x`"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -739,7 +754,9 @@ mod tests {
             self.0
         }
         fn build(&self, r: &mut Registries) -> Result<()> {
-            let lambert = |_: &CheckedParams, _: &BuildContext| Ok(crate::bxdf::ConstantModel(DiffuseBxdf { r: Rgb::splat(0.5) }));
+            let lambert = |_: &CheckedParams, _: &BuildContext| {
+                Ok(crate::bxdf::ConstantModel(DiffuseBxdf { r: Rgb::splat(0.5) }))
+            };
             match self.0 {
                 "panics in build" => panic!("build of a test plugin"),
                 "clashes" => {
@@ -786,11 +803,17 @@ mod tests {
     fn a_panic_in_a_factory_is_an_error_and_a_panic_per_sample_is_black_and_counted() {
         let mut r = Registries::with_builtins();
         let loaded = add_plugin(&TestPlugin("test"), &mut r).unwrap();
-        assert_eq!(loaded.registered, vec![("bxdf", "lambert_copy".to_string()), ("bxdf", "panics_in_factory".to_string())]);
+        assert_eq!(
+            loaded.registered,
+            vec![("bxdf", "lambert_copy".to_string()), ("bxdf", "panics_in_factory".to_string())]
+        );
         assert_eq!(r.bxdfs.get("lambert_copy").unwrap().origin, "plugin test (linked in)");
 
         let e = create(&r, "panics_in_factory", &Params::new()).unwrap_err().to_string();
-        assert_eq!(e, "bxdf 'panics_in_factory' (plugin 'test') panicked while being created: factory of a test plugin");
+        assert_eq!(
+            e,
+            "bxdf 'panics_in_factory' (plugin 'test') panicked while being created: factory of a test plugin"
+        );
         assert!(create(&r, "lambert_copy", &Params::new()).is_ok(), "the process goes on");
 
         let m = create(&r, "panics_in_factory", &Params::new().with("x", ParamValue::Float(0.0))).unwrap();
@@ -815,7 +838,10 @@ mod tests {
         let (p, b) = (m.bxdf(Vec2::ZERO), DiffuseBxdf { r: Rgb::splat(0.5) });
         assert_eq!(p.f(wo, wi, TransportMode::Radiance), b.f(wo, wi, TransportMode::Radiance));
         assert_eq!(p.pdf(wo, wi, TransportMode::Radiance), b.pdf(wo, wi, TransportMode::Radiance));
-        let (s, t) = (p.sample_f(wo, 0.3, [0.2, 0.7], TransportMode::Radiance).unwrap(), b.sample_f(wo, 0.3, [0.2, 0.7], TransportMode::Radiance).unwrap());
+        let (s, t) = (
+            p.sample_f(wo, 0.3, [0.2, 0.7], TransportMode::Radiance).unwrap(),
+            b.sample_f(wo, 0.3, [0.2, 0.7], TransportMode::Radiance).unwrap(),
+        );
         assert_eq!((s.wi, s.f, s.pdf), (t.wi, t.f, t.pdf));
     }
 

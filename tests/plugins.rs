@@ -7,14 +7,17 @@
 //! with the cargo that runs the tests, into the same target folder, with
 //! the profile this test binary's caustic was built with (read from its
 //! fingerprint), so the fingerprints match. That build takes minutes the
-//! first time: it links caustic into each cdylib.
+//! first time: it links caustic into each cdylib. The fingerprint holds a
+//! hash of caustic's source, so an edit of `src/` between the build of this
+//! test binary and the plugins' build makes every load fail with a
+//! mismatch (the loader is right to refuse); the failure says so.
 
 use caustic::bxdf::conformance::check_all;
 use caustic::bxdf::{BxdfModel, Material, TransportMode};
 use caustic::error::Location;
 use caustic::integrator::PathIntegrator;
 use caustic::math::{Rgb, Vec2, Vec3};
-use caustic::plugin::{load_plugin, plugin_panics, ABI_FINGERPRINT};
+use caustic::plugin::{load_plugin, plugin_panics, LoadedPlugin, ABI_FINGERPRINT};
 use caustic::registry::{BuildContext, ParamValue, Params, Registries};
 use caustic::render::{render, RenderOutput, RenderSettings};
 use caustic::scene::{build_scene, read_desc, Scene};
@@ -56,10 +59,26 @@ fn library(package: &str) -> PathBuf {
     plugin_dir().join(format!("{}{package}{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX))
 }
 
+/// Loads `package`'s library into `r`, or panics with the error.
+fn load(package: &str, r: &mut Registries) -> LoadedPlugin {
+    load_plugin(&library(package), r).unwrap_or_else(|e| {
+        let e = e.to_string();
+        let only_source =
+            e.rsplit_once("differ in: ").is_some_and(|(_, d)| d.starts_with("source (") && !d.contains(", "));
+        let hint = if only_source {
+            "\n(only the source differs: caustic's source changed between the build of this test binary and the \
+             plugins' build, e.g. an edit during the test run; run the tests again)"
+        } else {
+            ""
+        };
+        panic!("{e}{hint}")
+    })
+}
+
 /// Built-ins plus the plugin from `package`'s library.
 fn registries_with(package: &str) -> Registries {
     let mut r = Registries::with_builtins();
-    load_plugin(&library(package), &mut r).unwrap_or_else(|e| panic!("{e}"));
+    load(package, &mut r);
     r
 }
 
@@ -94,8 +113,11 @@ fn render_path(scene: &Scene, spp: u32) -> RenderOutput {
 #[test]
 fn oren_nayar_from_its_library_passes_the_conformance_suite() {
     let mut r = Registries::with_builtins();
-    let loaded = load_plugin(&library("oren_nayar"), &mut r).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((loaded.name.as_str(), loaded.package.as_str(), loaded.version.as_str()), ("oren_nayar", "oren_nayar", "0.1.0"));
+    let loaded = load("oren_nayar", &mut r);
+    assert_eq!(
+        (loaded.name.as_str(), loaded.package.as_str(), loaded.version.as_str()),
+        ("oren_nayar", "oren_nayar", "0.1.0")
+    );
     assert_eq!(loaded.registered, vec![("bxdf", "oren_nayar".to_string())]);
     let entry = r.bxdfs.get("oren_nayar").unwrap();
     assert_eq!(entry.origin, format!("plugin oren_nayar ({})", library("oren_nayar").display()));
@@ -111,7 +133,11 @@ fn oren_nayar_from_its_library_passes_the_conformance_suite() {
         assert!(matches!(m, Material::Plugin(_)));
         let name = format!("oren_nayar R={reflectance:?} sigma={sigma}");
         let failures = check_all(&name, &m.bxdf(Vec2::new(0.3, 0.6)), false);
-        assert!(failures.is_empty(), "{name} fails:\n{}", failures.iter().map(|f| format!("  {f}\n")).collect::<String>());
+        assert!(
+            failures.is_empty(),
+            "{name} fails:\n{}",
+            failures.iter().map(|f| format!("  {f}\n")).collect::<String>()
+        );
     }
 }
 
@@ -136,8 +162,8 @@ fn oren_nayar_evaluates_the_published_formula() {
 
     // sigma = 0 is Lambert.
     let f = oren_nayar(&r, refl, 0.0).bxdf(Vec2::ZERO).f(wo, wi, MODE);
-    for c in 0..3 {
-        assert!((f.0[c] - refl[c] / std::f32::consts::PI).abs() < 1e-6, "{f:?}");
+    for (got, r) in f.0.iter().zip(refl) {
+        assert!((got - r / std::f32::consts::PI).abs() < 1e-6, "{f:?}");
     }
 
     // sigma = 30 degrees, from the angles: alpha = theta_o = 1, beta = theta_i = 0.4.
@@ -146,9 +172,9 @@ fn oren_nayar_evaluates_the_published_formula() {
     let want = (a + b * (1.1f64 - 0.3).cos() * 1f64.sin() * 0.4f64.tan()) / std::f64::consts::PI;
     let m = oren_nayar(&r, refl, 30.0);
     let f = m.bxdf(Vec2::ZERO).f(wo, wi, MODE);
-    for c in 0..3 {
-        let rel = (f.0[c] as f64 - refl[c] as f64 * want).abs() / (refl[c] as f64 * want);
-        assert!(rel < 1e-5, "channel {c}: {} vs {}", f.0[c], refl[c] as f64 * want);
+    for (got, r) in f.0.iter().zip(refl) {
+        let want = r as f64 * want;
+        assert!((*got as f64 - want).abs() < 1e-5 * want, "{f:?}: {got} vs {want}");
     }
     // Back faces scatter nothing.
     assert_eq!(m.bxdf(Vec2::ZERO).f(wo, Vec3::new(wi.x, wi.y, -wi.z), MODE), Rgb::BLACK);
@@ -178,7 +204,8 @@ fn oren_nayar_renders_the_cornell_box_without_nan() {
     // Same seed, same paths until they meet the block: the plugin changed
     // the pixels that see it.
     let block = cornell_with(size, "TallBlock", None).material_id("TallBlock").unwrap();
-    let sees_block: Vec<bool> = cornell_with(size, "TallBlock", None).materials_at_pixel_centres().iter().map(|&m| m == block).collect();
+    let sees_block: Vec<bool> =
+        cornell_with(size, "TallBlock", None).materials_at_pixel_centres().iter().map(|&m| m == block).collect();
     let differ = image.iter().zip(built_in.film.image()).zip(&sees_block).filter(|((a, b), &s)| s && **a != *b).count();
     let seen = sees_block.iter().filter(|&&s| s).count();
     assert!(seen > 20 && differ == seen, "{differ} of the {seen} pixels that see the block differ");
@@ -242,8 +269,8 @@ fn a_panicking_plugin_bxdf_is_black_and_counted() {
 fn every_load_is_a_fresh_copy_and_names_stay_unique() {
     let path = library("oren_nayar");
     let (mut a, mut b) = (Registries::with_builtins(), Registries::with_builtins());
-    load_plugin(&path, &mut a).unwrap();
-    load_plugin(&path, &mut b).unwrap();
+    load("oren_nayar", &mut a);
+    load("oren_nayar", &mut b);
     // Two loaded copies, each with its own code, both usable.
     assert!(oren_nayar(&a, [0.5; 3], 20.0).bxdf(Vec2::ZERO).f(Vec3::Z, Vec3::Z, MODE).0[0] > 0.0);
     assert!(oren_nayar(&b, [0.5; 3], 20.0).bxdf(Vec2::ZERO).f(Vec3::Z, Vec3::Z, MODE).0[0] > 0.0);
@@ -257,10 +284,15 @@ fn missing_files_and_libraries_that_are_not_plugins_are_errors() {
     let mut r = Registries::with_builtins();
     let e = load_plugin(Path::new("/nonexistent/liboren_nayar.so"), &mut r).unwrap_err().to_string();
     assert!(e.starts_with("/nonexistent/liboren_nayar.so: "), "{e}");
-    let libm = ["/lib/x86_64-linux-gnu/libm.so.6", "/usr/lib/x86_64-linux-gnu/libm.so.6", "/lib64/libm.so.6", "/usr/lib/libm.so.6"]
-        .iter()
-        .map(Path::new)
-        .find(|p| p.is_file());
+    let libm = [
+        "/lib/x86_64-linux-gnu/libm.so.6",
+        "/usr/lib/x86_64-linux-gnu/libm.so.6",
+        "/lib64/libm.so.6",
+        "/usr/lib/libm.so.6",
+    ]
+    .iter()
+    .map(Path::new)
+    .find(|p| p.is_file());
     match libm {
         Some(p) => {
             let e = load_plugin(p, &mut r).unwrap_err().to_string();

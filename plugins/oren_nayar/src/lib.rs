@@ -69,7 +69,7 @@ impl BxdfModel for OrenNayar {
         }
         let wi = warp::cosine_hemisphere(u[0], u[1]);
         let pdf = warp::cosine_hemisphere_pdf(wi.z);
-        if !(pdf > 0.0) {
+        if pdf <= 0.0 {
             return None;
         }
         Some(BsdfSample { wi, f: self.f(wo, wi, mode), pdf, delta: false, eta: 1.0 })
@@ -98,7 +98,12 @@ impl Plugin for OrenNayarPlugin {
     fn build(&self, r: &mut Registries) -> caustic::Result<()> {
         let params = vec![
             param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo of the facets in [0, 1]"),
-            param("sigma", ParamKind::Float, ParamValue::Float(20.0), "facet slope standard deviation, degrees in [0, 90]"),
+            param(
+                "sigma",
+                ParamKind::Float,
+                ParamValue::Float(20.0),
+                "facet slope standard deviation, degrees in [0, 90]",
+            ),
         ];
         let doc = "Oren-Nayar rough diffuse reflection (qualitative model); sigma = 0 is Lambertian";
         r.bxdfs.register(

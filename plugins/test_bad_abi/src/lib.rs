@@ -17,7 +17,8 @@ pub struct PluginHeader {
 
 unsafe impl Sync for PluginHeader {}
 
-const FINGERPRINT: &str = "caustic-plugin-abi: 1\ncaustic: 0.1.0\nsource: 0123456789abcdef\ntarget: x86_64-unknown-linux-gnu\n\
+const FINGERPRINT: &str =
+    "caustic-plugin-abi: 1\ncaustic: 0.1.0\nsource: 0123456789abcdef\ntarget: x86_64-unknown-linux-gnu\n\
 profile: debug\ndebug-assertions: on\npanic: unwind\nfeatures: (none)\nrustflags: \n\
 rustc: rustc 1.80.0 (051478957 2024-07-21)\nrustc-release: 1.80.0\n\0";
 

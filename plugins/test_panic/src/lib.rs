@@ -38,7 +38,8 @@ impl Plugin for TestPanic {
                 panic!("test_panic: deliberate panic in a factory")
             }),
         )?;
-        r.bxdfs.register("panics_when_sampled", bxdf_entry("panics in every call", vec![], |_, _| Ok(PanicsWhenSampled)))
+        r.bxdfs
+            .register("panics_when_sampled", bxdf_entry("panics in every call", vec![], |_, _| Ok(PanicsWhenSampled)))
     }
 }
 

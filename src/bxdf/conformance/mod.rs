@@ -13,12 +13,12 @@
 //!
 //! Two ways in:
 //! - the unit tests (`tests.rs`) run every check over every setting in
-//!   [`super::cases`], one `#[test]` per property, so a new built-in needs no
+//!   `bxdf/cases.rs`, one `#[test]` per property, so a new built-in needs no
 //!   new test code;
 //! - [`check_all`] (or [`run_all`], which also returns the passing
 //!   summaries) runs every check on one arbitrary BxDF, e.g. a plugin's
-//!   loaded from a shared library (`tests/plugins.rs`). It takes about a
-//!   second per incident direction in a release build.
+//!   loaded from a shared library (`tests/plugins.rs`). It takes seconds
+//!   in a release build (three or six million samples, the quadrature).
 //!
 //! Each property is a `check_*` function over any [`BxdfModel`]; the tests
 //! named `*_rejects_*` feed deliberately broken BxDFs to the same functions
