@@ -44,11 +44,30 @@ enum Command {
         /// Metric of the error image: flip or relmse.
         #[arg(long, default_value = "flip")]
         error_metric: String,
+        /// Leave out a rectangle X0,Y0,X1,Y1 of the reference's pixels
+        /// (exclusive ends), e.g. a renderer's banner.
+        #[arg(long, value_parser = parse_rect)]
+        mask: Option<caustic::bench::metrics::Mask>,
+        /// Leave out the "RENDERED USING MITSUBA" banner of the reference
+        /// set's Mitsuba 0.5 EXRs (5x108 pixels near the bottom-right).
+        #[arg(long, conflicts_with = "mask")]
+        mitsuba_banner: bool,
     },
     /// Time against error: render scenes at an spp or time ladder with
     /// several integrator variants, compare with a reference, write a CSV,
     /// plots and an equal-time table.
     Bench(BenchArgs),
+    /// Numerical-stability checks (scale invariance, light leaks, furnaces,
+    /// hostile input, NaN counts, strategy agreement); prints a table and
+    /// exits non-zero on any failure.
+    Stress {
+        /// Quick settings (the test suite's) instead of the full ones.
+        #[arg(long)]
+        fast: bool,
+        /// The course datasets [default: ../shared/datasets when present].
+        #[arg(long)]
+        datasets: Option<PathBuf>,
+    },
 }
 
 #[derive(Args)]
@@ -126,7 +145,17 @@ struct RenderArgs {
 fn registries(extra: &[PathBuf]) -> Result<Registries> {
     let mut r = Registries::with_builtins();
     let mut files: Vec<PathBuf> = caustic::plugin::search_paths().iter().flat_map(|d| caustic::plugin::plugin_files(d)).collect();
-    files.extend(extra.iter().cloned());
+    for e in extra {
+        // A path, or a bare name found in the plugin folders or beside the executable.
+        if e.exists() {
+            files.push(e.clone());
+        } else {
+            let name = e.to_string_lossy();
+            files.push(caustic::plugin::find_plugin(&name).ok_or_else(|| {
+                anyhow::anyhow!("--plugin {name}: no such file, and no lib{name}.so in the plugin folders or beside the executable (build it with `cargo build --release -p {name}`)")
+            })?);
+        }
+    }
     for f in files {
         let p = caustic::plugin::load_plugin(&f, &mut r)?;
         log::info!("loaded plugin {}", f.display());
@@ -175,8 +204,9 @@ fn main() {
         Command::Render(a) => cmd_render(a),
         Command::Plugins { plugins } => cmd_plugins(&plugins),
         Command::Bench(a) => cmd_bench(a),
-        Command::Compare { test, reference, blocks, error_image, error_metric } => {
-            cmd_compare(&test, &reference, blocks, error_image.as_deref(), &error_metric)
+        Command::Stress { fast, datasets } => cmd_stress(fast, datasets),
+        Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner } => {
+            cmd_compare(&test, &reference, blocks, error_image.as_deref(), &error_metric, mask, mitsuba_banner)
         }
     };
     match r {
@@ -322,11 +352,33 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
     Ok(if out.cancelled { 130 } else { 0 })
 }
 
-fn cmd_compare(test: &Path, reference: &Path, blocks: Option<u32>, error_image: Option<&Path>, metric: &str) -> Result<i32> {
-    use caustic::bench::metrics::{block_average, compare};
+fn parse_rect(s: &str) -> Result<caustic::bench::metrics::Mask, String> {
+    let v: Vec<u32> = s.split(',').map(|t| t.trim().parse().map_err(|_| format!("'{t}' is not a pixel coordinate"))).collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => Ok(caustic::bench::metrics::Mask { x0: *x0, y0: *y0, x1: *x1, y1: *y1 }),
+        _ => Err(format!("'{s}': expected X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1")),
+    }
+}
+
+fn cmd_compare(
+    test: &Path,
+    reference: &Path,
+    blocks: Option<u32>,
+    error_image: Option<&Path>,
+    metric: &str,
+    mask: Option<caustic::bench::metrics::Mask>,
+    mitsuba_banner: bool,
+) -> Result<i32> {
+    use caustic::bench::metrics::{block_average, compare, Mask};
     let t = caustic::image_io::read_image(test)?;
     let r = caustic::image_io::read_image(reference)?;
-    let c = caustic::bench::compare::compare_images(&t, &r, None).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
+    // The banner: 5 to 10 pixels above and 5 to 113 left of the bottom-right corner.
+    let mask = if mitsuba_banner {
+        Some(Mask { x0: r.width.saturating_sub(113), y0: r.height.saturating_sub(10), x1: r.width.saturating_sub(5), y1: r.height.saturating_sub(5) })
+    } else {
+        mask
+    };
+    let c = caustic::bench::compare::compare_images(&t, &r, mask).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
     println!("{c}");
     if let Some(k) = blocks.filter(|&k| k > 1) {
         let e = compare(&block_average(&t, k), &block_average(&r, k), None).map_err(|m| anyhow::anyhow!(m))?;
@@ -419,4 +471,17 @@ fn cmd_plugins(extra: &[PathBuf]) -> Result<i32> {
     print("lights", list!(r.lights));
     print("integrators", list!(r.integrators));
     Ok(0)
+}
+
+fn cmd_stress(fast: bool, datasets: Option<PathBuf>) -> Result<i32> {
+    use caustic::stress::{run, StressOptions};
+    let mut opts = if fast { StressOptions::fast() } else { StressOptions::full() };
+    opts.datasets = datasets.or_else(|| Some(PathBuf::from("../shared/datasets")).filter(|p| p.is_dir()));
+    if opts.datasets.is_none() {
+        eprintln!("note: no datasets folder (../shared/datasets or --datasets): the dataset rows are skipped");
+    }
+    opts.progress = Some(Box::new(|row| eprintln!("{} / {}: {:?}", row.check.name(), row.input, row.status)));
+    let report = run(&opts);
+    println!("{report}");
+    Ok(if report.passed() { 0 } else { 1 })
 }
