@@ -20,6 +20,7 @@ pub mod plugin;
 pub mod registry;
 pub mod render;
 pub mod scene;
+pub mod stress;
 pub mod texture;
 
 pub use error::{Error, Result};
