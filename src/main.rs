@@ -381,7 +381,18 @@ fn cmd_compare(
     let c = caustic::bench::compare::compare_images(&t, &r, mask).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
     println!("{c}");
     if let Some(k) = blocks.filter(|&k| k > 1) {
-        let e = compare(&block_average(&t, k), &block_average(&r, k), None).map_err(|m| anyhow::anyhow!(m))?;
+        let same = caustic::bench::size::match_sizes(&t, &r).map_err(|m| anyhow::anyhow!(m))?;
+        let (t2, mut r2) = (same.test.into_owned(), same.reference.into_owned());
+        // Masked pixels take the test's value, so they add no error to their block.
+        if let Some(m) = mask.map(|m| caustic::bench::size::scale_mask(m, same.reference_scale)) {
+            for y in m.y0..m.y1.min(r2.height) {
+                for x in m.x0..m.x1.min(r2.width) {
+                    let i = (y * r2.width + x) as usize;
+                    r2.pixels[i] = t2.pixels[i];
+                }
+            }
+        }
+        let e = compare(&block_average(&t2, k), &block_average(&r2, k), None).map_err(|m| anyhow::anyhow!(m))?;
         println!("{k}x{k} blocks: relMSE {:.6e}  RMSE {:.6e}  MAE {:.6e}", e.rel_mse, e.rmse, e.mae);
     }
     if let Some(path) = error_image {
