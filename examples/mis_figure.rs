@@ -5,6 +5,7 @@
 //!
 //!   cargo run --release --example mis_figure -- [SCENE] [WxH] [SPP] [REF_SPP] [OUT.png]
 
+use caustic::bench::metrics::rel_mse_where;
 use caustic::image_io::{write_png, RgbImage};
 use caustic::integrator::{PathIntegrator, Strategy};
 use caustic::render::{render, RenderSettings};
@@ -40,7 +41,7 @@ fn main() -> anyhow::Result<()> {
     let mut plates: Vec<(String, u32)> = scene.material_names.iter().enumerate().filter(|(_, n)| n.starts_with("material") && n.as_str() != "material0").map(|(i, n)| (n.clone(), i as u32)).collect();
     plates.sort();
     for (name, m) in plates {
-        let errs: Vec<f64> = images.iter().map(|(img, _)| region_rel_mse(img, &reference, &mats, m)).collect();
+        let errs: Vec<f64> = images.iter().map(|(img, _)| rel_mse_where(img, &reference, |i| mats[i] == m)).collect();
         let best = errs.iter().cloned().fold(f64::INFINITY, f64::min);
         let cell = |e: f64| if e == best { format!("**{e:.3e}**") } else { format!("{e:.3e}") };
         let ns = match &scene.materials[m as usize] {
@@ -66,14 +67,3 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-fn region_rel_mse(img: &RgbImage, reference: &RgbImage, mats: &[u32], m: u32) -> f64 {
-    let (mut s, mut n) = (0.0f64, 0usize);
-    for (i, _) in mats.iter().enumerate().filter(|(_, &x)| x == m) {
-        for c in 0..3 {
-            let (x, r) = (img.pixels[i].0[c] as f64, reference.pixels[i].0[c] as f64);
-            s += (x - r).powi(2) / (r * r + 0.01);
-            n += 1;
-        }
-    }
-    s / n.max(1) as f64
-}

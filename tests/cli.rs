@@ -75,7 +75,7 @@ fn interrupt_writes_what_was_rendered_and_says_how_much() {
     let scene = common::repo("datasets/cornell-box/cornell-box.xml");
     let d = tmp_dir("sigint");
     let out = d.join("c.exr");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_caustic"))
+    let child = Command::new(env!("CARGO_BIN_EXE_caustic"))
         .args(["render", scene.to_str().unwrap(), "--spp", "100000", "--size", "64x64", "--out", out.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())

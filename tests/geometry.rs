@@ -3,39 +3,14 @@
 use caustic::geometry::Bvh;
 use caustic::math::{offset_ray_origin, warp, Pcg32, Ray, Vec3};
 
-/// A closed icosphere (subdivided icosahedron): vertices shared exactly
-/// between neighbouring triangles.
+/// A closed icosphere (the stress suite's generator): vertices shared
+/// exactly between neighbouring triangles.
 fn icosphere(subdiv: u32, radius: f32, centre: Vec3) -> Vec<[Vec3; 3]> {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut verts: Vec<Vec3> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut faces: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
-    ];
-    for _ in 0..subdiv {
-        let mut cache = std::collections::HashMap::new();
-        let mut mid = |a: usize, b: usize, verts: &mut Vec<Vec3>| {
-            *cache.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                verts.push(((verts[a] + verts[b]) * 0.5).normalize());
-                verts.len() - 1
-            })
-        };
-        faces = faces
-            .iter()
-            .flat_map(|&[a, b, c]| {
-                let (ab, bc, ca) = (mid(a, b, &mut verts), mid(b, c, &mut verts), mid(c, a, &mut verts));
-                [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-            })
-            .collect();
-    }
-    faces.iter().map(|f| f.map(|i| verts[i] * radius + centre)).collect()
+    let c = centre.to_array().map(f64::from);
+    caustic::stress::files::icosphere(subdiv, radius as f64, c)
+        .iter()
+        .map(|t| t.map(|v| Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)))
+        .collect()
 }
 
 #[test]

@@ -3,22 +3,10 @@
 
 mod common;
 
-use caustic::image_io::RgbImage;
+use caustic::bench::metrics::rel_mse_where;
 use caustic::integrator::{PathIntegrator, Strategy};
 use common::*;
 
-/// relMSE over the pixels whose centre sees material `m`.
-fn region_rel_mse(img: &RgbImage, reference: &RgbImage, mats: &[u32], m: u32) -> f64 {
-    let (mut s, mut n) = (0.0f64, 0usize);
-    for (i, _) in mats.iter().enumerate().filter(|(_, &x)| x == m) {
-        for c in 0..3 {
-            let (x, r) = (img.pixels[i].0[c] as f64, reference.pixels[i].0[c] as f64);
-            s += (x - r).powi(2) / (r * r + 0.01);
-            n += 1;
-        }
-    }
-    s / n.max(1) as f64
-}
 
 #[test]
 fn mis_is_at_least_as_good_as_the_better_strategy_on_every_plate() {
@@ -32,7 +20,7 @@ fn mis_is_at_least_as_good_as_the_better_strategy_on_every_plate() {
         let m = scene.material_id(plate).unwrap();
         let px = mats.iter().filter(|&&x| x == m).count();
         assert!(px > 100, "{plate} covers only {px} pixels");
-        let (el, eb, em) = (region_rel_mse(&light, &reference, &mats, m), region_rel_mse(&bsdf, &reference, &mats, m), region_rel_mse(&mis, &reference, &mats, m));
+        let (el, eb, em) = (rel_mse_where(&light, &reference, |i| mats[i] == m), rel_mse_where(&bsdf, &reference, |i| mats[i] == m), rel_mse_where(&mis, &reference, |i| mats[i] == m));
         eprintln!("{plate}: light {el:.4e}  bsdf {eb:.4e}  mis {em:.4e}");
         // The long reference has its own noise (1/32 of the 16-spp MIS
         // render's), so allow that much slack.

@@ -63,6 +63,20 @@ pub fn compare(test: &RgbImage, reference: &RgbImage, mask: Option<Mask>) -> Res
     Ok(Errors { rel_mse: rel / n, rmse: (sq / n).sqrt(), mae: abs / n })
 }
 
+/// relMSE over the pixels `select` picks by index (row by row), e.g. those
+/// whose centre sees one material (`Scene::materials_at_pixel_centres`).
+pub fn rel_mse_where(img: &RgbImage, reference: &RgbImage, select: impl Fn(usize) -> bool) -> f64 {
+    let (mut s, mut n) = (0.0f64, 0usize);
+    for i in (0..img.pixels.len().min(reference.pixels.len())).filter(|&i| select(i)) {
+        for c in 0..3 {
+            let (x, r) = (img.pixels[i].0[c] as f64, reference.pixels[i].0[c] as f64);
+            s += (x - r).powi(2) / (r * r + 0.01);
+            n += 1;
+        }
+    }
+    s / n.max(1) as f64
+}
+
 /// Averages `k` x `k` blocks (the image shrinks by k; a partial last block
 /// is dropped). Comparing block averages removes most of the noise and
 /// leaves bias.

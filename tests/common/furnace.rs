@@ -4,45 +4,10 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
-/// Icosphere triangles (subdivided icosahedron) of the given radius.
+/// Icosphere triangles (the stress suite's generator, in f32).
 pub fn icosphere(subdiv: u32, radius: f32, centre: [f32; 3]) -> Vec<[[f32; 3]; 3]> {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let norm = |v: [f32; 3]| {
-        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        [v[0] / l, v[1] / l, v[2] / l]
-    };
-    let mut verts: Vec<[f32; 3]> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
-    ]
-    .map(norm)
-    .to_vec();
-    let mut faces: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
-    ];
-    for _ in 0..subdiv {
-        let mut cache = std::collections::HashMap::new();
-        let mut mid = |a: usize, b: usize, verts: &mut Vec<[f32; 3]>| {
-            *cache.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let (p, q) = (verts[a], verts[b]);
-                verts.push(norm([p[0] + q[0], p[1] + q[1], p[2] + q[2]]));
-                verts.len() - 1
-            })
-        };
-        faces = faces
-            .iter()
-            .flat_map(|&[a, b, c]| {
-                let (ab, bc, ca) = (mid(a, b, &mut verts), mid(b, c, &mut verts), mid(c, a, &mut verts));
-                [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-            })
-            .collect();
-    }
-    faces
-        .iter()
-        .map(|f| f.map(|i| [verts[i][0] * radius + centre[0], verts[i][1] * radius + centre[1], verts[i][2] * radius + centre[2]]))
-        .collect()
+    let c = centre.map(f64::from);
+    caustic::stress::files::icosphere(subdiv, radius as f64, c).iter().map(|t| t.map(|v| v.map(|x| x as f32))).collect()
 }
 
 /// Writes `o`'s triangles under `usemtl mat`; `smooth` adds per-corner
