@@ -97,3 +97,20 @@ fn includes_merge_materials_from_another_file() {
     let (scene, _) = build_scene(&desc).unwrap();
     assert!(scene.environment().is_some());
 }
+
+#[test]
+fn scalar_material_parameters_can_be_textures() {
+    // A Phong exponent from a checkerboard: two exponents across the UVs.
+    let p = tmp(
+        "tex-exponent.ron",
+        &format!("(\n    {CAM}\n    textures: [(name: \"n\", type: \"checkerboard\", params: {{\"color0\": 10.0, \"color1\": 1000.0, \"scale\": 2.0}})],\n    materials: [(name: \"m\", type: \"phong\", params: {{\"exponent\": (texture: \"n\")}})],\n    shapes: [Quad(material: \"m\")],\n    lights: [Named((type: \"environment\"))],\n)\n"),
+    );
+    let (scene, _) = build_scene(&read_desc(&p).unwrap()).unwrap();
+    let m = &scene.materials[0];
+    assert!(m.uses_uv());
+    let n_at = |u: f32, v: f32| match m.bxdf(caustic::math::Vec2::new(u, v)) {
+        caustic::bxdf::Bxdf::Phong(b) => b.n,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!((n_at(0.1, 0.1), n_at(0.6, 0.1)), (10.0, 1000.0));
+}

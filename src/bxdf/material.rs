@@ -10,7 +10,8 @@ use std::sync::Arc;
 pub enum Material {
     Diffuse { reflectance: TexParam },
     /// `scale` keeps kd + ks <= 1 per channel (1 when already so).
-    Phong { kd: TexParam, ks: TexParam, exponent: f32, scale: f32 },
+    /// `exponent` is read from the first channel of its parameter.
+    Phong { kd: TexParam, ks: TexParam, exponent: TexParam, scale: f32 },
     Mirror { reflectance: TexParam },
     Dielectric { eta: f32, tint: Rgb },
     /// A plugin's material (see [`super::plugin`]): the only `dyn` BxDF.
@@ -25,7 +26,7 @@ impl Material {
         match self {
             Material::Diffuse { reflectance } => Bxdf::Diffuse(DiffuseBxdf { r: reflectance.eval(uv) }),
             Material::Phong { kd, ks, exponent, scale } => {
-                Bxdf::Phong(PhongBxdf { kd: kd.eval(uv) * *scale, ks: ks.eval(uv) * *scale, n: *exponent })
+                Bxdf::Phong(PhongBxdf { kd: kd.eval(uv) * *scale, ks: ks.eval(uv) * *scale, n: exponent.eval(uv).r().max(0.0) })
             }
             Material::Mirror { reflectance } => Bxdf::Mirror(MirrorBxdf { r: reflectance.eval(uv) }),
             Material::Dielectric { eta, tint } => Bxdf::Dielectric(DielectricBxdf { eta: *eta, tint: *tint }),
@@ -37,7 +38,7 @@ impl Material {
     pub fn uses_uv(&self) -> bool {
         match self {
             Material::Diffuse { reflectance } | Material::Mirror { reflectance } => !reflectance.is_const(),
-            Material::Phong { kd, ks, .. } => !kd.is_const() || !ks.is_const(),
+            Material::Phong { kd, ks, exponent, .. } => !kd.is_const() || !ks.is_const() || !exponent.is_const(),
             Material::Dielectric { .. } => false,
             Material::Plugin(m) => m.guarded_uses_uv().unwrap_or_else(|p| {
                 crate::plugin::record_panic(&p);

@@ -14,7 +14,7 @@
 //! |---|---|---|
 //! | `kd` | rgb or texture | diffuse albedo (MTL `Kd`, `map_Kd`) |
 //! | `ks` | rgb or texture | specular albedo (MTL `Ks`, `map_Ks`) |
-//! | `exponent` | float >= 0 | Phong exponent n (MTL `Ns`) |
+//! | `exponent` | float >= 0 or texture | Phong exponent n (MTL `Ns`; a texture's first channel) |
 
 use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
 use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
@@ -101,7 +101,7 @@ impl BxdfModel for PhongBxdf {
 
 /// A Phong material with kd + ks scaled to at most 1 per channel; the
 /// warning says by how much when it had to.
-pub fn phong_material(kd: TexParam, ks: TexParam, exponent: f32) -> (Material, Option<String>) {
+pub fn phong_material(kd: TexParam, ks: TexParam, exponent: TexParam) -> (Material, Option<String>) {
     let m = (kd.max_value() + ks.max_value()).max_component();
     let (scale, warning) = if m > 1.0 {
         (1.0 / m, Some(format!("Kd + Ks reaches {m:.3} > 1; both scaled by {:.3} to conserve energy", 1.0 / m)))
@@ -117,12 +117,16 @@ pub(super) fn entry() -> Entry<Material, BuildContext> {
         vec![
             param("kd", ParamKind::Spectrum, ParamValue::Float(0.5), "diffuse albedo"),
             param("ks", ParamKind::Spectrum, ParamValue::Float(0.2), "specular albedo"),
-            param("exponent", ParamKind::Float, ParamValue::Float(20.0), "Phong exponent (MTL Ns)"),
+            param("exponent", ParamKind::FloatTexture, ParamValue::Float(20.0), "Phong exponent (MTL Ns); a texture's first channel"),
         ],
         |p, ctx: &BuildContext| {
-            let n = p.float("exponent") as f32;
-            if !(n >= 0.0 && n.is_finite()) {
-                return Err(crate::Error::Invalid(format!("phong: exponent {n} must be a non-negative number")));
+            let n = ctx.tex_param(p, "exponent")?;
+            let lo = match &n {
+                TexParam::Const(c) => c.r(),
+                _ => 0.0,
+            };
+            if !(lo >= 0.0 && lo.is_finite()) {
+                return Err(crate::Error::Invalid(format!("phong: exponent {lo} must be a non-negative number")));
             }
             let (m, warning) = phong_material(ctx.tex_param(p, "kd")?, ctx.tex_param(p, "ks")?, n);
             if let Some(w) = warning {

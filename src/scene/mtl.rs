@@ -121,7 +121,7 @@ fn by_convention(
 
 /// Phong with kd + ks scaled to at most 1 per channel (warned once).
 fn phong(kd: TexParam, ks: TexParam, ns: f32, warn: &mut dyn FnMut(String)) -> Material {
-    let (m, warning) = crate::bxdf::phong_material(kd, ks, ns);
+    let (m, warning) = crate::bxdf::phong_material(kd, ks, TexParam::Const(Rgb::splat(ns)));
     if let Some(w) = warning {
         warn(w);
     }
