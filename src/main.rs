@@ -491,7 +491,7 @@ fn cmd_stress(fast: bool, datasets: Option<PathBuf>) -> Result<i32> {
     if opts.datasets.is_none() {
         eprintln!("note: no datasets folder (../shared/datasets or --datasets): the dataset rows are skipped");
     }
-    opts.progress = Some(Box::new(|row| eprintln!("{} / {}: {:?}", row.check.name(), row.input, row.status)));
+    opts.progress = Some(Box::new(|row| eprintln!("{row}")));
     let report = run(&opts);
     println!("{report}");
     Ok(if report.passed() { 0 } else { 1 })

@@ -18,15 +18,18 @@ const KNOWN_BUGS: &[(&str, &str, &str)] = &[
     (
         "scale",
         "box at scale 1, moved by 1e4 (x, y, z)",
-        "scene/build.rs moves one-sided light triangles toward their lit side by max(1e-5 x scene diagonal, \
-         64 ulp(largest |coordinate|)): 0.0625 at 1e4, 3% of the 2-unit box, so the light hangs below its \
-         ceiling hole (a black band beside it) and the lighting changes; with the light made two-sided (not \
-         moved) the far box matches scale 1",
+        "offsets that grow with |p|: ray origins move 64 ULPs per unit normal component (math/offset.rs), \
+         0.0625 at |p| = 1e4, 3% of the 2-unit box, and one-sided lights 8 ULPs (scene/build.rs); \
+         an error-bound offset (pbrt-v4's) would not grow with the distance from the origin",
     ),
 ];
 
 fn run(checks: &[Check]) -> StressReport {
-    let opts = StressOptions { checks: checks.to_vec(), datasets: common::shared("datasets"), ..StressOptions::fast() };
+    // Only the dataset checks look for ../shared (absent under CI=true, that
+    // fails them; elsewhere they skip with a notice).
+    let needs_data = checks.iter().any(|c| matches!(c, Check::DatasetNan | Check::Strategies));
+    let datasets = if needs_data { common::shared("datasets") } else { None };
+    let opts = StressOptions { checks: checks.to_vec(), datasets, ..StressOptions::fast() };
     let report = stress::run(&opts);
     println!("{report}");
     report

@@ -75,7 +75,9 @@ impl std::str::FromStr for Check {
 }
 
 /// Image sizes and sample counts. [`Settings::fast`] is for the test suite
-/// (a minute on two cores), [`Settings::full`] for the command.
+/// (about 25 s on two cores), [`Settings::full`] for the command (about 15
+/// minutes on two cores, half of it the NaN sweep at the datasets' own
+/// resolutions).
 #[derive(Clone, Debug)]
 pub struct Settings {
     /// Scale invariance: square image side, spp per render (2 renders per
@@ -121,13 +123,15 @@ impl Settings {
             hostile_spp: 4,
             nan_spp: 4,
             nan_size: Some(48),
-            // The scenes where 64 px and 256 spp resolve a 5% difference
-            // for both strategies; the veach-mis scenes' sharp glossy plates
-            // and small lights need the full settings.
+            // The scenes where 64 px and 384 spp resolve a 5% difference
+            // for both strategies with margin. Light-only sampling of the
+            // staircase's and the veach-mis scenes' glossy surfaces is
+            // heavy-tailed: it needs the full settings (and veach-mis-cg21,
+            // with Phong exponents of 1e4 and 1e5, more than those).
             strategy_size: 64,
-            strategy_spp: 256,
+            strategy_spp: 384,
             strategy_block: 4,
-            strategy_scenes: vec!["cornell-box-walls".into(), "cornell-box-cg21".into(), "staircase".into()],
+            strategy_scenes: vec!["cornell-box-walls".into(), "cornell-box-cg21".into()],
         }
     }
 
@@ -153,6 +157,9 @@ impl Settings {
     }
 }
 
+/// Called with each finished row.
+pub type Progress = Box<dyn Fn(&Row) + Send + Sync>;
+
 pub struct StressOptions {
     pub settings: Settings,
     /// The course datasets (one folder per scene, each with its XML);
@@ -162,7 +169,7 @@ pub struct StressOptions {
     pub checks: Vec<Check>,
     /// Called with each row as soon as it is measured (the command prints
     /// rows as they come; the suite takes minutes at full settings).
-    pub progress: Option<Box<dyn Fn(&Row) + Send + Sync>>,
+    pub progress: Option<Progress>,
 }
 
 impl StressOptions {
