@@ -158,8 +158,7 @@ fn registries(extra: &[PathBuf]) -> Result<Registries> {
     }
     for f in files {
         let p = caustic::plugin::load_plugin(&f, &mut r)?;
-        log::info!("loaded plugin {}", f.display());
-        drop(p);
+        log::info!("loaded plugin {} from {}", p.name, f.display());
     }
     Ok(r)
 }

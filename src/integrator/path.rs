@@ -11,10 +11,16 @@
 use super::{PixelIntegrator, PassContext, PassStats, Integrator, render_pixel_pass};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::film::Film;
-use crate::light::Light;
+use crate::light::{AreaLight, EnvironmentLight, Light};
 use crate::math::{offset_ray_origin, power_heuristic, Frame, Pcg32, Ray, Rgb};
 use crate::scene::obj::NONE;
 use crate::scene::Scene;
+
+/// What a ray reached that emits, for its light-sampling pdf.
+enum Emitter<'a> {
+    Area(&'a AreaLight, crate::math::Vec3),
+    Environment(&'a EnvironmentLight),
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Strategy {
@@ -70,15 +76,17 @@ impl PixelIntegrator for PathIntegrator {
             let hit = scene.intersect(&ray);
             // Emission reached by BSDF sampling (or seen directly), weighted
             // against light sampling where light sampling could have made it.
+            // The light's solid-angle pdf is only needed for the MIS weight,
+            // so it is computed there.
             let emitted = match &hit {
                 Some(h) if h.light != NONE => match &scene.lights[h.light as usize] {
-                    Light::Area(l) => Some((h.light, l.emitted(-ray.d), l.pdf(prev_p, h.p))),
+                    Light::Area(l) => Some((h.light, l.emitted(-ray.d), Emitter::Area(l, h.p))),
                     _ => None,
                 },
                 Some(_) => None,
-                None => scene.environment().map(|(i, env)| (i, env.radiance, env.pdf())),
+                None => scene.environment().map(|(i, env)| (i, env.radiance, Emitter::Environment(env))),
             };
-            if let Some((li, le, pdf_dir)) = emitted {
+            if let Some((li, le, emitter)) = emitted {
                 if !le.is_black() {
                     let w = if depth == 0 || prev_delta {
                         1.0
@@ -86,7 +94,13 @@ impl PixelIntegrator for PathIntegrator {
                         match self.strategy {
                             Strategy::Bsdf => 1.0,
                             Strategy::Light => 0.0,
-                            Strategy::Mis => power_heuristic(prev_pdf, scene.light_sampler.pmf(li as usize) * pdf_dir),
+                            Strategy::Mis => {
+                                let pdf_dir = match emitter {
+                                    Emitter::Area(l, p) => l.pdf(prev_p, p),
+                                    Emitter::Environment(env) => env.pdf(),
+                                };
+                                power_heuristic(prev_pdf, scene.light_sampler.pmf(li as usize) * pdf_dir)
+                            }
                         }
                     };
                     l += beta * le * w;
