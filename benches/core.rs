@@ -56,7 +56,7 @@ fn require(path: PathBuf) -> Option<PathBuf> {
 fn bench_bvh_build(c: &mut Criterion) {
     let Some(obj) = datasets().and_then(|d| require(d.join("staircase/stairscase.obj"))) else { return };
     let mesh = match load_obj(&obj) {
-        Ok(m) => m,
+        Ok((m, _)) => m,
         Err(e) => {
             eprintln!("notice: cannot load {}: {e}; skipping bvh_build", obj.display());
             return;

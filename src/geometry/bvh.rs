@@ -84,6 +84,33 @@ impl Bvh {
         Bvh { nodes, tris: tris_sorted, prim_ids: order, bounds }
     }
 
+    /// The same tree over moved triangles (`tris` in the order `build` was
+    /// given, same count): leaf triangles are replaced and every box is
+    /// recomputed bottom-up. For small moves (a light nudged off a wall on
+    /// reload) the tree stays as good as a rebuild, at a fraction of its
+    /// cost.
+    pub fn refit(&self, tris: &[[Vec3; 3]]) -> Bvh {
+        assert_eq!(tris.len(), self.prim_ids.len(), "refit needs the triangles the tree was built over");
+        let tris_sorted: Vec<[Vec3A; 3]> = self.prim_ids.iter().map(|&i| tris[i as usize].map(Vec3A::from)).collect();
+        let mut nodes = self.nodes.clone();
+        // Children follow their parent in depth-first order, so a reverse
+        // sweep sees both children of a node before the node.
+        for i in (0..nodes.len()).rev() {
+            let n = nodes[i];
+            let b = if n.count > 0 {
+                let leaf = &tris_sorted[n.offset as usize..n.offset as usize + n.count as usize];
+                leaf.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p.into()))
+            } else {
+                let (l, r) = (&nodes[i + 1], &nodes[n.offset as usize]);
+                Aabb { min: l.min.into(), max: l.max.into() }.union(Aabb { min: r.min.into(), max: r.max.into() })
+            };
+            nodes[i].min = b.min.into();
+            nodes[i].max = b.max.into();
+        }
+        let bounds = tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        Bvh { nodes, tris: tris_sorted, prim_ids: self.prim_ids.clone(), bounds }
+    }
+
     pub fn bounds(&self) -> Aabb {
         self.bounds
     }
@@ -441,6 +468,26 @@ mod tests {
         assert!(hits > 500, "test rays should mostly hit: {hits}");
         let s = bvh.stats();
         assert!(s.max_depth < 64 && s.leaves > 5000 / MAX_LEAF / 2);
+    }
+
+    #[test]
+    fn refit_over_moved_triangles_equals_brute_force() {
+        let tris = random_soup(3000, 5);
+        let bvh = Bvh::build(&tris);
+        // Move every third triangle, some far: the boxes must follow.
+        let moved: Vec<[Vec3; 3]> =
+            tris.iter().enumerate().map(|(i, t)| if i % 3 == 0 { t.map(|p| p + Vec3::new(0.3, -0.2, (i % 7) as f32)) } else { *t }).collect();
+        let refit = bvh.refit(&moved);
+        let mut r = Pcg32::new(9, 0);
+        for _ in 0..2000 {
+            let o = Vec3::new(r.next_f32(), r.next_f32(), r.next_f32()) * 14.0 - 2.0;
+            let d = crate::math::warp::uniform_sphere(r.next_f32(), r.next_f32());
+            let ray = Ray::new(o, d);
+            let b = brute(&moved, &ray);
+            assert_eq!(refit.intersect(&ray).map(|h| h.t), b.map(|x| x.1));
+            assert_eq!(refit.occluded(&ray), b.is_some());
+        }
+        assert_eq!(refit.bounds().max, moved.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p)).max);
     }
 
     #[test]

@@ -7,8 +7,9 @@
 //! `materials` map (XML `<override mtl= material=>`) points MTL names at
 //! scene materials for that OBJ only.
 
+use super::cache::{BuiltMaterials, CachedBvh, CachedObj, MaterialKey, RawGeometry, SceneCache, ShapeKey, ShapeMaterials, Stamp};
 use super::desc::{FileDesc, ItemDesc, LightDesc, SceneDesc, ShapeDesc, TransformOp};
-use super::obj::{load_obj, NONE};
+use super::obj::{load_mtllibs, load_obj, NONE};
 use super::{mtl, Prim, Scene, SceneStats};
 use crate::bxdf::Material;
 use crate::camera::Camera;
@@ -18,8 +19,9 @@ use crate::integrator::Integrator;
 use crate::light::{AreaLight, Light, PowerLightSampler, SceneSphere};
 use crate::math::{Rgb, Vec2, Vec3};
 use crate::registry::{BuildContext, IntegratorContext, Params, Registries, TextureContext};
-use crate::texture::{TexParam, TextureCache};
+use crate::texture::TexParam;
 use glam::{Mat3, Mat4};
+use std::sync::Arc;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
@@ -55,13 +57,15 @@ pub fn build_integrator(desc: &SceneDesc, registries: &Registries) -> Result<Box
 #[derive(Default)]
 struct Geometry {
     tris: Vec<[Vec3; 3]>,
-    prims: Vec<Prim>,
+    slots: Vec<u32>,
+    prim_normals: Vec<u32>,
+    prim_uvs: Vec<u32>,
     normals: Vec<[Vec3; 3]>,
     uvs: Vec<[Vec2; 3]>,
 }
 
 impl Geometry {
-    fn push(&mut self, v: [Vec3; 3], n: Option<[Vec3; 3]>, uv: Option<[Vec2; 3]>, material: u32) {
+    fn push(&mut self, v: [Vec3; 3], n: Option<[Vec3; 3]>, uv: Option<[Vec2; 3]>, slot: u32) {
         let normals = n.map_or(NONE, |n| {
             self.normals.push(n);
             (self.normals.len() - 1) as u32
@@ -71,7 +75,9 @@ impl Geometry {
             (self.uvs.len() - 1) as u32
         });
         self.tris.push(v);
-        self.prims.push(Prim { material, light: NONE, normals, uvs });
+        self.slots.push(slot);
+        self.prim_normals.push(normals);
+        self.prim_uvs.push(uvs);
     }
 }
 
@@ -79,7 +85,6 @@ impl Geometry {
 struct Materials {
     list: Vec<Material>,
     names: Vec<String>,
-    by_name: HashMap<String, u32>,
     /// From scene `materials`: replace MTL materials of the same name.
     scene_defined: HashMap<String, u32>,
 }
@@ -88,9 +93,7 @@ impl Materials {
     fn add(&mut self, name: &str, m: Material) -> u32 {
         self.list.push(m);
         self.names.push(name.to_string());
-        let id = (self.list.len() - 1) as u32;
-        self.by_name.entry(name.to_string()).or_insert(id);
-        id
+        (self.list.len() - 1) as u32
     }
 
     fn scene_material(&self, name: &str, what: &str) -> Result<u32> {
@@ -104,145 +107,347 @@ impl Materials {
 }
 
 pub fn build_scene_with(desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
-    let mut warnings = Vec::new();
-    // Readers make texture file names absolute, so one context serves all;
-    // its cache loads each image once, for MTL maps too.
-    let tctx = TextureContext { base_dir: PathBuf::new(), cache: TextureCache::default() };
-    let cache = &tctx.cache;
-    let ctx = BuildContext { textures: build_textures(&desc.textures, registries, &tctx)? };
-    let mut mats = Materials { list: Vec::new(), names: Vec::new(), by_name: HashMap::new(), scene_defined: HashMap::new() };
-    for m in &desc.materials {
-        let made = registries.bxdfs.create(&m.kind, &m.params, &ctx, &m.origin.location()).map_err(|e| prefix(e, &m.origin.prefix(), "material", &m.name))?;
-        let id = mats.add(&m.name, made);
-        mats.scene_defined.insert(m.name.clone(), id);
+    SceneCache::new().build(desc, registries)
+}
+
+impl SceneCache {
+    /// Builds `desc`, reusing what the previous builds through this cache
+    /// made where its inputs are unchanged (files by stamp). Returns the
+    /// scene with every warning that applies to it; only warnings of the
+    /// stages that ran are logged. On an error the cache stays valid.
+    pub fn build(&mut self, desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
+        let mut fresh_warnings = Vec::new();
+        self.read_objs(desc)?;
+        let geo = self.geometry_stage(desc, &mut fresh_warnings);
+        let mats = self.material_stage(desc, registries, &geo, &mut fresh_warnings)?;
+
+        // Lights, every build: they are cheap, and the BVH depends on
+        // which triangles emit (one-sided lights move off their surface).
+        let mut warnings: Vec<String> = geo.warnings.iter().chain(&mats.warnings).cloned().collect();
+        let mut light_warnings = Vec::new();
+        let mut prims: Vec<Prim> = (0..geo.tris.len())
+            .map(|i| Prim { material: mats.slot_material[geo.prim_slot[i] as usize], light: NONE, normals: geo.prim_normals[i], uvs: geo.prim_uvs[i] })
+            .collect();
+        let (mut lights, moved, named) = area_lights(desc, &mats, &geo, &mut prims, &mut light_warnings)?;
+        let ctx = BuildContext { textures: mats.textures.clone() };
+        let mut environment = None;
+        for n in named {
+            let l = registries.lights.create(&n.kind, &n.params, &ctx, &n.origin.location()).map_err(|e| prefix(e, &n.origin.prefix(), "light", &n.kind))?;
+            if matches!(l, Light::Environment(_)) {
+                if environment.is_some() {
+                    return Err(Error::Invalid(format!("{}a second environment light: a scene has at most one", n.origin.prefix())));
+                }
+                environment = Some(lights.len() as u32);
+            }
+            lights.push(l);
+        }
+        // Lights' textures are not a material-stage input.
+        self.textures.take_used();
+        let (tris, bvh) = self.bvh_stage(&geo, moved);
+
+        let stats = SceneStats {
+            triangles: tris.len(),
+            dropped_degenerate: geo.dropped_degenerate,
+            dropped_non_finite: geo.dropped_non_finite,
+            emissive_triangles: lights.iter().filter(|l| matches!(l, Light::Area(_))).count(),
+        };
+        let b = bvh.bounds();
+        let sphere = if b.is_empty() {
+            SceneSphere { center: Vec3::ZERO, radius: 1.0 }
+        } else {
+            SceneSphere { center: b.center(), radius: (0.5 * b.diagonal()).max(1e-6) }
+        };
+        let light_sampler = PowerLightSampler::new(&lights, &sphere);
+        let cam = &desc.camera;
+        let camera = Camera::new(cam, cam.width, cam.height);
+        fresh_warnings.extend(light_warnings.iter().cloned());
+        warnings.extend(light_warnings);
+        for w in &fresh_warnings {
+            log::warn!("{w}");
+        }
+        self.files = desc
+            .shapes
+            .iter()
+            .filter_map(|s| match s {
+                ShapeDesc::Obj { path, .. } => Some(path),
+                _ => None,
+            })
+            .flat_map(|p| std::iter::once(p.clone()).chain(self.objs[p].mesh.mtllibs.iter().cloned()))
+            .chain(mats.files.iter().map(|(p, _)| p.clone()))
+            .collect();
+        self.counters.scene_builds += 1;
+        let scene = Scene {
+            camera,
+            max_depth: desc.render.max_depth.unwrap_or(5),
+            spp: desc.render.spp.unwrap_or(64),
+            seed: desc.render.seed.unwrap_or(0),
+            bvh,
+            tris,
+            prims,
+            normals: geo.normals.clone(),
+            uvs: geo.uvs.clone(),
+            materials: mats.list.clone(),
+            material_names: mats.names.clone(),
+            lights,
+            light_sampler,
+            environment,
+            sphere,
+            stats,
+        };
+        Ok((scene, warnings))
     }
 
-    let mut stats = SceneStats::default();
-    let mut geo = Geometry::default();
-    let mut mtl_emission: Vec<(u32, Rgb)> = Vec::new();
-    let mut default_material: Option<u32> = None;
-    for shape in &desc.shapes {
-        match shape {
-            ShapeDesc::Obj { path, materials: overrides, transform } => {
-                let mesh = load_obj(path)?;
-                if let Some(e) = &mesh.mtl_error {
-                    warnings.push(format!("{}: cannot read its MTL ({e}); every triangle is grey diffuse", path.display()));
-                }
-                stats.dropped_degenerate += mesh.dropped_degenerate;
-                stats.dropped_non_finite += mesh.dropped_non_finite;
-                for mtl_name in overrides.keys() {
-                    if !mesh.materials.iter().any(|m| &m.name == mtl_name) {
-                        warnings.push(format!(
-                            "{}: override of MTL material '{mtl_name}', which it does not define{}",
-                            path.display(),
-                            suggest(mtl_name, mesh.materials.iter().map(|m| m.name.as_str()))
-                        ));
+    /// Reads the OBJs (and their MTLs) whose files changed since they were
+    /// last read; forgets OBJs the description no longer names.
+    fn read_objs(&mut self, desc: &SceneDesc) -> Result<()> {
+        let paths: Vec<&PathBuf> = desc
+            .shapes
+            .iter()
+            .filter_map(|s| match s {
+                ShapeDesc::Obj { path, .. } => Some(path),
+                _ => None,
+            })
+            .collect();
+        self.objs.retain(|p, _| paths.contains(&p));
+        for path in paths {
+            let stamp = Stamp::of(path);
+            if let Some(c) = self.objs.get_mut(path) {
+                if c.stamp.is_some() && c.stamp == stamp {
+                    let now: Vec<Option<Stamp>> = c.mesh.mtllibs.iter().map(|f| Stamp::of(f)).collect();
+                    if now == c.mtl_stamps {
+                        continue;
+                    }
+                    // Only the MTL changed: keep the mesh if the material
+                    // names (which its faces refer to) are the same.
+                    let dir = path.parent().unwrap_or(Path::new(""));
+                    let lib = load_mtllibs(&c.mesh.mtllibs, dir);
+                    self.counters.mtl_reads += 1;
+                    if lib.names() == c.mesh.material_names {
+                        self.next_id += 1;
+                        c.lib_id = self.next_id;
+                        c.lib = Arc::new(lib);
+                        c.mtl_stamps = now;
+                        continue;
                     }
                 }
-                let mut ids = Vec::with_capacity(mesh.materials.len());
-                for m in &mesh.materials {
-                    let id = if let Some(target) = overrides.get(&m.name) {
-                        mats.scene_material(target, &format!("{}: override of '{}'", path.display(), m.name))?
-                    } else if let Some(&id) = mats.scene_defined.get(&m.name) {
-                        id
-                    } else {
-                        let c = mtl::convert(m, &mesh, cache, &mut warnings)?;
-                        let id = mats.add(&m.name, c.material);
-                        if let Some(e) = c.emission {
-                            mtl_emission.push((id, e));
+            }
+            let (mesh, lib) = load_obj(path)?;
+            self.counters.obj_reads += 1;
+            let mtl_stamps = mesh.mtllibs.iter().map(|f| Stamp::of(f)).collect();
+            let (mesh_id, lib_id) = (self.fresh_id(), self.fresh_id());
+            self.objs.insert(path.clone(), CachedObj { stamp, mesh_id, mesh: Arc::new(mesh), mtl_stamps, lib_id, lib: Arc::new(lib) });
+        }
+        Ok(())
+    }
+
+    /// World-space triangles of every shape, with material slots.
+    fn geometry_stage(&mut self, desc: &SceneDesc, fresh_warnings: &mut Vec<String>) -> Arc<RawGeometry> {
+        let key: Vec<ShapeKey> = desc.shapes.iter().map(|s| ShapeKey::new(s, &self.objs)).collect();
+        if let Some((k, g)) = &self.geometry {
+            if *k == key {
+                return g.clone();
+            }
+        }
+        self.counters.geometry_builds += 1;
+        let mut geo = Geometry::default();
+        let mut shape_slots = Vec::with_capacity(desc.shapes.len());
+        let mut nslots = 0u32;
+        let (mut dropped_degenerate, mut dropped_non_finite) = (0, 0);
+        for shape in &desc.shapes {
+            shape_slots.push(nslots);
+            match shape {
+                ShapeDesc::Obj { path, transform, .. } => {
+                    let mesh = &self.objs[path].mesh;
+                    dropped_degenerate += mesh.dropped_degenerate;
+                    dropped_non_finite += mesh.dropped_non_finite;
+                    let none_slot = mesh.material_names.len() as u32;
+                    let xf = Xform::new(transform);
+                    for i in 0..mesh.tris.len() {
+                        let slot = nslots + if mesh.material_ids[i] == NONE { none_slot } else { mesh.material_ids[i] };
+                        let n = (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
+                        let uv = (mesh.uv_ids[i] != NONE).then(|| mesh.uvs[mesh.uv_ids[i] as usize]);
+                        geo.push(xf.points(mesh.tris[i]), n, uv, slot);
+                    }
+                    nslots += none_slot + 1;
+                }
+                ShapeDesc::Sphere { center, radius, transform, .. } => {
+                    let xf = Xform::new(transform);
+                    for (v, n, uv) in tessellate_sphere(Vec3::from(*center), *radius) {
+                        geo.push(xf.points(v), Some(xf.normals(n)), Some(uv), nslots);
+                    }
+                    nslots += 1;
+                }
+                ShapeDesc::Quad { transform, .. } => {
+                    let xf = Xform::new(transform);
+                    let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
+                    let t = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+                    let n = xf.normals([Vec3::Z; 3]);
+                    geo.push(xf.points([p[0], p[1], p[2]]), Some(n), Some([t[0], t[1], t[2]]), nslots);
+                    geo.push(xf.points([p[0], p[2], p[3]]), Some(n), Some([t[0], t[2], t[3]]), nslots);
+                    nslots += 1;
+                }
+            }
+        }
+        // Transforms can make triangles degenerate (a zero scale).
+        let before = geo.tris.len();
+        drop_degenerate(&mut geo);
+        dropped_degenerate += before - geo.tris.len();
+        let mut warnings = Vec::new();
+        let dropped = dropped_degenerate + dropped_non_finite;
+        if dropped > 0 {
+            warnings.push(format!("dropped {dropped} triangles ({dropped_degenerate} of zero area, {dropped_non_finite} with non-finite vertices)"));
+        }
+        fresh_warnings.extend(warnings.iter().cloned());
+        let mut slot_used = vec![false; nslots as usize];
+        for &s in &geo.slots {
+            slot_used[s as usize] = true;
+        }
+        let extent = geo.tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let g = Arc::new(RawGeometry {
+            id: self.fresh_id(),
+            tris: geo.tris,
+            normals: Arc::new(geo.normals),
+            uvs: Arc::new(geo.uvs),
+            prim_normals: geo.prim_normals,
+            prim_uvs: geo.prim_uvs,
+            prim_slot: geo.slots,
+            shape_slots,
+            slot_used,
+            extent,
+            dropped_degenerate,
+            dropped_non_finite,
+            warnings,
+        });
+        self.geometry = Some((key, g.clone()));
+        g
+    }
+
+    /// Scene and MTL materials, and which material each slot uses.
+    fn material_stage(
+        &mut self,
+        desc: &SceneDesc,
+        registries: &Registries,
+        geo: &RawGeometry,
+        fresh_warnings: &mut Vec<String>,
+    ) -> Result<Arc<BuiltMaterials>> {
+        let key = MaterialKey {
+            textures: desc.textures.clone(),
+            materials: desc.materials.clone(),
+            shapes: desc
+                .shapes
+                .iter()
+                .map(|s| match s {
+                    ShapeDesc::Obj { path, materials, .. } => ShapeMaterials::Obj { lib_id: self.objs[path].lib_id, overrides: materials.clone() },
+                    ShapeDesc::Sphere { material, .. } | ShapeDesc::Quad { material, .. } => ShapeMaterials::Named(material.clone()),
+                })
+                .collect(),
+            geometry_id: geo.id,
+        };
+        if let Some((k, m)) = &self.materials {
+            if *k == key && m.files.iter().all(|(p, s)| Stamp::of(p) == *s) {
+                return Ok(m.clone());
+            }
+        }
+        self.textures.take_used();
+        let mut warnings = Vec::new();
+        // Readers make texture file names absolute, so one context serves
+        // all; its cache loads each image once, for MTL maps too.
+        let tctx = TextureContext { base_dir: PathBuf::new(), cache: self.textures.clone() };
+        let cache = &tctx.cache;
+        let textures = build_textures(&desc.textures, registries, &tctx)?;
+        let ctx = BuildContext { textures };
+        let mut mats = Materials { list: Vec::new(), names: Vec::new(), scene_defined: HashMap::new() };
+        for m in &desc.materials {
+            let made = registries.bxdfs.create(&m.kind, &m.params, &ctx, &m.origin.location()).map_err(|e| prefix(e, &m.origin.prefix(), "material", &m.name))?;
+            let id = mats.add(&m.name, made);
+            mats.scene_defined.insert(m.name.clone(), id);
+        }
+        let mut slot_material = vec![NONE; geo.slot_used.len()];
+        let mut mtl_emission: Vec<(u32, Rgb)> = Vec::new();
+        let mut default_material: Option<u32> = None;
+        for (si, shape) in desc.shapes.iter().enumerate() {
+            let base = geo.shape_slots[si] as usize;
+            match shape {
+                ShapeDesc::Obj { path, materials: overrides, .. } => {
+                    let obj = &self.objs[path];
+                    let lib = &obj.lib;
+                    if let Some(e) = &lib.error {
+                        warnings.push(format!("{}: cannot read its MTL ({e}); every triangle is grey diffuse", path.display()));
+                    }
+                    for mtl_name in overrides.keys() {
+                        if !lib.materials.iter().any(|m| &m.name == mtl_name) {
+                            warnings.push(format!(
+                                "{}: override of MTL material '{mtl_name}', which it does not define{}",
+                                path.display(),
+                                suggest(mtl_name, lib.materials.iter().map(|m| m.name.as_str()))
+                            ));
                         }
-                        id
-                    };
-                    ids.push(id);
+                    }
+                    for (k, m) in lib.materials.iter().enumerate() {
+                        slot_material[base + k] = if let Some(target) = overrides.get(&m.name) {
+                            mats.scene_material(target, &format!("{}: override of '{}'", path.display(), m.name))?
+                        } else if let Some(&id) = mats.scene_defined.get(&m.name) {
+                            id
+                        } else {
+                            let c = mtl::convert(m, lib, cache, &mut warnings)?;
+                            let id = mats.add(&m.name, c.material);
+                            if let Some(e) = c.emission {
+                                mtl_emission.push((id, e));
+                            }
+                            id
+                        };
+                    }
+                    let none_slot = base + obj.mesh.material_names.len();
+                    if geo.slot_used[none_slot] {
+                        slot_material[none_slot] =
+                            *default_material.get_or_insert_with(|| mats.add("(default)", Material::Diffuse { reflectance: TexParam::Const(Rgb::splat(0.5)) }));
+                    }
                 }
-                let xf = Xform::new(transform);
-                for i in 0..mesh.tris.len() {
-                    let material = match mesh.material_ids[i] {
-                        NONE => *default_material.get_or_insert_with(|| mats.add("(default)", Material::Diffuse { reflectance: TexParam::Const(Rgb::splat(0.5)) })),
-                        m => ids[m as usize],
-                    };
-                    let n = (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
-                    let uv = (mesh.uv_ids[i] != NONE).then(|| mesh.uvs[mesh.uv_ids[i] as usize]);
-                    geo.push(xf.points(mesh.tris[i]), n, uv, material);
-                }
-            }
-            ShapeDesc::Sphere { center, radius, material, transform } => {
-                let id = mats.scene_material(material, "sphere")?;
-                let xf = Xform::new(transform);
-                for (v, n, uv) in tessellate_sphere(Vec3::from(*center), *radius) {
-                    geo.push(xf.points(v), Some(xf.normals(n)), Some(uv), id);
-                }
-            }
-            ShapeDesc::Quad { material, transform } => {
-                let id = mats.scene_material(material, "quad")?;
-                let xf = Xform::new(transform);
-                let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
-                let t = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
-                let n = xf.normals([Vec3::Z; 3]);
-                geo.push(xf.points([p[0], p[1], p[2]]), Some(n), Some([t[0], t[1], t[2]]), id);
-                geo.push(xf.points([p[0], p[2], p[3]]), Some(n), Some([t[0], t[2], t[3]]), id);
+                ShapeDesc::Sphere { material, .. } => slot_material[base] = mats.scene_material(material, "sphere")?,
+                ShapeDesc::Quad { material, .. } => slot_material[base] = mats.scene_material(material, "quad")?,
             }
         }
-    }
-    // Transforms can make triangles degenerate (a zero scale).
-    let before = geo.tris.len();
-    drop_degenerate(&mut geo);
-    stats.dropped_degenerate += before - geo.tris.len();
-    let dropped = stats.dropped_degenerate + stats.dropped_non_finite;
-    if dropped > 0 {
-        warnings.push(format!(
-            "dropped {dropped} triangles ({} of zero area, {} with non-finite vertices)",
-            stats.dropped_degenerate, stats.dropped_non_finite
-        ));
+        self.counters.material_builds += 1;
+        fresh_warnings.extend(warnings.iter().cloned());
+        let built = Arc::new(BuiltMaterials {
+            list: mats.list,
+            names: mats.names,
+            slot_material,
+            mtl_emission,
+            textures: ctx.textures,
+            files: self.textures.take_used(),
+            warnings,
+        });
+        self.materials = Some((key, built.clone()));
+        Ok(built)
     }
 
-    let (mut lights, named) = area_lights(desc, &mats, &mtl_emission, &mut geo, &mut warnings)?;
-    stats.emissive_triangles = lights.len();
-    let mut environment = None;
-    for n in named {
-        let l = registries.lights.create(&n.kind, &n.params, &ctx, &n.origin.location()).map_err(|e| prefix(e, &n.origin.prefix(), "light", &n.kind))?;
-        if matches!(l, Light::Environment(_)) {
-            if environment.is_some() {
-                return Err(Error::Invalid(format!("{}a second environment light: a scene has at most one", n.origin.prefix())));
+    /// The BVH over the geometry with the lights' moves: reused when both
+    /// are unchanged, refitted when only the moves changed.
+    fn bvh_stage(&mut self, geo: &RawGeometry, moved: Vec<(u32, [Vec3; 3])>) -> (Arc<Vec<[Vec3; 3]>>, Arc<Bvh>) {
+        if let Some(c) = &self.bvh {
+            if c.geometry_id == geo.id && c.moved == moved {
+                return (c.tris.clone(), c.bvh.clone());
             }
-            environment = Some(lights.len() as u32);
         }
-        lights.push(l);
+        let mut tris = geo.tris.clone();
+        for (i, v) in &moved {
+            tris[*i as usize] = *v;
+        }
+        let bvh = match &self.bvh {
+            Some(c) if c.geometry_id == geo.id => {
+                self.counters.bvh_refits += 1;
+                c.bvh.refit(&tris)
+            }
+            _ => {
+                self.counters.bvh_builds += 1;
+                Bvh::build(&tris)
+            }
+        };
+        let (tris, bvh) = (Arc::new(tris), Arc::new(bvh));
+        self.bvh = Some(CachedBvh { geometry_id: geo.id, moved, tris: tris.clone(), bvh: bvh.clone() });
+        (tris, bvh)
     }
-    stats.triangles = geo.tris.len();
-
-    let bvh = Bvh::build(&geo.tris);
-    let b = bvh.bounds();
-    let sphere = if b.is_empty() {
-        SceneSphere { center: Vec3::ZERO, radius: 1.0 }
-    } else {
-        SceneSphere { center: b.center(), radius: (0.5 * b.diagonal()).max(1e-6) }
-    };
-    let light_sampler = PowerLightSampler::new(&lights, &sphere);
-    let cam = &desc.camera;
-    let camera = Camera::new(cam, cam.width, cam.height);
-    for w in &warnings {
-        log::warn!("{w}");
-    }
-    let scene = Scene {
-        camera,
-        max_depth: desc.render.max_depth.unwrap_or(5),
-        spp: desc.render.spp.unwrap_or(64),
-        seed: desc.render.seed.unwrap_or(0),
-        bvh,
-        tris: geo.tris,
-        prims: geo.prims,
-        normals: geo.normals,
-        uvs: geo.uvs,
-        materials: mats.list,
-        material_names: mats.names,
-        lights,
-        light_sampler,
-        environment,
-        sphere,
-        stats,
-    };
-    Ok((scene, warnings))
 }
 
 /// "file:line:col: material 'x': " in front of a registry error.
@@ -271,15 +476,17 @@ fn build_textures(items: &[ItemDesc], registries: &Registries, tctx: &TextureCon
 const MAX_RADIANCE: f32 = 1e20;
 
 /// Area lights for the materials the description's area lights name (and
-/// MTL `Ke`); returns them with the named (registry) lights still to make.
+/// MTL `Ke`), with the triangles one-sided lights move off their surface;
+/// returns them with the named (registry) lights still to make.
+#[allow(clippy::type_complexity)]
 fn area_lights<'d>(
     desc: &'d SceneDesc,
-    mats: &Materials,
-    mtl_emission: &[(u32, Rgb)],
-    geo: &mut Geometry,
+    mats: &BuiltMaterials,
+    geo: &RawGeometry,
+    prims: &mut [Prim],
     warnings: &mut Vec<String>,
-) -> Result<(Vec<Light>, Vec<&'d crate::scene::desc::NamedDesc>)> {
-    let mut emitting: HashMap<u32, (Rgb, bool)> = mtl_emission.iter().map(|&(id, e)| (id, (e, false))).collect();
+) -> Result<(Vec<Light>, Vec<(u32, [Vec3; 3])>, Vec<&'d crate::scene::desc::NamedDesc>)> {
+    let mut emitting: HashMap<u32, (Rgb, bool)> = mats.mtl_emission.iter().map(|&(id, e)| (id, (e, false))).collect();
     let mut named = Vec::new();
     for l in &desc.lights {
         match l {
@@ -307,14 +514,14 @@ fn area_lights<'d>(
         }
     }
     let mut lights = Vec::new();
+    let mut moved = Vec::new();
     let mut used = vec![false; mats.list.len()];
     // One-sided lights move off the surface they may lie in by a hair
     // (1e-5 of the scene's size), toward the side they light: a light quad
     // in the ceiling's plane (cornell-box-walls) must be what rays see, not
     // the ceiling, or BSDF-sampled paths miss it at random.
-    let extent = geo.tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
-    let nudge = 1e-5 * extent.diagonal();
-    for (i, prim) in geo.prims.iter_mut().enumerate() {
+    let nudge = 1e-5 * geo.extent.diagonal();
+    for (i, prim) in prims.iter_mut().enumerate() {
         let Some(&(radiance, two_sided)) = emitting.get(&prim.material) else { continue };
         used[prim.material as usize] = true;
         if radiance.is_black() {
@@ -332,7 +539,7 @@ fn area_lights<'d>(
         }
         if !two_sided {
             v = v.map(|p| p + n * nudge.max(8.0 * ulp(p.abs().max_element())));
-            geo.tris[i] = v;
+            moved.push((i as u32, v));
         }
         prim.light = lights.len() as u32;
         lights.push(Light::Area(AreaLight::new(v, n, radiance, two_sided)));
@@ -340,7 +547,7 @@ fn area_lights<'d>(
     for (id, _) in emitting.iter().filter(|(id, _)| !used[**id as usize]) {
         warnings.push(format!("light material '{}' is defined but no triangle uses it", mats.names[*id as usize]));
     }
-    Ok((lights, named))
+    Ok((lights, moved, named))
 }
 
 /// Spacing of f32 values around `x` (x >= 0).
@@ -362,8 +569,10 @@ fn drop_degenerate(geo: &mut Geometry) {
     }
     let mut k = keep.iter();
     geo.tris.retain(|_| *k.next().unwrap());
-    let mut k = keep.iter();
-    geo.prims.retain(|_| *k.next().unwrap());
+    for list in [&mut geo.slots, &mut geo.prim_normals, &mut geo.prim_uvs] {
+        let mut k = keep.iter();
+        list.retain(|_| *k.next().unwrap());
+    }
 }
 
 /// A shape's transform: points by the matrix, normals by its inverse
@@ -431,21 +640,4 @@ fn tessellate_sphere(c: Vec3, r: f32) -> Vec<([Vec3; 3], [Vec3; 3], [Vec2; 3])> 
         }
     }
     out
-}
-
-/// Files a built scene depends on besides the scene file and its includes:
-/// OBJ and MTL files and textures (for watching).
-pub fn dependencies(desc: &SceneDesc) -> Vec<PathBuf> {
-    let mut v = desc.include.clone();
-    for s in &desc.shapes {
-        if let ShapeDesc::Obj { path, .. } = s {
-            v.push(path.clone());
-        }
-    }
-    for t in &desc.textures {
-        if let Some(crate::registry::ParamValue::String(f)) = t.params.get("filename") {
-            v.push(PathBuf::from(f));
-        }
-    }
-    v
 }

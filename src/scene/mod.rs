@@ -2,6 +2,7 @@
 //! trace against.
 
 pub mod build;
+pub mod cache;
 pub mod desc;
 pub mod include;
 pub mod mtl;
@@ -10,6 +11,7 @@ pub mod ron;
 pub mod xml;
 
 pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc};
+pub use cache::{BuildCounters, SceneCache, Stamp};
 pub use desc::SceneDesc;
 
 use crate::bxdf::Material;
@@ -18,6 +20,7 @@ use crate::geometry::Bvh;
 use crate::light::{EnvironmentLight, Light, PowerLightSampler, SceneSphere};
 use crate::math::{Ray, Vec2, Vec3};
 use obj::NONE;
+use std::sync::Arc;
 
 /// What a triangle is made of. Indices are `NONE` where absent.
 #[derive(Clone, Copy, Debug)]
@@ -53,16 +56,20 @@ pub struct SceneStats {
     pub emissive_triangles: usize,
 }
 
+/// A built scene. The heavy parts (BVH, triangles, attributes) are shared:
+/// a clone is cheap, and a reload that keeps the geometry shares them with
+/// the scene it replaces.
+#[derive(Clone)]
 pub struct Scene {
     pub camera: Camera,
     pub max_depth: u32,
     pub spp: u32,
     pub seed: u64,
-    pub(crate) bvh: Bvh,
-    pub(crate) tris: Vec<[Vec3; 3]>,
+    pub(crate) bvh: Arc<Bvh>,
+    pub(crate) tris: Arc<Vec<[Vec3; 3]>>,
     pub(crate) prims: Vec<Prim>,
-    pub(crate) normals: Vec<[Vec3; 3]>,
-    pub(crate) uvs: Vec<[Vec2; 3]>,
+    pub(crate) normals: Arc<Vec<[Vec3; 3]>>,
+    pub(crate) uvs: Arc<Vec<[Vec2; 3]>>,
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
     /// Area lights first (a triangle's `Prim::light` indexes them), then

@@ -5,7 +5,7 @@
 //! the glass's transmission tint and is ignored on opaque materials (the
 //! course puts `Tr 1 1 1` on every one of them).
 
-use super::obj::ObjMesh;
+use super::obj::MtlLib;
 use crate::bxdf::Material;
 use crate::error::Result;
 use crate::math::Rgb;
@@ -21,7 +21,7 @@ pub struct Converted {
 }
 
 /// Converts one MTL material; pushes any warning onto `warnings`.
-pub fn convert(m: &tobj::Material, mesh: &ObjMesh, textures: &TextureCache, warnings: &mut Vec<String>) -> Result<Converted> {
+pub fn convert(m: &tobj::Material, lib: &MtlLib, textures: &TextureCache, warnings: &mut Vec<String>) -> Result<Converted> {
     let name = m.name.as_str();
     let mut warn = |w: String| warnings.push(format!("material '{name}': {w}"));
     let kd = sanitize(Rgb(m.diffuse.unwrap_or([0.0; 3])), "Kd", &mut warn);
@@ -38,7 +38,7 @@ pub fn convert(m: &tobj::Material, mesh: &ObjMesh, textures: &TextureCache, warn
     let tr = m.unknown_param.get("Tr").and_then(|s| parse_rgb(s));
     let map = |file: &Option<String>| -> Result<Option<TexParam>> {
         match file {
-            Some(f) => Ok(Some(TexParam::Image { tex: textures.get(&mesh.mtl_dir.join(f.trim()))?, scale: Rgb::WHITE })),
+            Some(f) => Ok(Some(TexParam::Image { tex: textures.get(&lib.dir.join(f.trim()))?, scale: Rgb::WHITE })),
             None => Ok(None),
         }
     };

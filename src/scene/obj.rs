@@ -16,22 +16,53 @@ pub struct ObjMesh {
     pub normal_ids: Vec<u32>,
     /// Per triangle: index into `uvs`, or `NONE`.
     pub uv_ids: Vec<u32>,
-    /// Per triangle: index into `materials`, or `NONE` (no usemtl).
+    /// Per triangle: index into `material_names`, or `NONE` (no usemtl, or
+    /// one the MTL does not define).
     pub material_ids: Vec<u32>,
     pub normals: Vec<[Vec3; 3]>,
     pub uvs: Vec<[Vec2; 3]>,
-    pub materials: Vec<tobj::Material>,
-    /// Folder that texture paths in the MTL are relative to.
-    pub mtl_dir: PathBuf,
+    /// The MTL materials' names at load time, in the MTL's order: a
+    /// re-read MTL with the same names can replace the materials without
+    /// re-reading the mesh.
+    pub material_names: Vec<String>,
+    /// The `mtllib` files, resolved against the OBJ's folder.
+    pub mtllibs: Vec<PathBuf>,
     pub dropped_degenerate: usize,
     pub dropped_non_finite: usize,
-    /// Why the MTL could not be read, if it could not.
-    pub mtl_error: Option<String>,
+}
+
+/// The materials of an OBJ's `mtllib` files.
+#[derive(Clone, Debug, Default)]
+pub struct MtlLib {
+    pub materials: Vec<tobj::Material>,
+    /// Folder that texture paths in the MTL are relative to.
+    pub dir: PathBuf,
+    /// Why an MTL could not be read, if one could not.
+    pub error: Option<String>,
+}
+
+impl MtlLib {
+    pub fn names(&self) -> Vec<String> {
+        self.materials.iter().map(|m| m.name.clone()).collect()
+    }
+}
+
+/// Reads the MTL files (as tobj does: in order, appended).
+pub fn load_mtllibs(files: &[PathBuf], dir: &Path) -> MtlLib {
+    let mut lib = MtlLib { dir: dir.to_path_buf(), ..Default::default() };
+    for f in files {
+        match tobj::load_mtl(f) {
+            Ok((mats, _)) => lib.materials.extend(mats),
+            Err(e) => lib.error = Some(format!("{}: {e}", f.display())),
+        }
+    }
+    lib
 }
 
 pub const NONE: u32 = u32::MAX;
 
-pub fn load_obj(path: &Path) -> Result<ObjMesh> {
+/// Reads an OBJ and the MTL files it names.
+pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
     if !path.is_file() {
         return Err(Error::Io {
             path: path.to_path_buf(),
@@ -39,10 +70,19 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
         });
     }
     let opts = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
-    let (models, materials) = tobj::load_obj(path, &opts).map_err(|e| locate_obj_error(path, e))?;
-    let (materials, mtl_error) = match materials {
-        Ok(m) => (m, None),
-        Err(e) => (Vec::new(), Some(format!("{e}"))),
+    let mtl_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mtllibs = std::cell::RefCell::new(Vec::new());
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl: &Path| {
+        let full = mtl_dir.join(mtl);
+        mtllibs.borrow_mut().push(full.clone());
+        tobj::load_mtl(full)
+    })
+    .map_err(|e| locate_obj_error(path, e))?;
+    let mtllibs = mtllibs.into_inner();
+    let lib = match materials {
+        Ok(materials) => MtlLib { materials, dir: mtl_dir.clone(), error: None },
+        Err(e) => MtlLib { materials: Vec::new(), dir: mtl_dir.clone(), error: Some(format!("{e}")) },
     };
     // tobj gives a corner without `vn`/`vt` the file's first or previous
     // one; find which faces really have them, to not invent attributes.
@@ -52,7 +92,6 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
     let face_of_tri: Option<Vec<FaceAttrs>> = (faces.iter().map(|f| f.tris as usize).sum::<usize>() == total_tris)
         .then(|| faces.iter().flat_map(|f| std::iter::repeat_n(*f, f.tris as usize)).collect());
     let mut tri_cursor = 0usize;
-    let mtl_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut m = ObjMesh {
         path: path.to_path_buf(),
         tris: Vec::new(),
@@ -61,11 +100,10 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
         material_ids: Vec::new(),
         normals: Vec::new(),
         uvs: Vec::new(),
-        materials,
-        mtl_dir,
+        material_names: lib.names(),
+        mtllibs,
         dropped_degenerate: 0,
         dropped_non_finite: 0,
-        mtl_error,
     };
     for model in &models {
         let mesh = &model.mesh;
@@ -82,7 +120,7 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
             mesh.texcoords.get(i..i + 2).map(|s| Vec2::new(s[0], s[1]))
         };
         let mat = match mesh.material_id {
-            Some(id) if id < m.materials.len() => id as u32,
+            Some(id) if id < m.material_names.len() => id as u32,
             _ => NONE,
         };
         for (f, idx) in mesh.indices.chunks_exact(3).enumerate() {
@@ -136,7 +174,7 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
             });
         }
     }
-    Ok(m)
+    Ok((m, lib))
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -246,12 +284,12 @@ mod tests {
             "a.obj",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nvn 0 0 2\nvn 0 0 0\nf 1//1 2//1 3//2\nf 1 2 4\n",
         );
-        let m = load_obj(&p).unwrap();
+        let (m, lib) = load_obj(&p).unwrap();
         assert_eq!(m.tris.len(), 1);
         assert_eq!(m.dropped_degenerate, 1);
         assert_eq!(m.normals[0], [Vec3::Z, Vec3::Z, Vec3::Z]);
         assert_eq!(m.uv_ids[0], NONE);
-        assert!(m.mtl_error.is_none() || m.materials.is_empty());
+        assert!(lib.materials.is_empty() && m.mtllibs.is_empty());
     }
 
     #[test]
@@ -261,7 +299,7 @@ mod tests {
             "m.obj",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvt 0.5 0.5\nf 1/1/1 2/1/1 3/1/1\nf 1 2 4\nf 1/1 3/1 4/1\n",
         );
-        let m = load_obj(&p).unwrap();
+        let (m, _) = load_obj(&p).unwrap();
         assert_eq!(m.tris.len(), 3);
         assert_ne!(m.normal_ids[0], NONE);
         assert_ne!(m.uv_ids[0], NONE);

@@ -1,4 +1,5 @@
 use crate::error::{Error, Result};
+use crate::scene::cache::Stamp;
 use crate::math::{Rgb, Vec2};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -91,22 +92,50 @@ pub fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-/// Loads each texture file once per scene build, however many materials
-/// name it.
-#[derive(Default)]
+/// Loads each texture file once, however many materials name it, and keeps
+/// it across scene builds (hot reload) until the file changes. Clones share
+/// the cache.
+#[derive(Clone, Default)]
 pub struct TextureCache {
-    map: Mutex<HashMap<PathBuf, Arc<ImageTexture>>>,
+    inner: Arc<Mutex<CacheInner>>,
+}
+
+#[derive(Default)]
+struct CacheInner {
+    map: HashMap<PathBuf, (Option<Stamp>, Arc<ImageTexture>)>,
+    /// Files looked up since the last `take_used`, with their stamps.
+    used: Vec<(PathBuf, Option<Stamp>)>,
+    loads: usize,
 }
 
 impl TextureCache {
     pub fn get(&self, path: &Path) -> Result<Arc<ImageTexture>> {
         let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
-        if let Some(t) = self.map.lock().unwrap().get(&key) {
-            return Ok(t.clone());
+        let now = Stamp::of(&key);
+        {
+            let mut c = self.inner.lock().unwrap();
+            c.used.push((key.clone(), now));
+            if let Some((stamp, t)) = c.map.get(&key) {
+                if *stamp == now {
+                    return Ok(t.clone());
+                }
+            }
         }
         let t = Arc::new(ImageTexture::load(path)?);
-        self.map.lock().unwrap().insert(key, t.clone());
+        let mut c = self.inner.lock().unwrap();
+        c.loads += 1;
+        c.map.insert(key, (now, t.clone()));
         Ok(t)
+    }
+
+    /// The files looked up since the last call, with their stamps then.
+    pub fn take_used(&self) -> Vec<(PathBuf, Option<Stamp>)> {
+        std::mem::take(&mut self.inner.lock().unwrap().used)
+    }
+
+    /// Images read from disk so far.
+    pub fn loads(&self) -> usize {
+        self.inner.lock().unwrap().loads
     }
 }
 
