@@ -1,0 +1,368 @@
+//! A live render session: a scene kept loaded and watched, rendered
+//! progressively on a background thread, restarted when anything changes.
+//! The viewer and `caustic render --watch` are both front ends of it.
+//!
+//! Two threads: the control thread owns the [`Reloader`] and the
+//! [`FileWatcher`] and turns commands and file changes into render jobs;
+//! the render thread renders a job pass by pass into a [`Snapshot`] the
+//! front end reads. A new job cancels the pass in flight (tiles check the
+//! flag), so the old scene stops within a tile's time. The first pass of a
+//! job can be a preview at a fraction of the resolution, so an edit shows
+//! within moments even on a large image.
+
+use crate::film::Film;
+use crate::integrator::{Integrator, PassContext};
+use crate::math::Rgb;
+use crate::registry::Registries;
+use crate::reload::{Changed, FileWatcher, Loaded, Overrides, Reloader};
+use crate::scene::{BuildCounters, Scene};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Pixels of a preview pass, about: its resolution is the image's divided
+/// by a whole factor.
+pub const PREVIEW_PIXELS: u32 = 16_384;
+
+#[derive(Clone)]
+pub struct SessionOptions {
+    pub registries: Arc<Registries>,
+    pub overrides: Overrides,
+    /// Follow the scene's files and reload on change.
+    pub watch: bool,
+    /// Start each job with a low-resolution pass.
+    pub preview: bool,
+}
+
+pub enum Command {
+    /// Load a scene file (the viewer's Import).
+    Open(PathBuf),
+    /// New overrides (the viewer's controls): applied without re-reading.
+    SetOverrides(Overrides),
+    /// Re-read the scene now (as a file change would).
+    Reload,
+    Quit,
+}
+
+/// What the session reports, in order.
+#[derive(Clone, Debug)]
+pub enum Event {
+    /// A scene was loaded or reloaded; its passes have `generation`.
+    Loaded { generation: u64, path: PathBuf, changed: Changed, rebuilt: BuildCounters, warnings: Vec<String>, elapsed: Duration },
+    /// Files changed but the scene did not (a save without edits).
+    Unchanged,
+    /// A load failed; the last good scene (if any) keeps rendering.
+    Failed { path: PathBuf, error: String },
+    /// A pass of `generation` finished: `spp` samples per pixel so far.
+    Pass { generation: u64, spp: u32, preview: bool, at: Instant },
+    /// `generation` reached its target samples per pixel.
+    Finished { generation: u64, spp: u32, elapsed: Duration },
+}
+
+/// The image so far.
+#[derive(Clone)]
+pub struct Snapshot {
+    pub generation: u64,
+    /// Size of `pixels` (a preview's is smaller than the image's).
+    pub width: u32,
+    pub height: u32,
+    /// The image's size.
+    pub full_width: u32,
+    pub full_height: u32,
+    /// Mean radiance, row by row from the top.
+    pub pixels: Arc<Vec<Rgb>>,
+    pub spp: u32,
+    pub target_spp: u32,
+    pub preview: bool,
+    pub elapsed: Duration,
+    pub samples: u64,
+    pub nonfinite: u64,
+    pub done: bool,
+    /// Integrator name and the scene's path, for titles and file comments.
+    pub integrator: String,
+    pub seed: u64,
+}
+
+impl Snapshot {
+    pub fn samples_per_second(&self) -> f64 {
+        self.samples as f64 / self.elapsed.as_secs_f64().max(1e-9)
+    }
+}
+
+struct Job {
+    generation: u64,
+    scene: Arc<Scene>,
+    integrator: Arc<dyn Integrator>,
+    integrator_name: String,
+}
+
+enum Msg {
+    Command(Command),
+    FilesChanged(Vec<PathBuf>),
+}
+
+pub struct Session {
+    tx: Sender<Msg>,
+    events: Mutex<Receiver<Event>>,
+    snapshot: Arc<Mutex<Option<Snapshot>>>,
+    control: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Session {
+    /// Starts the threads, and loads `path` if given. `wake` is called
+    /// after every event and pass (a UI's repaint request).
+    pub fn start(path: Option<&Path>, opts: SessionOptions, wake: Arc<dyn Fn() + Send + Sync>) -> crate::Result<Session> {
+        let (tx, rx) = channel::<Msg>();
+        let (etx, erx) = channel::<Event>();
+        let snapshot: Arc<Mutex<Option<Snapshot>>> = Arc::default();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (jtx, jrx) = channel::<Job>();
+        let render = RenderThread { jobs: jrx, cancel: cancel.clone(), snapshot: snapshot.clone(), events: etx.clone(), wake: wake.clone(), preview: opts.preview };
+        std::thread::Builder::new().name("caustic-render".into()).spawn(move || render.run()).map_err(|e| crate::Error::Invalid(format!("cannot start the render thread: {e}")))?;
+        let watcher = if opts.watch {
+            let tx = tx.clone();
+            Some(FileWatcher::new(move |files| {
+                let _ = tx.send(Msg::FilesChanged(files));
+            })?)
+        } else {
+            None
+        };
+        let mut control = Control { opts, reloader: None, watcher, jobs: jtx, cancel, events: etx, wake, generation: Arc::new(AtomicU64::new(0)) };
+        if let Some(p) = path {
+            control.open(p);
+        }
+        let handle = std::thread::Builder::new()
+            .name("caustic-control".into())
+            .spawn(move || control.run(rx))
+            .map_err(|e| crate::Error::Invalid(format!("cannot start the control thread: {e}")))?;
+        Ok(Session { tx, events: Mutex::new(erx), snapshot, control: Some(handle) })
+    }
+
+    pub fn send(&self, c: Command) {
+        let _ = self.tx.send(Msg::Command(c));
+    }
+
+    /// The image so far (`None` before the first pass).
+    pub fn snapshot(&self) -> Option<Snapshot> {
+        self.snapshot.lock().unwrap().clone()
+    }
+
+    pub fn try_event(&self) -> Option<Event> {
+        self.events.lock().unwrap().try_recv().ok()
+    }
+
+    /// The next event, waiting up to `timeout`.
+    pub fn next_event(&self, timeout: Duration) -> Option<Event> {
+        self.events.lock().unwrap().recv_timeout(timeout).ok()
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        self.send(Command::Quit);
+        if let Some(h) = self.control.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+struct Control {
+    opts: SessionOptions,
+    reloader: Option<Reloader>,
+    watcher: Option<FileWatcher>,
+    jobs: Sender<Job>,
+    cancel: Arc<AtomicBool>,
+    events: Sender<Event>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+    generation: Arc<AtomicU64>,
+}
+
+impl Control {
+    fn run(mut self, rx: Receiver<Msg>) {
+        while let Ok(m) = rx.recv() {
+            match m {
+                Msg::Command(Command::Quit) => break,
+                Msg::Command(Command::Open(p)) => self.open(&p),
+                Msg::Command(Command::Reload) => self.reload(false),
+                Msg::FilesChanged(files) => {
+                    log::debug!("changed: {files:?}");
+                    self.reload(false)
+                }
+                Msg::Command(Command::SetOverrides(o)) => {
+                    self.opts.overrides = o;
+                    let Some(r) = &mut self.reloader else { continue };
+                    match r.apply(&self.opts.overrides) {
+                        Ok(Some(l)) => self.submit(l),
+                        Ok(None) => {}
+                        Err(e) => self.failed(e),
+                    }
+                }
+            }
+        }
+        self.cancel.store(true, Ordering::SeqCst);
+    }
+
+    fn open(&mut self, path: &Path) {
+        self.reloader = Some(Reloader::new(path, self.opts.registries.clone()));
+        self.reload(true);
+    }
+
+    fn reload(&mut self, force: bool) {
+        let Some(r) = &mut self.reloader else { return };
+        let result = r.reload(&self.opts.overrides, force);
+        if let Some(w) = &mut self.watcher {
+            w.watch(r.files());
+        }
+        match result {
+            Ok(Some(l)) => self.submit(l),
+            Ok(None) => self.emit(Event::Unchanged),
+            Err(e) => self.failed(e),
+        }
+    }
+
+    fn failed(&self, e: crate::Error) {
+        let path = self.reloader.as_ref().map(|r| r.path().to_path_buf()).unwrap_or_default();
+        log::error!("{e}");
+        self.emit(Event::Failed { path, error: e.to_string() });
+    }
+
+    fn submit(&self, l: Loaded) {
+        let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
+        for w in &l.warnings {
+            log::warn!("{w}");
+        }
+        let path = self.reloader.as_ref().map(|r| r.path().to_path_buf()).unwrap_or_default();
+        log::info!("{}: loaded in {:.1} ms (changed: {}; rebuilt: {})", path.display(), l.elapsed.as_secs_f64() * 1e3, l.changed, l.rebuilt);
+        // Stop the pass in flight; the render thread clears the flag when
+        // it starts the new job.
+        self.cancel.store(true, Ordering::SeqCst);
+        let integrator_name = l.desc.integrator.as_ref().map_or("path".to_string(), |i| i.kind.clone());
+        let _ = self.jobs.send(Job { generation, scene: l.scene, integrator: l.integrator, integrator_name });
+        self.emit(Event::Loaded { generation, path, changed: l.changed, rebuilt: l.rebuilt, warnings: l.warnings, elapsed: l.elapsed });
+    }
+
+    fn emit(&self, e: Event) {
+        let _ = self.events.send(e);
+        (self.wake)();
+    }
+}
+
+struct RenderThread {
+    jobs: Receiver<Job>,
+    cancel: Arc<AtomicBool>,
+    snapshot: Arc<Mutex<Option<Snapshot>>>,
+    events: Sender<Event>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+    preview: bool,
+}
+
+impl RenderThread {
+    fn run(self) {
+        let mut next: Option<Job> = None;
+        loop {
+            let job = match next.take() {
+                Some(j) => j,
+                None => match self.jobs.recv() {
+                    Ok(j) => j,
+                    Err(_) => return,
+                },
+            };
+            // Only the newest job matters.
+            let job = self.jobs.try_iter().last().unwrap_or(job);
+            self.cancel.store(false, Ordering::SeqCst);
+            next = self.render(job);
+        }
+    }
+
+    /// Renders `job` until its target or until a newer job arrives (which
+    /// it returns).
+    fn render(&self, job: Job) -> Option<Job> {
+        let scene = &job.scene;
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        let target = scene.spp.max(1);
+        let start = Instant::now();
+        let noop = |_: u64| {};
+        let publish = |pixels: Vec<Rgb>, pw: u32, ph: u32, spp: u32, preview: bool, samples: u64, nonfinite: u64, done: bool| {
+            *self.snapshot.lock().unwrap() = Some(Snapshot {
+                generation: job.generation,
+                width: pw,
+                height: ph,
+                full_width: w,
+                full_height: h,
+                pixels: Arc::new(pixels),
+                spp,
+                target_spp: target,
+                preview,
+                elapsed: start.elapsed(),
+                samples,
+                nonfinite,
+                done,
+                integrator: job.integrator_name.clone(),
+                seed: scene.seed,
+            });
+        };
+        if self.preview {
+            let f = ((w as f64 * h as f64 / PREVIEW_PIXELS as f64).sqrt().ceil() as u32).max(1);
+            if f > 1 {
+                let mut small = (**scene).clone();
+                small.camera.width = w.div_ceil(f);
+                small.camera.height = h.div_ceil(f);
+                let mut film = Film::new(small.camera.width, small.camera.height);
+                let ctx = PassContext { first_sample: 0, spp: 1, seed: scene.seed, cancel: &self.cancel, progress: &noop };
+                let s = job.integrator.render_pass(&small, &mut film, &ctx);
+                if s.cancelled {
+                    return self.jobs.try_iter().last();
+                }
+                publish(film.image(), film.width, film.height, 0, true, 0, s.nonfinite, false);
+                self.event(Event::Pass { generation: job.generation, spp: 0, preview: true, at: Instant::now() });
+            }
+        }
+        let mut film = Film::new(w, h);
+        let (mut spp, mut samples, mut nonfinite) = (0u32, 0u64, 0u64);
+        // Passes grow so that the first full one is quick and later ones
+        // spend little time on publishing.
+        let mut pass = 1u32;
+        while spp < target {
+            if let Some(j) = self.jobs.try_iter().last() {
+                return Some(j);
+            }
+            let n = pass.min(target - spp);
+            let ctx = PassContext { first_sample: spp, spp: n, seed: scene.seed, cancel: &self.cancel, progress: &noop };
+            let s = job.integrator.render_pass(scene, &mut film, &ctx);
+            if s.cancelled {
+                // A newer job (or quitting): the partial pass is dropped.
+                return self.jobs.recv_timeout(Duration::from_millis(100)).ok();
+            }
+            spp += n;
+            samples += s.samples;
+            nonfinite += s.nonfinite;
+            publish(film.image(), w, h, spp, false, samples, nonfinite, spp >= target);
+            self.event(Event::Pass { generation: job.generation, spp, preview: false, at: Instant::now() });
+            if start.elapsed() > Duration::from_millis(250) {
+                pass = (pass * 2).min(16);
+            }
+        }
+        self.event(Event::Finished { generation: job.generation, spp, elapsed: start.elapsed() });
+        None
+    }
+
+    fn event(&self, e: Event) {
+        let _ = self.events.send(e);
+        (self.wake)();
+    }
+}
+
+/// Waits for an event matching `f`, up to `timeout` (tests, benchmarks).
+pub fn wait_for(session: &Session, timeout: Duration, mut f: impl FnMut(&Event) -> bool) -> Option<Event> {
+    let end = Instant::now() + timeout;
+    loop {
+        let left = end.checked_duration_since(Instant::now())?;
+        match session.events.lock().unwrap().recv_timeout(left) {
+            Ok(e) if f(&e) => return Some(e),
+            Ok(_) => {}
+            Err(RecvTimeoutError::Timeout) | Err(RecvTimeoutError::Disconnected) => return None,
+        }
+    }
+}
