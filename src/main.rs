@@ -6,6 +6,7 @@ use caustic::image_io::{write_exr, write_png, RgbImage};
 use caustic::registry::{ParamValue, Params, Registries};
 use caustic::render::{render, RenderSettings};
 use caustic::scene::desc::NamedDesc;
+use caustic::reload::Overrides;
 use caustic::scene::{build_integrator, build_scene_with, read_desc};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -139,6 +140,10 @@ struct RenderArgs {
     /// lists are searched too.
     #[arg(long = "plugin")]
     plugins: Vec<PathBuf>,
+    /// Keep running: re-render when the scene file or anything it loaded
+    /// changes, writing the outputs after each completed render.
+    #[arg(long)]
+    watch: bool,
 }
 
 /// The built-ins, then every plugin in the search folders, then `extra`.
@@ -230,41 +235,38 @@ fn output_paths(scene: &Path, out: Option<&Path>) -> (PathBuf, PathBuf) {
     }
 }
 
-fn cmd_render(a: RenderArgs) -> Result<i32> {
-    let mut desc = read_desc(&a.scene)?;
-    if let Some((w, h)) = a.size {
-        desc.camera.width = w;
-        desc.camera.height = h;
-    }
-    if a.spp.is_some() {
-        desc.render.spp = a.spp;
-    }
-    if a.max_depth.is_some() {
-        desc.render.max_depth = a.max_depth;
-    }
-    if a.seed.is_some() {
-        desc.render.seed = a.seed;
-    }
+/// The command line's changes to a scene's settings.
+fn overrides(a: &RenderArgs) -> Result<Overrides> {
     if a.spp == Some(0) {
         bail!("--spp must be at least 1");
     }
-    // The integrator: --integrator replaces the scene's; --set, --strategy
-    // and --max-depth adjust whichever is used.
-    let mut integ = match a.integrator {
-        Some(kind) => NamedDesc { kind, params: Params::new(), origin: Default::default() },
-        None => desc.integrator.clone().unwrap_or(NamedDesc { kind: "path".into(), params: Params::new(), origin: Default::default() }),
-    };
+    let mut set = Vec::new();
     for kv in &a.set {
         let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected NAME=VALUE"))?;
-        integ.params.set(k.trim(), parse_value(v.trim()), None);
+        set.push((k.trim().to_string(), parse_value(v.trim())));
     }
     if let Some(s) = &a.strategy {
-        integ.params.set("strategy", ParamValue::String(s.clone()), None);
+        set.push(("strategy".into(), ParamValue::String(s.clone())));
     }
-    if let (Some(d), "path") = (a.max_depth, integ.kind.as_str()) {
-        integ.params.set("max_depth", ParamValue::Int(d as i64), None);
+    // --integrator replaces the scene's; --set, --strategy and --max-depth
+    // adjust whichever is used.
+    Ok(Overrides {
+        size: a.size,
+        spp: a.spp,
+        max_depth: a.max_depth,
+        seed: a.seed,
+        integrator: a.integrator.clone().map(|kind| NamedDesc { kind, params: Params::new(), origin: Default::default() }),
+        set,
+    })
+}
+
+fn cmd_render(a: RenderArgs) -> Result<i32> {
+    let ov = overrides(&a)?;
+    if a.watch {
+        return cmd_watch(&a, ov);
     }
-    desc.integrator = Some(integ);
+    let mut desc = read_desc(&a.scene)?;
+    ov.apply(&mut desc);
     let registries = registries(&a.plugins)?;
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
@@ -349,6 +351,73 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
         exr.display()
     );
     Ok(if out.cancelled { 130 } else { 0 })
+}
+
+/// `render --watch`: the viewer's reload loop without a window.
+fn cmd_watch(a: &RenderArgs, overrides: Overrides) -> Result<i32> {
+    use caustic::live::{Event, Session, SessionOptions};
+    let registries = Arc::new(registries(&a.plugins)?);
+    if let Some(t) = a.threads {
+        if t == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot start the worker threads")?;
+    }
+    let (png, exr) = output_paths(&a.scene, a.out.as_deref());
+    let quit = Arc::new(AtomicBool::new(false));
+    {
+        let quit = quit.clone();
+        ctrlc::set_handler(move || quit.store(true, Ordering::SeqCst)).context("cannot install the Ctrl-C handler")?;
+    }
+    let opts = SessionOptions { registries, overrides, watch: true, preview: false };
+    let session = Session::start(Some(&a.scene), opts, Arc::new(|| {}))?;
+    eprintln!("watching {}: save it, or a file it loads, to render again; Ctrl-C to stop", a.scene.display());
+    let mut written = 0u64;
+    let write = |snap: &caustic::live::Snapshot| -> Result<()> {
+        let img = RgbImage { width: snap.width, height: snap.height, pixels: snap.pixels.to_vec() };
+        let comment = format!(
+            "caustic {}: {} spp{} of {} requested, seed {}, integrator {}",
+            env!("CARGO_PKG_VERSION"),
+            snap.spp,
+            if snap.done { "" } else { " (interrupted)" },
+            snap.target_spp,
+            snap.seed,
+            snap.integrator
+        );
+        write_exr(&exr, &img, &comment)?;
+        write_png(&png, &img, a.exposure)?;
+        Ok(())
+    };
+    loop {
+        if quit.load(Ordering::SeqCst) {
+            // An interrupted render keeps what it finished.
+            if let Some(snap) = session.snapshot().filter(|s| s.generation != written && s.spp > 0 && !s.preview) {
+                write(&snap)?;
+                println!("interrupted at {} of {} spp -> {}, {}", snap.spp, snap.target_spp, png.display(), exr.display());
+            }
+            return Ok(130);
+        }
+        match session.next_event(std::time::Duration::from_millis(100)) {
+            Some(Event::Finished { generation, .. }) => {
+                let Some(snap) = session.snapshot().filter(|s| s.generation == generation) else { continue };
+                write(&snap)?;
+                written = generation;
+                println!(
+                    "{}x{}, {} spp, {:.2} s, {:.3} Msamples/s, {} NaN/Inf samples discarded -> {}, {}",
+                    snap.width,
+                    snap.height,
+                    snap.spp,
+                    snap.elapsed.as_secs_f64(),
+                    snap.samples_per_second() / 1e6,
+                    snap.nonfinite,
+                    png.display(),
+                    exr.display()
+                );
+            }
+            Some(Event::Failed { .. }) => eprintln!("keeping the last good render; fix the file and save to continue"),
+            _ => {}
+        }
+    }
 }
 
 fn parse_rect(s: &str) -> Result<caustic::bench::metrics::Mask, String> {
