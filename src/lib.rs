@@ -24,5 +24,7 @@ pub mod render;
 pub mod scene;
 pub mod stress;
 pub mod texture;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 
 pub use error::{Error, Result};

@@ -15,6 +15,7 @@ use crate::integrator::{Integrator, PassContext};
 use crate::math::Rgb;
 use crate::registry::Registries;
 use crate::reload::{Changed, FileWatcher, Loaded, Overrides, Reloader};
+use crate::scene::desc::NamedDesc;
 use crate::scene::{BuildCounters, Scene};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -50,7 +51,18 @@ pub enum Command {
 #[derive(Clone, Debug)]
 pub enum Event {
     /// A scene was loaded or reloaded; its passes have `generation`.
-    Loaded { generation: u64, path: PathBuf, changed: Changed, rebuilt: BuildCounters, warnings: Vec<String>, elapsed: Duration },
+    Loaded {
+        generation: u64,
+        path: PathBuf,
+        changed: Changed,
+        rebuilt: BuildCounters,
+        warnings: Vec<String>,
+        elapsed: Duration,
+        /// The integrator, spp and max depth in force (overrides applied).
+        integrator: NamedDesc,
+        spp: u32,
+        max_depth: u32,
+    },
     /// Files changed but the scene did not (a save without edits).
     Unchanged,
     /// A load failed; the last good scene (if any) keeps rendering.
@@ -238,9 +250,10 @@ impl Control {
         // Stop the pass in flight; the render thread clears the flag when
         // it starts the new job.
         self.cancel.store(true, Ordering::SeqCst);
-        let integrator_name = l.desc.integrator.as_ref().map_or("path".to_string(), |i| i.kind.clone());
-        let _ = self.jobs.send(Job { generation, scene: l.scene, integrator: l.integrator, integrator_name });
-        self.emit(Event::Loaded { generation, path, changed: l.changed, rebuilt: l.rebuilt, warnings: l.warnings, elapsed: l.elapsed });
+        let integrator = l.desc.integrator.clone().unwrap_or(NamedDesc { kind: "path".into(), params: Default::default(), origin: Default::default() });
+        let (spp, max_depth) = (l.scene.spp, l.scene.max_depth);
+        let _ = self.jobs.send(Job { generation, scene: l.scene, integrator: l.integrator, integrator_name: integrator.kind.clone() });
+        self.emit(Event::Loaded { generation, path, changed: l.changed, rebuilt: l.rebuilt, warnings: l.warnings, elapsed: l.elapsed, integrator, spp, max_depth });
     }
 
     fn emit(&self, e: Event) {

@@ -25,6 +25,18 @@ struct Cli {
 enum Command {
     /// Render a scene to a linear EXR and a tone-mapped sRGB PNG.
     Render(RenderArgs),
+    /// Open the viewer: a progressive render that follows edits to the
+    /// scene's files, with integrator and display controls.
+    View {
+        /// Scene file (.xml or .ron); Import one from the window otherwise.
+        scene: Option<PathBuf>,
+        /// Image size WxH [default: the camera's].
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Plugin library to load (repeatable).
+        #[arg(long = "plugin")]
+        plugins: Vec<PathBuf>,
+    },
     /// List every registered BxDF, texture, light and integrator with its
     /// parameters, and the plugin folders searched.
     Plugins {
@@ -206,6 +218,7 @@ fn main() {
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Render(a) => cmd_render(a),
+        Command::View { scene, size, plugins } => cmd_view(scene, size, &plugins),
         Command::Plugins { plugins } => cmd_plugins(&plugins),
         Command::Bench(a) => cmd_bench(a),
         Command::Stress { fast, datasets } => cmd_stress(fast, datasets),
@@ -351,6 +364,20 @@ fn cmd_render(a: RenderArgs) -> Result<i32> {
         exr.display()
     );
     Ok(if out.cancelled { 130 } else { 0 })
+}
+
+fn cmd_view(scene: Option<PathBuf>, size: Option<(u32, u32)>, plugins: &[PathBuf]) -> Result<i32> {
+    #[cfg(feature = "viewer")]
+    {
+        let registries = Arc::new(registries(plugins)?);
+        caustic::viewer::run(scene, registries, Overrides { size, ..Default::default() })?;
+        Ok(0)
+    }
+    #[cfg(not(feature = "viewer"))]
+    {
+        let _ = (scene, size, plugins);
+        bail!("this caustic was built without the viewer (cargo feature \"viewer\"); `caustic render --watch` re-renders without a window")
+    }
 }
 
 /// `render --watch`: the viewer's reload loop without a window.

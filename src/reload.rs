@@ -209,6 +209,17 @@ impl std::fmt::Display for Changed {
     }
 }
 
+/// Build errors that do not say where they are (a shape naming a missing
+/// material) say which scene they come from.
+fn in_file(e: Error, path: &Path) -> Error {
+    let msg = e.to_string();
+    if msg.contains(".xml:") || msg.contains(".ron:") || msg.contains(".obj") || msg.contains(".mtl") || msg.starts_with('/') {
+        e
+    } else {
+        Error::Invalid(format!("{}: {msg}", path.display()))
+    }
+}
+
 /// A successful (re)load.
 pub struct Loaded {
     pub scene: Arc<Scene>,
@@ -337,7 +348,7 @@ impl Reloader {
         let changed = Changed::between(old, &applied, deps_changed);
         let before = self.cache.counters();
         let integrator: Arc<dyn Integrator> = Arc::from(build_integrator(&applied, &self.registries)?);
-        let (scene, warnings) = self.cache.build(&applied, &self.registries)?;
+        let (scene, warnings) = self.cache.build(&applied, &self.registries).map_err(|e| in_file(e, &self.path))?;
         let scene = Arc::new(scene);
         let mut stamps = scene_files_before;
         stamps.extend(self.cache.files().iter().map(|p| (p.clone(), Stamp::of(p))));
