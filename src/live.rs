@@ -5,8 +5,10 @@
 //! Two threads: the control thread owns the [`Reloader`] and the
 //! [`FileWatcher`] and turns commands and file changes into render jobs;
 //! the render thread renders a job pass by pass into a [`Snapshot`] the
-//! front end reads. A new job cancels the pass in flight (tiles check the
-//! flag), so the old scene stops within a tile's time. The first pass of a
+//! front end reads. A reload first cancels the pass in flight (tiles check
+//! the flag), so the build has the worker threads to itself and the old
+//! scene stops within a tile's time; if the reload fails or changes
+//! nothing, the old job goes on where it was. The first pass of a
 //! job can be a preview at a fraction of the resolution, so an edit shows
 //! within moments even on a large image.
 
@@ -103,6 +105,15 @@ impl Snapshot {
     }
 }
 
+/// To the render thread.
+enum RenderMsg {
+    Job(Job),
+    /// The reload that paused the render changed nothing or failed: go on
+    /// with the current job.
+    Resume,
+    Quit,
+}
+
 struct Job {
     generation: u64,
     scene: Arc<Scene>,
@@ -130,7 +141,7 @@ impl Session {
         let (etx, erx) = channel::<Event>();
         let snapshot: Arc<Mutex<Option<Snapshot>>> = Arc::default();
         let cancel = Arc::new(AtomicBool::new(false));
-        let (jtx, jrx) = channel::<Job>();
+        let (jtx, jrx) = channel::<RenderMsg>();
         let render = RenderThread { jobs: jrx, cancel: cancel.clone(), snapshot: snapshot.clone(), events: etx.clone(), wake: wake.clone(), preview: opts.preview };
         std::thread::Builder::new().name("caustic-render".into()).spawn(move || render.run()).map_err(|e| crate::Error::Invalid(format!("cannot start the render thread: {e}")))?;
         let watcher = if opts.watch {
@@ -184,7 +195,7 @@ struct Control {
     opts: SessionOptions,
     reloader: Option<Reloader>,
     watcher: Option<FileWatcher>,
-    jobs: Sender<Job>,
+    jobs: Sender<RenderMsg>,
     cancel: Arc<AtomicBool>,
     events: Sender<Event>,
     wake: Arc<dyn Fn() + Send + Sync>,
@@ -214,6 +225,19 @@ impl Control {
             }
         }
         self.cancel.store(true, Ordering::SeqCst);
+        let _ = self.jobs.send(RenderMsg::Quit);
+    }
+
+    /// Stops the pass in flight while a reload runs: it would take the
+    /// worker threads the build needs (a BVH build is parallel), and its
+    /// scene is about to be replaced.
+    fn pause(&self) {
+        self.cancel.store(true, Ordering::SeqCst);
+    }
+
+    fn resume(&self) {
+        self.cancel.store(false, Ordering::SeqCst);
+        let _ = self.jobs.send(RenderMsg::Resume);
     }
 
     fn open(&mut self, path: &Path) {
@@ -222,15 +246,25 @@ impl Control {
     }
 
     fn reload(&mut self, force: bool) {
-        let Some(r) = &mut self.reloader else { return };
+        if self.reloader.is_none() {
+            return;
+        }
+        self.pause();
+        let r = self.reloader.as_mut().unwrap();
         let result = r.reload(&self.opts.overrides, force);
         if let Some(w) = &mut self.watcher {
             w.watch(r.files());
         }
         match result {
             Ok(Some(l)) => self.submit(l),
-            Ok(None) => self.emit(Event::Unchanged),
-            Err(e) => self.failed(e),
+            Ok(None) => {
+                self.resume();
+                self.emit(Event::Unchanged)
+            }
+            Err(e) => {
+                self.resume();
+                self.failed(e)
+            }
         }
     }
 
@@ -252,7 +286,7 @@ impl Control {
         self.cancel.store(true, Ordering::SeqCst);
         let integrator = l.desc.integrator.clone().unwrap_or(NamedDesc { kind: "path".into(), params: Default::default(), origin: Default::default() });
         let (spp, max_depth) = (l.scene.spp, l.scene.max_depth);
-        let _ = self.jobs.send(Job { generation, scene: l.scene, integrator: l.integrator, integrator_name: integrator.kind.clone() });
+        let _ = self.jobs.send(RenderMsg::Job(Job { generation, scene: l.scene, integrator: l.integrator, integrator_name: integrator.kind.clone() }));
         self.emit(Event::Loaded { generation, path, changed: l.changed, rebuilt: l.rebuilt, warnings: l.warnings, elapsed: l.elapsed, integrator, spp, max_depth });
     }
 
@@ -262,8 +296,14 @@ impl Control {
     }
 }
 
+enum Next {
+    Job(Job),
+    Idle,
+    Quit,
+}
+
 struct RenderThread {
-    jobs: Receiver<Job>,
+    jobs: Receiver<RenderMsg>,
     cancel: Arc<AtomicBool>,
     snapshot: Arc<Mutex<Option<Snapshot>>>,
     events: Sender<Event>,
@@ -278,20 +318,53 @@ impl RenderThread {
             let job = match next.take() {
                 Some(j) => j,
                 None => match self.jobs.recv() {
-                    Ok(j) => j,
-                    Err(_) => return,
+                    Ok(RenderMsg::Job(j)) => j,
+                    Ok(RenderMsg::Resume) => continue,
+                    Ok(RenderMsg::Quit) | Err(_) => return,
                 },
             };
             // Only the newest job matters.
-            let job = self.jobs.try_iter().last().unwrap_or(job);
+            let job = match self.newer() {
+                Some(Some(j)) => j,
+                Some(None) => return,
+                None => job,
+            };
             self.cancel.store(false, Ordering::SeqCst);
-            next = self.render(job);
+            next = match self.render(job) {
+                Next::Job(j) => Some(j),
+                Next::Idle => None,
+                Next::Quit => return,
+            };
+        }
+    }
+
+    /// A job that arrived meanwhile: `Some(Some(job))`, `Some(None)` to
+    /// quit, `None` if there is none (a `Resume` is nothing new).
+    fn newer(&self) -> Option<Option<Job>> {
+        let mut newest = None;
+        for m in self.jobs.try_iter() {
+            match m {
+                RenderMsg::Job(j) => newest = Some(Some(j)),
+                RenderMsg::Quit => return Some(None),
+                RenderMsg::Resume => {}
+            }
+        }
+        newest
+    }
+
+    /// After a cancelled pass: the job that replaces this one, or go on
+    /// (`None`) when the reload that paused it came to nothing.
+    fn after_cancel(&self) -> Option<Next> {
+        match self.jobs.recv() {
+            Ok(RenderMsg::Job(j)) => Some(Next::Job(j)),
+            Ok(RenderMsg::Resume) => None,
+            Ok(RenderMsg::Quit) | Err(_) => Some(Next::Quit),
         }
     }
 
     /// Renders `job` until its target or until a newer job arrives (which
     /// it returns).
-    fn render(&self, job: Job) -> Option<Job> {
+    fn render(&self, job: Job) -> Next {
         let scene = &job.scene;
         let (w, h) = (scene.camera.width, scene.camera.height);
         let target = scene.spp.max(1);
@@ -326,10 +399,13 @@ impl RenderThread {
                 let ctx = PassContext { first_sample: 0, spp: 1, seed: scene.seed, cancel: &self.cancel, progress: &noop };
                 let s = job.integrator.render_pass(&small, &mut film, &ctx);
                 if s.cancelled {
-                    return self.jobs.try_iter().last();
+                    if let Some(n) = self.after_cancel() {
+                        return n;
+                    }
+                } else {
+                    publish(film.image(), film.width, film.height, 0, true, 0, s.nonfinite, false);
+                    self.event(Event::Pass { generation: job.generation, spp: 0, preview: true, at: Instant::now() });
                 }
-                publish(film.image(), film.width, film.height, 0, true, 0, s.nonfinite, false);
-                self.event(Event::Pass { generation: job.generation, spp: 0, preview: true, at: Instant::now() });
             }
         }
         let mut film = Film::new(w, h);
@@ -338,15 +414,20 @@ impl RenderThread {
         // spend little time on publishing.
         let mut pass = 1u32;
         while spp < target {
-            if let Some(j) = self.jobs.try_iter().last() {
-                return Some(j);
+            match self.newer() {
+                Some(Some(j)) => return Next::Job(j),
+                Some(None) => return Next::Quit,
+                None => {}
             }
             let n = pass.min(target - spp);
             let ctx = PassContext { first_sample: spp, spp: n, seed: scene.seed, cancel: &self.cancel, progress: &noop };
             let s = job.integrator.render_pass(scene, &mut film, &ctx);
             if s.cancelled {
-                // A newer job (or quitting): the partial pass is dropped.
-                return self.jobs.recv_timeout(Duration::from_millis(100)).ok();
+                // Paused for a reload: the partial pass is dropped.
+                match self.after_cancel() {
+                    Some(n) => return n,
+                    None => continue,
+                }
             }
             spp += n;
             samples += s.samples;
@@ -358,7 +439,7 @@ impl RenderThread {
             }
         }
         self.event(Event::Finished { generation: job.generation, spp, elapsed: start.elapsed() });
-        None
+        Next::Idle
     }
 
     fn event(&self, e: Event) {
