@@ -205,7 +205,11 @@ impl std::fmt::Display for Changed {
             ("files", self.files),
         ];
         let on: Vec<&str> = names.iter().filter(|(_, b)| *b).map(|(n, _)| *n).collect();
-        f.write_str(&if on.is_empty() { "nothing".to_string() } else { on.join(", ") })
+        f.write_str(&match on.len() {
+            0 => "nothing".to_string(),
+            n if n == names.len() => "everything".to_string(),
+            _ => on.join(", "),
+        })
     }
 }
 

@@ -351,3 +351,23 @@ fn broken_and_vanished_files_keep_the_last_image_and_recover() {
     expect_one_reload(&s, "restored scene file");
     s.send(Command::Quit);
 }
+
+#[test]
+fn an_included_file_is_watched_and_its_edit_rebuilds_materials_only() {
+    let f = Fixture::new("include");
+    std::fs::write(f.path("lib.ron"), "(materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.5, 0.5, 0.5)})])\n").unwrap();
+    let text = Fixture::scene_text(&BASE).replace(
+        "    materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.5, 0.5, 0.5)})],\n",
+        "    include: [\"lib.ron\"],\n",
+    );
+    assert!(text.contains("include"));
+    std::fs::write(f.scene(), text).unwrap();
+    let mut r = Reloader::new(&f.scene(), Arc::new(Registries::with_builtins()));
+    reload(&mut r);
+    assert!(r.files().iter().any(|p| p.ends_with("lib.ron")), "the include must be watched: {:?}", r.files());
+    assert!(r.files().iter().any(|p| p.ends_with("room.mtl")) && r.files().iter().any(|p| p.ends_with("floor.png")));
+    std::fs::write(f.path("lib.ron"), "(materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.1, 0.8, 0.1)})])\n").unwrap();
+    let c = reload(&mut r);
+    assert_eq!(c, only_scene(BuildCounters { material_builds: 1, ..Default::default() }), "include edit: {c}");
+    assert_same_as_fresh(&r, &f.scene());
+}

@@ -121,14 +121,13 @@ impl ViewerApp {
         let wake_ctx = ctx.clone();
         let opts = SessionOptions { registries: registries.clone(), overrides: overrides.clone(), watch: true, preview: true };
         let session = Session::start(path.as_deref(), opts, Arc::new(move || wake_ctx.request_repaint()))?;
-        let start_dir = path.as_ref().and_then(|p| p.parent().map(Path::to_path_buf)).filter(|d| d.is_dir()).unwrap_or_else(|| {
-            let d = PathBuf::from("datasets");
-            if d.is_dir() {
-                d
-            } else {
-                PathBuf::from(".")
-            }
-        });
+        // The dialog starts in datasets/ (where the shipped and course
+        // scenes live), else beside the scene.
+        let start_dir = [PathBuf::from("datasets")]
+            .into_iter()
+            .chain(path.as_ref().and_then(|p| p.parent().map(Path::to_path_buf)))
+            .find(|d| d.is_dir())
+            .unwrap_or_else(|| PathBuf::from("."));
         let dialog = egui_file_dialog::FileDialog::new()
             .title("Import scene")
             .initial_directory(start_dir)
