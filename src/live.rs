@@ -40,8 +40,8 @@ pub struct SessionOptions {
 }
 
 pub enum Command {
-    /// Load a scene file (the viewer's Import).
-    Open(PathBuf),
+    /// Load a scene file (the viewer's Import) with these overrides.
+    Open { path: PathBuf, overrides: Overrides },
     /// New overrides (the viewer's controls): applied without re-reading.
     SetOverrides(Overrides),
     /// Re-read the scene now (as a file change would).
@@ -71,8 +71,8 @@ pub enum Event {
     Failed { path: PathBuf, error: String },
     /// A pass of `generation` finished: `spp` samples per pixel so far.
     Pass { generation: u64, spp: u32, preview: bool, at: Instant },
-    /// `generation` reached its target samples per pixel.
-    Finished { generation: u64, spp: u32, elapsed: Duration },
+    /// `generation` reached its target samples per pixel; its image.
+    Finished { generation: u64, spp: u32, elapsed: Duration, image: Box<Snapshot> },
 }
 
 /// The image so far.
@@ -97,6 +97,13 @@ pub struct Snapshot {
     /// Integrator name and the scene's path, for titles and file comments.
     pub integrator: String,
     pub seed: u64,
+}
+
+impl std::fmt::Debug for Snapshot {
+    /// Without the pixels.
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "Snapshot {{ generation: {}, {}x{} of {}x{}, {} / {} spp, preview: {}, done: {} }}", self.generation, self.width, self.height, self.full_width, self.full_height, self.spp, self.target_spp, self.preview, self.done)
+    }
 }
 
 impl Snapshot {
@@ -152,9 +159,12 @@ impl Session {
         } else {
             None
         };
-        let mut control = Control { opts, reloader: None, watcher, jobs: jtx, cancel, events: etx, wake, generation: Arc::new(AtomicU64::new(0)) };
+        let overrides = opts.overrides.clone();
+        let control = Control { opts, reloader: None, watcher, jobs: jtx, cancel, events: etx, wake, generation: Arc::new(AtomicU64::new(0)) };
+        // The first load runs on the control thread too: the caller (a
+        // UI) does not wait for it.
         if let Some(p) = path {
-            control.open(p);
+            let _ = tx.send(Msg::Command(Command::Open { path: p.to_path_buf(), overrides }));
         }
         let handle = std::thread::Builder::new()
             .name("caustic-control".into())
@@ -183,12 +193,21 @@ impl Session {
 }
 
 impl Drop for Session {
+    /// Tells the threads to stop and returns at once (a build in progress
+    /// would otherwise hold up closing a window); they end on their own.
     fn drop(&mut self) {
         self.send(Command::Quit);
-        if let Some(h) = self.control.take() {
-            let _ = h.join();
-        }
+        drop(self.control.take());
     }
+}
+
+/// A reload that panics (a bug, or a decoder's) is reported as a failed
+/// load; the session goes on with the last good scene.
+fn guard<T>(f: impl FnOnce() -> crate::Result<T>) -> crate::Result<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+        Err(crate::Error::Invalid(format!("internal error while loading (please report it): {msg}")))
+    })
 }
 
 struct Control {
@@ -207,7 +226,10 @@ impl Control {
         while let Ok(m) = rx.recv() {
             match m {
                 Msg::Command(Command::Quit) => break,
-                Msg::Command(Command::Open(p)) => self.open(&p),
+                Msg::Command(Command::Open { path, overrides }) => {
+                    self.opts.overrides = overrides;
+                    self.open(&path)
+                }
                 Msg::Command(Command::Reload) => self.reload(false),
                 Msg::FilesChanged(files) => {
                     log::debug!("changed: {files:?}");
@@ -216,7 +238,8 @@ impl Control {
                 Msg::Command(Command::SetOverrides(o)) => {
                     self.opts.overrides = o;
                     let Some(r) = &mut self.reloader else { continue };
-                    match r.apply(&self.opts.overrides) {
+                    let ov = &self.opts.overrides;
+                    match guard(|| r.apply(ov)) {
                         Ok(Some(l)) => self.submit(l),
                         Ok(None) => {}
                         Err(e) => self.failed(e),
@@ -251,7 +274,8 @@ impl Control {
         }
         self.pause();
         let r = self.reloader.as_mut().unwrap();
-        let result = r.reload(&self.opts.overrides, force);
+        let ov = &self.opts.overrides;
+        let result = guard(|| r.reload(ov, force));
         if let Some(w) = &mut self.watcher {
             w.watch(r.files());
         }
@@ -438,7 +462,11 @@ impl RenderThread {
                 pass = (pass * 2).min(16);
             }
         }
-        self.event(Event::Finished { generation: job.generation, spp, elapsed: start.elapsed() });
+        // The last pass published the finished image.
+        let last = self.snapshot.lock().unwrap().clone();
+        if let Some(image) = last {
+            self.event(Event::Finished { generation: job.generation, spp, elapsed: start.elapsed(), image: Box::new(image) });
+        }
         Next::Idle
     }
 

@@ -425,8 +425,8 @@ fn cmd_watch(a: &RenderArgs, overrides: Overrides) -> Result<i32> {
             return Ok(130);
         }
         match session.next_event(std::time::Duration::from_millis(100)) {
-            Some(Event::Finished { generation, .. }) => {
-                let Some(snap) = session.snapshot().filter(|s| s.generation == generation) else { continue };
+            Some(Event::Finished { generation, image, .. }) => {
+                let snap = *image;
                 write(&snap)?;
                 written = generation;
                 println!(

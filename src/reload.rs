@@ -39,11 +39,9 @@ pub struct FileWatcher {
 
 impl FileWatcher {
     pub fn new(on_change: impl Fn(Vec<PathBuf>) + Send + 'static) -> Result<FileWatcher> {
-        let (tx, rx) = channel::<notify::Event>();
+        let (tx, rx) = channel::<notify::Result<notify::Event>>();
         let watcher = notify::recommended_watcher(move |e: notify::Result<notify::Event>| {
-            if let Ok(e) = e {
-                let _ = tx.send(e);
-            }
+            let _ = tx.send(e);
         })
         .map_err(|e| Error::Invalid(format!("cannot watch files: {e}")))?;
         let files: Arc<Mutex<HashSet<PathBuf>>> = Arc::default();
@@ -51,7 +49,14 @@ impl FileWatcher {
         std::thread::Builder::new()
             .name("caustic-watch".into())
             .spawn(move || {
-                let relevant = |e: &notify::Event| -> Vec<PathBuf> {
+                let relevant = |e: &notify::Result<notify::Event>| -> Vec<PathBuf> {
+                    let files = watched.lock().unwrap();
+                    let e = match e {
+                        Ok(e) if !e.need_rescan() => e,
+                        // Lost events (a queue overflow) or a watch error:
+                        // anything may have changed.
+                        _ => return files.iter().cloned().collect(),
+                    };
                     // Reading a file (our own reload) is not a change.
                     let write = match e.kind {
                         EventKind::Access(AccessKind::Close(AccessMode::Write)) => true,
@@ -61,8 +66,7 @@ impl FileWatcher {
                     if !write {
                         return Vec::new();
                     }
-                    let files = watched.lock().unwrap();
-                    e.paths.iter().filter(|p| files.contains(*p)).cloned().collect()
+                    e.paths.iter().map(|p| watch_key(p)).filter(|p| files.contains(p)).collect()
                 };
                 while let Ok(e) = rx.recv() {
                     let mut changed: BTreeSet<PathBuf> = relevant(&e).into_iter().collect();
@@ -89,21 +93,35 @@ impl FileWatcher {
 
     /// Watches exactly `files` (absolute or relative to the working
     /// folder). A file whose folder does not exist yet is watched once a
-    /// later call finds its folder.
+    /// later call finds its folder; a folder deleted and made again is
+    /// watched again by the next call.
     pub fn watch(&mut self, files: impl IntoIterator<Item = PathBuf>) {
-        let files: HashSet<PathBuf> = files.into_iter().map(|f| absolute(&f)).collect();
+        let files: HashSet<PathBuf> = files.into_iter().map(|f| watch_key(&f)).collect();
         let dirs: HashSet<PathBuf> = files.iter().filter_map(|f| f.parent().map(Path::to_path_buf)).collect();
         for d in self.dirs.difference(&dirs) {
             let _ = self.watcher.unwatch(d);
         }
         let mut now = HashSet::new();
         for d in dirs {
-            if self.dirs.contains(&d) || self.watcher.watch(&d, notify::RecursiveMode::NonRecursive).is_ok() {
+            // Watching again is harmless, and renews a watch the folder's
+            // deletion ended.
+            if self.watcher.watch(&d, notify::RecursiveMode::NonRecursive).is_ok() {
                 now.insert(d);
             }
         }
         self.dirs = now;
         *self.files.lock().unwrap() = files;
+    }
+}
+
+/// How a file is known to the watcher: its folder resolved (links, `..`),
+/// then its name, so that two spellings of one folder are one watch and
+/// event paths match whichever spelling the scene used.
+fn watch_key(p: &Path) -> PathBuf {
+    let p = absolute(p);
+    match (p.parent(), p.file_name()) {
+        (Some(dir), Some(name)) => dir.canonicalize().map(|d| d.join(name)).unwrap_or(p.clone()),
+        _ => p,
     }
 }
 
@@ -300,7 +318,7 @@ impl Reloader {
         if let Some(g) = &self.good {
             v.extend(g.stamps.iter().map(|(p, _)| p.clone()));
         }
-        v.extend(self.cache.files().iter().cloned());
+        v.extend(self.cache.files());
         v.sort();
         v.dedup();
         v
@@ -355,7 +373,7 @@ impl Reloader {
         let (scene, warnings) = self.cache.build(&applied, &self.registries).map_err(|e| in_file(e, &self.path))?;
         let scene = Arc::new(scene);
         let mut stamps = scene_files_before;
-        stamps.extend(self.cache.files().iter().map(|p| (p.clone(), Stamp::of(p))));
+        stamps.extend(self.cache.file_stamps().iter().cloned());
         for inc in &self.includes {
             if !stamps.iter().any(|(p, _)| p == inc) {
                 stamps.push((inc.clone(), Stamp::of(inc)));

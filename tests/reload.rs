@@ -371,3 +371,24 @@ fn an_included_file_is_watched_and_its_edit_rebuilds_materials_only() {
     assert_eq!(c, only_scene(BuildCounters { material_builds: 1, ..Default::default() }), "include edit: {c}");
     assert_same_as_fresh(&r, &f.scene());
 }
+
+#[test]
+fn a_file_missing_at_the_first_load_is_watched_and_paths_with_dotdot_match() {
+    let f = Fixture::new("missing");
+    std::fs::create_dir_all(f.path("sub")).unwrap();
+    // block.obj through "sub/..", the other files by plain names; and an
+    // OBJ that does not exist yet.
+    let text = Fixture::scene_text(&BASE)
+        .replace("Obj(path: \"block.obj\")", "Obj(path: \"sub/../block.obj\"),\n        Obj(path: \"later.obj\")");
+    std::fs::write(f.scene(), text).unwrap();
+    let opts = SessionOptions { registries: Arc::new(Registries::with_builtins()), overrides: Overrides::default(), watch: true, preview: false };
+    let s = Session::start(Some(&f.scene()), opts, Arc::new(|| {})).unwrap();
+    match wait_for(&s, Duration::from_secs(20), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. })) {
+        Some(Event::Failed { error, .. }) => assert!(error.contains("later.obj"), "{error}"),
+        other => panic!("expected the missing OBJ to fail the load, got {other:?}"),
+    }
+    std::fs::write(f.path("later.obj"), block_obj(0.3)).unwrap();
+    expect_one_reload(&s, "the missing OBJ appearing");
+    std::fs::write(f.path("block.obj"), block_obj(0.6)).unwrap();
+    expect_one_reload(&s, "an OBJ named through sub/..");
+}

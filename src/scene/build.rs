@@ -116,6 +116,19 @@ impl SceneCache {
     /// scene with every warning that applies to it; only warnings of the
     /// stages that ran are logged. On an error the cache stays valid.
     pub fn build(&mut self, desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
+        let r = self.try_build(desc, registries);
+        if r.is_err() {
+            // Files that failed to load (absent, or saved half-written) are
+            // watched too, so that fixing them is seen.
+            self.failed_files = obj_paths(desc)
+                .flat_map(|p| std::iter::once(p.clone()).chain(self.objs.get(p).into_iter().flat_map(|c| c.mesh.mtllibs.clone())))
+                .chain(self.textures.take_used().into_iter().map(|(p, _)| p))
+                .collect();
+        }
+        r
+    }
+
+    fn try_build(&mut self, desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
         let mut fresh_warnings = Vec::new();
         self.read_objs(desc)?;
         let geo = self.geometry_stage(desc, &mut fresh_warnings);
@@ -165,16 +178,15 @@ impl SceneCache {
         for w in &fresh_warnings {
             log::warn!("{w}");
         }
-        self.files = desc
-            .shapes
-            .iter()
-            .filter_map(|s| match s {
-                ShapeDesc::Obj { path, .. } => Some(path),
-                _ => None,
+        // With the stamps they had when they were read.
+        self.files = obj_paths(desc)
+            .flat_map(|p| {
+                let c = &self.objs[p];
+                std::iter::once((p.clone(), c.stamp)).chain(c.mesh.mtllibs.iter().cloned().zip(c.mtl_stamps.iter().copied()))
             })
-            .flat_map(|p| std::iter::once(p.clone()).chain(self.objs[p].mesh.mtllibs.iter().cloned()))
-            .chain(mats.files.iter().map(|(p, _)| p.clone()))
+            .chain(mats.files.iter().cloned())
             .collect();
+        self.failed_files.clear();
         self.counters.scene_builds += 1;
         let scene = Scene {
             camera,
@@ -200,14 +212,7 @@ impl SceneCache {
     /// Reads the OBJs (and their MTLs) whose files changed since they were
     /// last read; forgets OBJs the description no longer names.
     fn read_objs(&mut self, desc: &SceneDesc) -> Result<()> {
-        let paths: Vec<&PathBuf> = desc
-            .shapes
-            .iter()
-            .filter_map(|s| match s {
-                ShapeDesc::Obj { path, .. } => Some(path),
-                _ => None,
-            })
-            .collect();
+        let paths: Vec<&PathBuf> = obj_paths(desc).collect();
         self.objs.retain(|p, _| paths.contains(&p));
         for path in paths {
             let stamp = Stamp::of(path);
@@ -225,15 +230,15 @@ impl SceneCache {
                     if lib.names() == c.mesh.material_names {
                         self.next_id += 1;
                         c.lib_id = self.next_id;
+                        c.mtl_stamps = lib.stamps.clone();
                         c.lib = Arc::new(lib);
-                        c.mtl_stamps = now;
                         continue;
                     }
                 }
             }
             let (mesh, lib) = load_obj(path)?;
             self.counters.obj_reads += 1;
-            let mtl_stamps = mesh.mtllibs.iter().map(|f| Stamp::of(f)).collect();
+            let mtl_stamps = lib.stamps.clone();
             let (mesh_id, lib_id) = (self.fresh_id(), self.fresh_id());
             self.objs.insert(path.clone(), CachedObj { stamp, mesh_id, mesh: Arc::new(mesh), mtl_stamps, lib_id, lib: Arc::new(lib) });
         }
@@ -448,6 +453,13 @@ impl SceneCache {
         self.bvh = Some(CachedBvh { geometry_id: geo.id, moved, tris: tris.clone(), bvh: bvh.clone() });
         (tris, bvh)
     }
+}
+
+fn obj_paths(desc: &SceneDesc) -> impl Iterator<Item = &PathBuf> {
+    desc.shapes.iter().filter_map(|s| match s {
+        ShapeDesc::Obj { path, .. } => Some(path),
+        _ => None,
+    })
 }
 
 /// "file:line:col: material 'x': " in front of a registry error.

@@ -203,8 +203,11 @@ pub struct SceneCache {
     pub(crate) materials: Option<(MaterialKey, Arc<BuiltMaterials>)>,
     pub(crate) counters: BuildCounters,
     pub(crate) next_id: u64,
-    /// Files the last build read besides the scene file and includes.
-    pub(crate) files: Vec<PathBuf>,
+    /// Files the last good build read besides the scene file and
+    /// includes, with their stamps from before they were read.
+    pub(crate) files: Vec<(PathBuf, Option<Stamp>)>,
+    /// Files a failed build after it tried to read.
+    pub(crate) failed_files: Vec<PathBuf>,
 }
 
 impl SceneCache {
@@ -216,9 +219,16 @@ impl SceneCache {
         BuildCounters { texture_reads: self.textures.loads(), ..self.counters }
     }
 
-    /// The OBJ, MTL and image files the last build used (for watching;
-    /// the scene file and its includes are in the description).
-    pub fn files(&self) -> &[PathBuf] {
+    /// The OBJ, MTL and image files to watch: those the last good build
+    /// read, and those a failed build after it tried to (the scene file
+    /// and its includes are in the description).
+    pub fn files(&self) -> Vec<PathBuf> {
+        self.files.iter().map(|(p, _)| p.clone()).chain(self.failed_files.iter().cloned()).collect()
+    }
+
+    /// The files the last good build read, with their stamps from before
+    /// they were read: a save during a build counts as a change later.
+    pub fn file_stamps(&self) -> &[(PathBuf, Option<Stamp>)] {
         &self.files
     }
 

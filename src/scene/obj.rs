@@ -6,6 +6,7 @@
 //! normalised (some files carry unnormalised `vn`).
 
 use crate::error::{Error, Location, Result};
+use super::cache::Stamp;
 use crate::math::{Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -37,8 +38,10 @@ pub struct MtlLib {
     pub materials: Vec<tobj::Material>,
     /// Folder that texture paths in the MTL are relative to.
     pub dir: PathBuf,
-    /// Why an MTL could not be read, if one could not.
+    /// Why the MTL could not be read, if none could.
     pub error: Option<String>,
+    /// Per `mtllib` file, its stamp just before it was read.
+    pub stamps: Vec<Option<Stamp>>,
 }
 
 impl MtlLib {
@@ -47,14 +50,24 @@ impl MtlLib {
     }
 }
 
-/// Reads the MTL files (as tobj does: in order, appended).
+/// Reads the MTL files as tobj does: in order, appended; an error only
+/// when none could be read.
 pub fn load_mtllibs(files: &[PathBuf], dir: &Path) -> MtlLib {
     let mut lib = MtlLib { dir: dir.to_path_buf(), ..Default::default() };
+    let mut loaded = false;
+    let mut error = None;
     for f in files {
+        lib.stamps.push(Stamp::of(f));
         match tobj::load_mtl(f) {
-            Ok((mats, _)) => lib.materials.extend(mats),
-            Err(e) => lib.error = Some(format!("{}: {e}", f.display())),
+            Ok((mats, _)) => {
+                lib.materials.extend(mats);
+                loaded = true;
+            }
+            Err(e) => error = Some(format!("{}: {e}", f.display())),
         }
+    }
+    if !loaded {
+        lib.error = error;
     }
     lib
 }
@@ -71,18 +84,20 @@ pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
     }
     let opts = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
     let mtl_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    // Each MTL's stamp is taken before it is read, so that a save during
+    // the read is seen as a change later.
     let mtllibs = std::cell::RefCell::new(Vec::new());
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl: &Path| {
         let full = mtl_dir.join(mtl);
-        mtllibs.borrow_mut().push(full.clone());
+        mtllibs.borrow_mut().push((full.clone(), Stamp::of(&full)));
         tobj::load_mtl(full)
     })
     .map_err(|e| locate_obj_error(path, e))?;
-    let mtllibs = mtllibs.into_inner();
+    let (mtllibs, stamps): (Vec<PathBuf>, Vec<Option<Stamp>>) = mtllibs.into_inner().into_iter().unzip();
     let lib = match materials {
-        Ok(materials) => MtlLib { materials, dir: mtl_dir.clone(), error: None },
-        Err(e) => MtlLib { materials: Vec::new(), dir: mtl_dir.clone(), error: Some(format!("{e}")) },
+        Ok(materials) => MtlLib { materials, dir: mtl_dir.clone(), error: None, stamps },
+        Err(e) => MtlLib { materials: Vec::new(), dir: mtl_dir.clone(), error: Some(format!("{e}")), stamps },
     };
     // tobj gives a corner without `vn`/`vt` the file's first or previous
     // one; find which faces really have them, to not invent attributes.

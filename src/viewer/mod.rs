@@ -166,7 +166,7 @@ impl ViewerApp {
         self.scene_path = Some(path.clone());
         // A new scene brings its own settings.
         self.overrides = Overrides { size: self.overrides.size, ..Default::default() };
-        self.session.send(Command::Open(path));
+        self.session.send(Command::Open { path, overrides: self.overrides.clone() });
     }
 
     /// The latest snapshot the UI has seen.
