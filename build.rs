@@ -50,8 +50,13 @@ fn main() {
         .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
         .unwrap_or_else(|| "unknown".into());
 
+    // Features that add code without changing any type a plugin sees (the
+    // viewer) are left out: a plugin built without them loads into a host
+    // built with them.
+    const ABI_NEUTRAL: [&str; 2] = ["default", "viewer"];
     let mut features: Vec<String> = env::vars()
         .filter_map(|(k, _)| k.strip_prefix("CARGO_FEATURE_").map(|f| f.to_ascii_lowercase().replace('_', "-")))
+        .filter(|f| !ABI_NEUTRAL.contains(&f.as_str()))
         .collect();
     features.sort();
 

@@ -21,7 +21,8 @@
 //! 2. **Same fingerprint.** [`ABI_FINGERPRINT`] (made by `build.rs`) holds the
 //!    caustic version, a hash of the library's source, the full `rustc -vV`,
 //!    the target, the cargo profile, debug assertions, the panic strategy,
-//!    the enabled features and RUSTFLAGS. A plugin carries the fingerprint
+//!    the enabled features (but `viewer`, which changes no type a plugin
+//!    sees) and RUSTFLAGS. A plugin carries the fingerprint
 //!    of the caustic it was compiled against; any difference is refused with
 //!    an error that says what to rebuild (`rebuild the plugin with
 //!    cargo build --release -p NAME`). `rust-toolchain.toml` pins the
