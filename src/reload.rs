@@ -204,10 +204,6 @@ impl Changed {
             files,
         }
     }
-
-    pub fn any(&self) -> bool {
-        *self != Changed::default()
-    }
 }
 
 impl std::fmt::Display for Changed {
@@ -291,23 +287,9 @@ impl Reloader {
         &self.path
     }
 
-    pub fn registries(&self) -> &Arc<Registries> {
-        &self.registries
-    }
-
-    /// Cumulative build counters of this reloader's cache.
-    pub fn counters(&self) -> BuildCounters {
-        self.cache.counters()
-    }
-
     /// The last good scene, if any.
     pub fn scene(&self) -> Option<&Arc<Scene>> {
         self.good.as_ref().map(|g| &g.scene)
-    }
-
-    /// The last good description (overrides applied).
-    pub fn desc(&self) -> Option<&SceneDesc> {
-        self.good.as_ref().map(|g| &g.applied)
     }
 
     /// Files to watch: the scene file, its includes, and what the scene

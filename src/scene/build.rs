@@ -311,8 +311,8 @@ impl SceneCache {
         let g = Arc::new(RawGeometry {
             id: self.fresh_id(),
             tris: geo.tris,
-            normals: Arc::new(geo.normals),
-            uvs: Arc::new(geo.uvs),
+            normals: geo.normals.into(),
+            uvs: geo.uvs.into(),
             prim_normals: geo.prim_normals,
             prim_uvs: geo.prim_uvs,
             prim_slot: geo.slots,
@@ -429,7 +429,7 @@ impl SceneCache {
 
     /// The BVH over the geometry with the lights' moves: reused when both
     /// are unchanged, refitted when only the moves changed.
-    fn bvh_stage(&mut self, geo: &RawGeometry, moved: Vec<(u32, [Vec3; 3])>) -> (Arc<Vec<[Vec3; 3]>>, Arc<Bvh>) {
+    fn bvh_stage(&mut self, geo: &RawGeometry, moved: Vec<(u32, [Vec3; 3])>) -> (Arc<[[Vec3; 3]]>, Arc<Bvh>) {
         if let Some(c) = &self.bvh {
             if c.geometry_id == geo.id && c.moved == moved {
                 return (c.tris.clone(), c.bvh.clone());
@@ -449,7 +449,7 @@ impl SceneCache {
                 Bvh::build(&tris)
             }
         };
-        let (tris, bvh) = (Arc::new(tris), Arc::new(bvh));
+        let (tris, bvh): (Arc<[[Vec3; 3]]>, _) = (tris.into(), Arc::new(bvh));
         self.bvh = Some(CachedBvh { geometry_id: geo.id, moved, tris: tris.clone(), bvh: bvh.clone() });
         (tris, bvh)
     }

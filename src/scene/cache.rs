@@ -117,8 +117,8 @@ pub(crate) struct CachedObj {
 pub(crate) struct RawGeometry {
     pub id: u64,
     pub tris: Vec<[Vec3; 3]>,
-    pub normals: Arc<Vec<[Vec3; 3]>>,
-    pub uvs: Arc<Vec<[Vec2; 3]>>,
+    pub normals: Arc<[[Vec3; 3]]>,
+    pub uvs: Arc<[[Vec2; 3]]>,
     pub prim_normals: Vec<u32>,
     pub prim_uvs: Vec<u32>,
     pub prim_slot: Vec<u32>,
@@ -158,7 +158,7 @@ pub(crate) struct CachedBvh {
     pub geometry_id: u64,
     /// The triangles moved from the raw geometry, with where to.
     pub moved: Vec<(u32, [Vec3; 3])>,
-    pub tris: Arc<Vec<[Vec3; 3]>>,
+    pub tris: Arc<[[Vec3; 3]]>,
     pub bvh: Arc<Bvh>,
 }
 

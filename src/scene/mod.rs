@@ -66,10 +66,10 @@ pub struct Scene {
     pub spp: u32,
     pub seed: u64,
     pub(crate) bvh: Arc<Bvh>,
-    pub(crate) tris: Arc<Vec<[Vec3; 3]>>,
+    pub(crate) tris: Arc<[[Vec3; 3]]>,
     pub(crate) prims: Vec<Prim>,
-    pub(crate) normals: Arc<Vec<[Vec3; 3]>>,
-    pub(crate) uvs: Arc<Vec<[Vec2; 3]>>,
+    pub(crate) normals: Arc<[[Vec3; 3]]>,
+    pub(crate) uvs: Arc<[[Vec2; 3]]>,
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
     /// Area lights first (a triangle's `Prim::light` indexes them), then
