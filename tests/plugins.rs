@@ -17,7 +17,8 @@ use caustic::bxdf::{BxdfModel, Material, TransportMode};
 use caustic::error::Location;
 use caustic::integrator::PathIntegrator;
 use caustic::math::{Rgb, Vec2, Vec3};
-use caustic::plugin::{load_plugin, plugin_panics, LoadedPlugin, ABI_FINGERPRINT};
+use caustic::guard::plugin_panics;
+use caustic::plugin::{load_plugin, LoadedPlugin, ABI_FINGERPRINT};
 use caustic::registry::{BuildContext, ParamValue, Params, Registries};
 use caustic::render::{render, RenderOutput, RenderSettings};
 use caustic::scene::{build_scene, read_desc, Scene};
@@ -28,8 +29,13 @@ use std::sync::OnceLock;
 
 const MODE: TransportMode = TransportMode::Radiance;
 
-fn host_is_release() -> bool {
-    ABI_FINGERPRINT.lines().any(|l| l == "profile: release")
+/// The cargo profile this test binary was built with: the name of the
+/// folder above `deps/` (`release`, `debug`, or a custom one such as
+/// `dev-opt`), so the plugins are built the same way.
+fn host_profile() -> String {
+    let exe = std::env::current_exe().expect("the test binary has a path");
+    let dir = exe.parent().and_then(Path::parent).and_then(Path::file_name);
+    dir.map(|d| d.to_string_lossy().into_owned()).unwrap_or_else(|| "release".into())
 }
 
 /// Builds the three plugin crates once and returns their folder.
@@ -45,13 +51,12 @@ fn plugin_dir() -> &'static Path {
         let mut cargo = Command::new(env!("CARGO"));
         cargo.current_dir(root).args(["build", "-p", "oren_nayar", "-p", "test_panic", "-p", "test_bad_abi"]);
         cargo.arg("--target-dir").arg(&target);
-        if host_is_release() {
-            cargo.arg("--release");
-        }
+        let profile = host_profile();
+        cargo.arg("--profile").arg(if profile == "debug" { "dev" } else { &profile });
         eprintln!("building the test plugins: {cargo:?}");
         let out = cargo.output().expect("cannot run cargo");
         assert!(out.status.success(), "building the plugins failed:\n{}", String::from_utf8_lossy(&out.stderr));
-        target.join(if host_is_release() { "release" } else { "debug" })
+        target.join(profile)
     })
 }
 
@@ -218,7 +223,8 @@ fn a_mismatched_fingerprint_is_refused_before_any_plugin_code_runs() {
     let path = library("test_bad_abi");
     let e = load_plugin(&path, &mut r).unwrap_err().to_string();
     let host_rustc = ABI_FINGERPRINT.lines().find_map(|l| l.strip_prefix("rustc: ")).unwrap();
-    let (profile, flag) = if host_is_release() { ("release", " --release") } else { ("debug", "") };
+    let release = ABI_FINGERPRINT.lines().any(|l| l == "profile: release");
+    let (profile, flag) = if release { ("release", " --release") } else { ("debug", "") };
     let want = format!(
         "{}: plugin test_bad_abi was built with rustc 1.80.0 (051478957 2024-07-21) / profile debug; this caustic is \
          {host_rustc} / profile {profile}: rebuild the plugin with `cargo build{flag} -p test_bad_abi` (the ABI \

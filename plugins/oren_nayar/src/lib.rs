@@ -24,11 +24,11 @@
 //! conformance furnace shows for R = 1, σ = 10°); below grazing and for
 //! σ ≥ 20° it is below R.
 
-use caustic::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, TexturedModel, TransportMode};
-use caustic::math::{warp, Rgb, Vec3, INV_PI};
-use caustic::plugin::Plugin;
-use caustic::registry::{param, ParamKind, ParamValue, Registries};
-use caustic::Error;
+use caustic_plugin::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, TexturedModel, TransportMode};
+use caustic_plugin::math::{warp, Rgb, Vec3, INV_PI};
+use caustic_plugin::Plugin;
+use caustic_plugin::registry::{param, ParamKind, ParamValue, Registries};
+use caustic_plugin::Error;
 
 /// The Oren–Nayar BxDF with its constants for one σ.
 #[derive(Clone, Copy, Debug)]
@@ -95,7 +95,7 @@ impl Plugin for OrenNayarPlugin {
         "oren_nayar"
     }
 
-    fn build(&self, r: &mut Registries) -> caustic::Result<()> {
+    fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
         let params = vec![
             param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo of the facets in [0, 1]"),
             param(
@@ -124,4 +124,4 @@ impl Plugin for OrenNayarPlugin {
     }
 }
 
-caustic::export_plugin!(OrenNayarPlugin);
+caustic_plugin::export_plugin!(OrenNayarPlugin);

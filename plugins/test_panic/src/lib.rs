@@ -3,10 +3,10 @@
 //! call. The host must turn the first into an error and the second into
 //! black, counted samples, and go on.
 
-use caustic::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, PluginMaterial, TransportMode};
-use caustic::math::{Rgb, Vec2, Vec3};
-use caustic::plugin::Plugin;
-use caustic::registry::Registries;
+use caustic_plugin::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, PluginMaterial, TransportMode};
+use caustic_plugin::math::{Rgb, Vec2, Vec3};
+use caustic_plugin::Plugin;
+use caustic_plugin::registry::Registries;
 
 struct PanicsWhenSampled;
 
@@ -31,10 +31,10 @@ impl Plugin for TestPanic {
     fn name(&self) -> &str {
         "test_panic"
     }
-    fn build(&self, r: &mut Registries) -> caustic::Result<()> {
+    fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
         r.bxdfs.register(
             "panics_in_factory",
-            bxdf_entry("panics when created", vec![], |_, _| -> caustic::Result<PanicsWhenSampled> {
+            bxdf_entry("panics when created", vec![], |_, _| -> caustic_plugin::Result<PanicsWhenSampled> {
                 panic!("test_panic: deliberate panic in a factory")
             }),
         )?;
@@ -43,4 +43,4 @@ impl Plugin for TestPanic {
     }
 }
 
-caustic::export_plugin!(TestPanic);
+caustic_plugin::export_plugin!(TestPanic);

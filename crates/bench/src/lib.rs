@@ -1,0 +1,28 @@
+//! caustic-bench: measuring accuracy and speed. Image error metrics, the
+//! comparison behind `caustic compare`, the time-vs-error harness behind
+//! `caustic bench`, and the numerical-stability suite behind
+//! `caustic stress`.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`metrics`] | relMSE, RMSE, MAE, block averages |
+//! | [`flip`] | mean LDR-FLIP (NVIDIA's reference implementation), and how HDR renders are displayed for it |
+//! | [`size`] | refusing mismatched sizes, box-downsampling an integer multiple |
+//! | [`compare`] | every metric in one call, as `compare` prints it |
+//! | [`error_image`] | false-colour error PNGs (FLIP or relative squared error, magma ramp) |
+//! | [`variant`] | the integrators a bench compares, by name |
+//! | [`harness`] | spp and time ladders, the cached reference, CSV, plots |
+//! | [`equal_time`] | which variant has the lowest error after T seconds |
+//! | [`plot`] | log-log error-against-time figures, PNG and SVG |
+//! | [`stress`] | scale invariance, light leaks, furnaces, hostile input, strategy agreement |
+
+pub mod compare;
+pub mod equal_time;
+pub mod error_image;
+pub mod flip;
+pub mod harness;
+pub mod metrics;
+pub mod plot;
+pub mod size;
+pub mod stress;
+pub mod variant;

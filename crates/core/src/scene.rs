@@ -1,0 +1,152 @@
+//! The built scene the integrators trace against: the BVH, triangles with
+//! their attributes, materials, lights and the camera. The scene layer
+//! (`caustic-scene`) makes it from a description; nothing here knows a
+//! scene format.
+
+use crate::bxdf::Material;
+use crate::camera::Camera;
+use crate::geometry::Bvh;
+use crate::light::{EnvironmentLight, Light, PowerLightSampler, SceneSphere};
+use crate::math::{Ray, Vec2, Vec3};
+use std::sync::Arc;
+
+/// "No index": a triangle without normals, UVs, a light or a material.
+pub const NONE: u32 = u32::MAX;
+
+/// What a triangle is made of. Indices are `NONE` where absent.
+#[derive(Clone, Copy, Debug)]
+pub struct Prim {
+    pub material: u32,
+    pub light: u32,
+    pub normals: u32,
+    pub uvs: u32,
+}
+
+/// A ray's closest hit with the surface attributes shading needs.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    pub p: Vec3,
+    pub t: f32,
+    /// Unit geometric normal, flipped to the side of the vertex normals
+    /// where the mesh has them (they say which side is outside; some
+    /// windings disagree), else the winding's.
+    pub ng: Vec3,
+    /// Unit interpolated shading normal (ng where the mesh has none).
+    pub ns: Vec3,
+    pub uv: Vec2,
+    pub prim: u32,
+    pub material: u32,
+    pub light: u32,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct SceneStats {
+    pub triangles: usize,
+    pub dropped_degenerate: usize,
+    pub dropped_non_finite: usize,
+    pub emissive_triangles: usize,
+}
+
+/// A built scene. The heavy parts (BVH, triangles, attributes) are shared:
+/// a clone is cheap, and a reload that keeps the geometry shares them with
+/// the scene it replaces.
+#[derive(Clone)]
+pub struct Scene {
+    pub camera: Camera,
+    pub max_depth: u32,
+    pub spp: u32,
+    pub seed: u64,
+    pub bvh: Arc<Bvh>,
+    pub tris: Arc<[[Vec3; 3]]>,
+    pub prims: Vec<Prim>,
+    pub normals: Arc<[[Vec3; 3]]>,
+    pub uvs: Arc<[[Vec2; 3]]>,
+    pub materials: Vec<Material>,
+    pub material_names: Vec<String>,
+    /// Area lights first (a triangle's `Prim::light` indexes them), then
+    /// the lights the scene names.
+    pub lights: Vec<Light>,
+    pub light_sampler: PowerLightSampler,
+    /// Index in `lights` of the environment, if there is one: rays that
+    /// escape see it.
+    pub environment: Option<u32>,
+    pub sphere: SceneSphere,
+    pub stats: SceneStats,
+}
+
+impl Scene {
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
+    pub fn triangles(&self) -> &[[Vec3; 3]] {
+        &self.tris
+    }
+
+    pub fn has_lights(&self) -> bool {
+        !self.light_sampler.is_empty()
+    }
+
+    /// The environment light and its index, if the scene has one.
+    #[inline]
+    pub fn environment(&self) -> Option<(u32, &EnvironmentLight)> {
+        let i = self.environment?;
+        match &self.lights[i as usize] {
+            Light::Environment(e) => Some((i, e)),
+            _ => None,
+        }
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let h = self.bvh.intersect(ray)?;
+        let prim = self.prims[h.prim as usize];
+        let v = &self.tris[h.prim as usize];
+        let b0 = 1.0 - h.b1 - h.b2;
+        // Interpolating the vertices is more accurate than o + t d far away.
+        let p = v[0] * b0 + v[1] * h.b1 + v[2] * h.b2;
+        let mut ng = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        let mut ns = ng;
+        if prim.normals != NONE {
+            let n = &self.normals[prim.normals as usize];
+            let interp = (n[0] * b0 + n[1] * h.b1 + n[2] * h.b2).normalize_or_zero();
+            if interp != Vec3::ZERO {
+                ns = interp;
+                if ns.dot(ng) < 0.0 {
+                    ng = -ng;
+                }
+            }
+        }
+        let uv = if prim.uvs != NONE {
+            let t = &self.uvs[prim.uvs as usize];
+            t[0] * b0 + t[1] * h.b1 + t[2] * h.b2
+        } else {
+            Vec2::ZERO
+        };
+        Some(SurfaceHit { p, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
+    }
+
+    /// The material seen through each pixel's centre (`NONE` where the
+    /// camera ray escapes), row by row: regions for per-material error
+    /// tables.
+    pub fn materials_at_pixel_centres(&self) -> Vec<u32> {
+        let (w, h) = (self.camera.width, self.camera.height);
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let ray = self.camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+                self.intersect(&ray).map_or(NONE, |h| h.material)
+            })
+            .collect()
+    }
+
+    /// Index of the material called `name`.
+    pub fn material_id(&self, name: &str) -> Option<u32> {
+        self.material_names.iter().position(|n| n == name).map(|i| i as u32)
+    }
+
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.bvh.occluded(ray)
+    }
+}

@@ -1,0 +1,252 @@
+//! `SceneDesc`: the plain-data description every scene format produces
+//! (RON and XML). Nothing downstream knows which format a description came
+//! from. Heavy resources (meshes, textures) are named here by path, not
+//! loaded, so re-reading a scene file never re-reads its meshes by itself.
+//!
+//! Paths in a description are resolved against the folder of the file that
+//! wrote them by the readers, so a description is self-contained.
+
+use caustic_core::camera::{CameraParams, CameraPose};
+use caustic_core::error::Origin;
+use caustic_core::math::Rgb;
+use caustic_core::registry::Params;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    pub camera: CameraDesc,
+    #[serde(default)]
+    pub render: RenderDesc,
+    /// The integrator by registry name; `path` when absent.
+    #[serde(default)]
+    pub integrator: Option<NamedDesc>,
+    #[serde(default)]
+    pub textures: Vec<ItemDesc>,
+    #[serde(default)]
+    pub materials: Vec<ItemDesc>,
+    #[serde(default)]
+    pub shapes: Vec<ShapeDesc>,
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+    /// Other scene files merged into this one (their items first). Readers
+    /// resolve and merge includes; after reading this lists what was
+    /// included, for watching.
+    #[serde(default)]
+    pub include: Vec<PathBuf>,
+}
+
+/// Perspective camera. `fovy` is the full vertical field of view in
+/// degrees; the look-at frame is right-handed (right = forward x up). A
+/// `matrix` (camera to world, row-major, camera looking down -z with +y up)
+/// replaces eye/look_at/up. `aperture` > 0 makes a thin lens of that radius
+/// focused at `focus_distance` (default: the look-at distance).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    #[serde(default)]
+    pub eye: [f32; 3],
+    #[serde(default = "default_look_at")]
+    pub look_at: [f32; 3],
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    #[serde(default)]
+    pub matrix: Option<[[f32; 4]; 4]>,
+    pub fovy: f32,
+    pub width: u32,
+    pub height: u32,
+    #[serde(default)]
+    pub aperture: f32,
+    #[serde(default)]
+    pub focus_distance: Option<f32>,
+}
+
+impl CameraDesc {
+    /// The camera's parameters for `Camera::new` (the film size apart).
+    pub fn params(&self) -> CameraParams {
+        let pose = match self.matrix {
+            Some(m) => CameraPose::Matrix(m),
+            None => CameraPose::LookAt { eye: self.eye.into(), look_at: self.look_at.into(), up: self.up.into() },
+        };
+        CameraParams { pose, fovy: self.fovy, aperture: self.aperture, focus_distance: self.focus_distance }
+    }
+}
+
+fn default_look_at() -> [f32; 3] {
+    [0.0, 0.0, -1.0]
+}
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// Render settings a scene may carry; the command line overrides them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    #[serde(default)]
+    pub spp: Option<u32>,
+    #[serde(default)]
+    pub max_depth: Option<u32>,
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Stop after this many seconds (whole passes), whatever spp says.
+    #[serde(default)]
+    pub max_time: Option<f32>,
+}
+
+/// A registry type name with its parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NamedDesc {
+    #[serde(rename = "type")]
+    pub kind: String,
+    #[serde(default)]
+    pub params: Params,
+    #[serde(skip)]
+    pub origin: Origin,
+}
+
+/// A named texture or material: `name` is how the scene refers to it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ItemDesc {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: String,
+    #[serde(default)]
+    pub params: Params,
+    #[serde(skip)]
+    pub origin: Origin,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TransformOp {
+    Translate([f32; 3]),
+    /// Degrees about an axis through the origin (right-handed).
+    Rotate { axis: [f32; 3], degrees: f32 },
+    Scale([f32; 3]),
+    /// Row-major 4x4.
+    Matrix([[f32; 4]; 4]),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ShapeDesc {
+    /// A Wavefront OBJ with its MTL materials. `materials` replaces MTL
+    /// materials by name with scene materials (MTL name -> material name).
+    Obj {
+        path: PathBuf,
+        #[serde(default)]
+        materials: BTreeMap<String, String>,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+    /// A sphere, tessellated finely with exact normals.
+    Sphere {
+        center: [f32; 3],
+        radius: f32,
+        material: String,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+    /// The square [-1, 1]^2 in the z = 0 plane, normal +z, moved by
+    /// `transform` (Mitsuba's rectangle).
+    Quad {
+        material: String,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum LightDesc {
+    /// Every triangle whose material is `material` (an MTL name, or a scene
+    /// material name) emits `radiance` (W sr^-1 m^-2 per channel, linear
+    /// RGB) on the side its normal faces, or on both sides when `two_sided`.
+    Area {
+        material: String,
+        radiance: Rgb,
+        #[serde(default)]
+        two_sided: bool,
+        /// Where the light was declared, for messages.
+        #[serde(skip)]
+        origin: Origin,
+    },
+    /// A light from the light registry (point, spot, directional,
+    /// environment, or a plugin's).
+    Named(NamedDesc),
+}
+
+/// What one file holds before includes are merged: like `SceneDesc`, but a
+/// file that is only included (a material library) may have no camera.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileDesc {
+    #[serde(default)]
+    pub camera: Option<CameraDesc>,
+    #[serde(default)]
+    pub render: RenderDesc,
+    #[serde(default)]
+    pub integrator: Option<NamedDesc>,
+    #[serde(default)]
+    pub textures: Vec<ItemDesc>,
+    #[serde(default)]
+    pub materials: Vec<ItemDesc>,
+    #[serde(default)]
+    pub shapes: Vec<ShapeDesc>,
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+    #[serde(default)]
+    pub include: Vec<PathBuf>,
+}
+
+impl FileDesc {
+    /// Merges an included file: its items come first; this file's camera,
+    /// render settings and integrator win where both have them.
+    pub fn merge_included(&mut self, inc: FileDesc) {
+        let take = |mine: &mut Vec<ItemDesc>, theirs: Vec<ItemDesc>| {
+            let own = std::mem::take(mine);
+            *mine = theirs;
+            mine.extend(own);
+        };
+        take(&mut self.textures, inc.textures);
+        take(&mut self.materials, inc.materials);
+        let own = std::mem::take(&mut self.shapes);
+        self.shapes = inc.shapes;
+        self.shapes.extend(own);
+        let own = std::mem::take(&mut self.lights);
+        self.lights = inc.lights;
+        self.lights.extend(own);
+        if self.camera.is_none() {
+            self.camera = inc.camera;
+        }
+        if self.integrator.is_none() {
+            self.integrator = inc.integrator;
+        }
+        let r = &mut self.render;
+        r.spp = r.spp.or(inc.render.spp);
+        r.max_depth = r.max_depth.or(inc.render.max_depth);
+        r.seed = r.seed.or(inc.render.seed);
+        r.max_time = r.max_time.or(inc.render.max_time);
+        let own = std::mem::take(&mut self.include);
+        self.include = inc.include;
+        self.include.extend(own);
+    }
+
+    pub fn into_scene(self, file: &std::path::Path) -> caustic_core::Result<SceneDesc> {
+        let camera = self.camera.ok_or_else(|| {
+            caustic_core::Error::at(caustic_core::error::Location::file(file), "no camera: a scene needs one (in this file or an included one)")
+        })?;
+        Ok(SceneDesc {
+            camera,
+            render: self.render,
+            integrator: self.integrator,
+            textures: self.textures,
+            materials: self.materials,
+            shapes: self.shapes,
+            lights: self.lights,
+            include: self.include,
+        })
+    }
+}

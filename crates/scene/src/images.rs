@@ -1,0 +1,84 @@
+//! Image textures from files: decoding (8-bit files are sRGB-decoded to
+//! linear RGB, EXR is linear already) and the cache that loads each file
+//! once and keeps it across scene builds until the file changes.
+
+use crate::cache::Stamp;
+use caustic_core::error::{Error, Result};
+use caustic_core::math::Rgb;
+use caustic_core::texture::{srgb_lut, ImageLoader, ImageTexture};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// Decodes an image file: 8-bit formats sRGB-decoded, float formats (EXR)
+/// as they are.
+pub fn load_image(path: &Path) -> Result<ImageTexture> {
+    let img = ::image::open(path).map_err(|e| Error::Image { path: path.to_path_buf(), msg: e.to_string() })?;
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 {
+        return Err(Error::Image { path: path.to_path_buf(), msg: "image has no pixels".into() });
+    }
+    let texels = match img {
+        ::image::DynamicImage::ImageRgb32F(buf) => buf.pixels().map(|p| Rgb(p.0)).collect(),
+        ::image::DynamicImage::ImageRgba32F(buf) => buf.pixels().map(|p| Rgb([p.0[0], p.0[1], p.0[2]])).collect(),
+        other => {
+            let lut = srgb_lut();
+            let rgb = other.to_rgb8();
+            rgb.pixels().map(|p| Rgb([lut[p.0[0] as usize], lut[p.0[1] as usize], lut[p.0[2] as usize]])).collect()
+        }
+    };
+    Ok(ImageTexture::from_texels(w, h, texels, path.to_path_buf()))
+}
+
+/// Loads each texture file once, however many materials name it, and keeps
+/// it across scene builds (hot reload) until the file changes. Clones share
+/// the cache.
+#[derive(Clone, Default)]
+pub struct TextureCache {
+    inner: Arc<Mutex<CacheInner>>,
+}
+
+#[derive(Default)]
+struct CacheInner {
+    map: HashMap<PathBuf, (Option<Stamp>, Arc<ImageTexture>)>,
+    /// Files looked up since the last `take_used`, with their stamps.
+    used: Vec<(PathBuf, Option<Stamp>)>,
+    loads: usize,
+}
+
+impl TextureCache {
+    pub fn get(&self, path: &Path) -> Result<Arc<ImageTexture>> {
+        let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        let now = Stamp::of(&key);
+        {
+            let mut c = self.inner.lock().unwrap();
+            c.used.push((key.clone(), now));
+            if let Some((stamp, t)) = c.map.get(&key) {
+                if *stamp == now {
+                    return Ok(t.clone());
+                }
+            }
+        }
+        let t = Arc::new(load_image(path)?);
+        let mut c = self.inner.lock().unwrap();
+        c.loads += 1;
+        c.map.insert(key, (now, t.clone()));
+        Ok(t)
+    }
+
+    /// The files looked up since the last call, with their stamps then.
+    pub fn take_used(&self) -> Vec<(PathBuf, Option<Stamp>)> {
+        std::mem::take(&mut self.inner.lock().unwrap().used)
+    }
+
+    /// Images read from disk so far.
+    pub fn loads(&self) -> usize {
+        self.inner.lock().unwrap().loads
+    }
+}
+
+impl ImageLoader for TextureCache {
+    fn load(&self, path: &Path) -> Result<Arc<ImageTexture>> {
+        self.get(path)
+    }
+}

@@ -1,0 +1,30 @@
+//! caustic-scene: everything between a scene file and a built
+//! [`Scene`](caustic_core::scene::Scene).
+//!
+//! | module | what |
+//! |---|---|
+//! | [`desc`] | `SceneDesc`, the plain data every format is read into |
+//! | [`xml`], [`ron`], [`include`] | the readers (course XML, native XML tags, RON) and includes |
+//! | [`obj`], [`mtl`] | Wavefront OBJ through tobj, and the MTL rules |
+//! | [`images`] | image textures from files, decoded once and cached |
+//! | [`image_io`] | PNG, EXR and PFM in and out, tone mapping |
+//! | [`build`], [`cache`] | SceneDesc -> Scene through the registries, reusing what did not change |
+//! | [`reload`], [`live`] | file watching, the reload diff, and the live render session |
+
+pub mod build;
+pub mod cache;
+pub mod desc;
+pub mod image_io;
+pub mod images;
+pub mod include;
+pub mod live;
+pub mod mtl;
+pub mod obj;
+pub mod reload;
+pub mod ron;
+pub mod xml;
+
+pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc};
+pub use cache::{BuildCounters, SceneCache, Stamp};
+pub use caustic_core::scene::{Prim, Scene, SceneStats, SurfaceHit, NONE};
+pub use desc::SceneDesc;
