@@ -19,7 +19,6 @@ use caustic::bxdf::{ConstantModel, DiffuseBxdf, Material};
 use caustic::integrator::PathIntegrator;
 use caustic::render::{render, RenderSettings};
 use caustic::scene::{build_scene, read_desc, Scene};
-use caustic::texture::TexParam;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -51,8 +50,11 @@ fn scenes() -> Option<(Scene, Scene, usize)> {
     };
     let mut replaced = 0;
     for m in plugin.materials.iter_mut() {
-        if let Material::Diffuse { reflectance: TexParam::Const(r) } = m {
-            *m = Material::Plugin(Arc::new(ConstantModel(DiffuseBxdf { r: *r })));
+        if let Some(r) = match m {
+            Material::Diffuse(d) => d.reflectance.as_const(),
+            _ => None,
+        } {
+            *m = Material::Plugin(Arc::new(ConstantModel(DiffuseBxdf { r })));
             replaced += 1;
         }
     }

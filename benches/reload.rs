@@ -8,7 +8,7 @@
 //! temporary folder first (the shared copy is read-only).
 
 use caustic::live::{wait_for, Event, Session, SessionOptions};
-use caustic::registry::Registries;
+use caustic::registries::Registries;
 use caustic::reload::Overrides;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

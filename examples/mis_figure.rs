@@ -45,7 +45,7 @@ fn main() -> anyhow::Result<()> {
         let best = errs.iter().cloned().fold(f64::INFINITY, f64::min);
         let cell = |e: f64| if e == best { format!("**{e:.3e}**") } else { format!("{e:.3e}") };
         let ns = match &scene.materials[m as usize] {
-            caustic::bxdf::Material::Phong { exponent, .. } => format!("{}", exponent.max_value().r()),
+            caustic::bxdf::Material::Phong(p) => format!("{}", p.exponent.max_value().r()),
             other => other.kind().to_string(),
         };
         println!("| {name} ({ns}) | {} | {} | {} |", cell(errs[0]), cell(errs[1]), cell(errs[2]));

@@ -3,7 +3,8 @@
 
 use anyhow::{bail, Context, Result};
 use caustic::image_io::{write_exr, write_png, RgbImage};
-use caustic::registry::{ParamValue, Params, Registries};
+use caustic::registry::{ParamValue, Params};
+use caustic::registries::Registries;
 use caustic::render::{render, RenderSettings};
 use caustic::scene::desc::NamedDesc;
 use caustic::reload::Overrides;

@@ -44,7 +44,7 @@ fn glass_sphere_in_a_furnace_vanishes() {
     // Flat facets: a faceted glass is as lossless as a smooth one, and the
     // shading normal equals the geometric one, so no path is cut.
     let scene = load(&furnace("glass", "Kd 0 0 0\nKs 0 0 0\nTr 1 1 1\nNs 1\nNi 1.5", false), None);
-    assert!(matches!(scene.materials[1], caustic::bxdf::Material::Dielectric { .. }));
+    assert!(matches!(scene.materials[1], caustic::bxdf::Material::Dielectric(_)));
     let (m, se, _) = centre_stats(&scene, 64, 32);
     assert!((m - 1.0).abs() < 4.0 * se + 2e-3, "glass furnace: {m} +- {se}");
 }

@@ -6,7 +6,7 @@
 use caustic::film::Film;
 use caustic::integrator::{PassContext, PathIntegrator, Integrator};
 use caustic::live::{wait_for, Command, Event, Session, SessionOptions};
-use caustic::registry::Registries;
+use caustic::registries::Registries;
 use caustic::reload::{Overrides, Reloader};
 use caustic::scene::{build_scene, read_desc, BuildCounters, Scene};
 use std::path::{Path, PathBuf};

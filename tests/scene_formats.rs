@@ -36,7 +36,7 @@ fn every_scene_under_scenes_builds() {
         let desc = read_desc(&p).unwrap_or_else(|e| panic!("{e}"));
         let (scene, _) = build_scene(&desc).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         assert!(scene.stats.triangles > 0 && scene.has_lights(), "{}", p.display());
-        caustic::scene::build_integrator(&desc, &caustic::registry::Registries::with_builtins()).unwrap();
+        caustic::scene::build_integrator(&desc, &caustic::registries::Registries::with_builtins()).unwrap();
     }
 }
 
@@ -60,7 +60,7 @@ fn unknown_names_and_parameters_are_located_and_suggested() {
     assert!(e.contains("wrongtype.xml:3:3") && e.contains("parameter 'eta' of bxdf 'dielectric' is string \"high\": expected float"), "{e}");
 
     let p = tmp("integ.ron", &format!("(\n    {CAM}\n    integrator: (type: \"pathh\"),\n)\n"));
-    let e = caustic::scene::build_integrator(&read_desc(&p).unwrap(), &caustic::registry::Registries::with_builtins()).err().unwrap().to_string();
+    let e = caustic::scene::build_integrator(&read_desc(&p).unwrap(), &caustic::registries::Registries::with_builtins()).err().unwrap().to_string();
     assert!(e.contains("integ.ron:3:5") && e.contains("did you mean 'path'?"), "{e}");
 }
 
@@ -95,7 +95,7 @@ fn includes_merge_materials_from_another_file() {
     assert_eq!(desc.materials.len(), 1);
     assert_eq!(desc.include, vec![lib]);
     let (scene, _) = build_scene(&desc).unwrap();
-    assert!(scene.environment().is_some());
+    assert_eq!(scene.infinite_lights.len(), 1);
 }
 
 #[test]

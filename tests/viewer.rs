@@ -3,7 +3,7 @@
 //! file shows its error while the last good image stays.
 #![cfg(feature = "viewer")]
 
-use caustic::registry::Registries;
+use caustic::registries::Registries;
 use caustic::reload::Overrides;
 use caustic::viewer::ViewerApp;
 use eframe::egui;

@@ -10,7 +10,8 @@
 use crate::image_io::{linear_to_srgb, write_exr, write_png, RgbImage};
 use crate::live::{Command, Event, Session, SessionOptions, Snapshot};
 use crate::math::Rgb;
-use crate::registry::{ParamKind, ParamSpec, ParamValue, Params, Registries};
+use crate::registry::{ParamKind, ParamSpec, ParamValue, Params};
+use crate::registries::Registries;
 use crate::reload::Overrides;
 use crate::scene::desc::NamedDesc;
 use eframe::egui::{self, Color32, RichText};

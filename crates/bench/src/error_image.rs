@@ -91,11 +91,11 @@ fn relative_squared_display(t: [f32; 3], r: [f32; 3]) -> f32 {
 
 /// Writes the false-colour PNG of `metric` between `test` and `reference`.
 pub fn write_error_image(path: &Path, test: &RgbImage, reference: &RgbImage, metric: ErrorMetric) -> Result<()> {
-    let (w, h, values) = error_values(test, reference, metric).map_err(Error::Invalid)?;
+    let (w, h, values) = error_values(test, reference, metric).map_err(Error::invalid)?;
     let bytes: Vec<u8> = values.iter().flat_map(|&v| magma(v)).collect();
     write_atomic(path, |tmp| {
         image::save_buffer_with_format(tmp, &bytes, w, h, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
-            .map_err(|e| Error::Image { path: path.to_path_buf(), msg: e.to_string() })
+            .map_err(|e| Error::image(path, e.to_string()))
     })
 }
 

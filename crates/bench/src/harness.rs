@@ -287,9 +287,9 @@ impl ReferenceSource {
 /// Runs the whole bench; see the module docs for what it writes.
 pub fn run_bench(settings: &BenchSettings, cancel: &AtomicBool, progress: Progress) -> Result<BenchReport> {
     if settings.variants.is_empty() || settings.scenes.is_empty() {
-        return Err(Error::Invalid("bench: give at least one scene and one integrator".into()));
+        return Err(Error::invalid("bench: give at least one scene and one integrator"));
     }
-    let ladder = settings.ladder.clone().validated().map_err(Error::Invalid)?;
+    let ladder = settings.ladder.clone().validated().map_err(Error::invalid)?;
     let loaded = load_scenes(settings)?;
     let mut notes = Vec::new();
     let (references, mut cancelled) = references(settings, &loaded, cancel, progress, &mut notes)?;
@@ -303,7 +303,7 @@ pub fn run_bench(settings: &BenchSettings, cancel: &AtomicBool, progress: Progre
                 progress(ProgressEvent::Step { scene: &l.label, variant: &v.name });
                 let integrator = v.integrator(&l.scene);
                 let mut measure = |r: &ProgressiveRender, rung: usize| -> Result<()> {
-                    let c = compare_images(&r.image(), reference, l.mask).map_err(|m| Error::Invalid(format!("{}: {m}", l.label)))?;
+                    let c = compare_images(&r.image(), reference, l.mask).map_err(|m| Error::invalid(format!("{}: {m}", l.label)))?;
                     if let (Some(n), false) = (&c.note, noted) {
                         let n = format!("{}: {n}", l.label);
                         progress(ProgressEvent::Note(&n));
@@ -477,7 +477,7 @@ fn references(
             ReferenceSource::Given(p) => {
                 let img = read_image(p)?;
                 let size = (l.scene.camera.width, l.scene.camera.height);
-                compatible_sizes(size, (img.width, img.height)).map_err(|m| Error::Image { path: p.clone(), msg: m })?;
+                compatible_sizes(size, (img.width, img.height)).map_err(|m| Error::image(&p, m))?;
                 img
             }
             ReferenceSource::Cached(p) => {

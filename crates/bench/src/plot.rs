@@ -46,7 +46,7 @@ fn register_font() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::Invalid("cannot load the plot font".into()))
+        Err(Error::invalid("cannot load the plot font"))
     }
 }
 
@@ -58,7 +58,7 @@ fn register_font_once() -> std::result::Result<(), ()> {
 pub fn plot_error_vs_time(base: &Path, title: &str, series: &[Series]) -> Result<[PathBuf; 2]> {
     register_font()?;
     let (png, svg) = (base.with_extension("png"), base.with_extension("svg"));
-    let fail = |p: &Path, e: String| Error::Image { path: p.to_path_buf(), msg: e };
+    let fail = |p: &Path, e: String| Error::image(p, e);
 
     let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(), title, series).map_err(|e| fail(&png, e))?;

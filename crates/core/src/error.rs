@@ -1,5 +1,12 @@
-//! Errors of the library. Every error that comes from user input says where
-//! (file, line, column where known) and what was expected.
+//! Errors of the library: a kind, an optional place in a scene file, and a
+//! message. Every error that comes from user input says where (file, line,
+//! column where known) and what was expected; the command line prints
+//! `file:line:col: message` and exits non-zero.
+//!
+//! Layers add what they know as an error travels up: [`Error::or_at`] puts
+//! a location on an error that has none (a registry factory does not know
+//! where its parameters were written; the scene build does), and
+//! [`Error::context`] prefixes what was being made ("material 'wood'").
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -18,6 +25,10 @@ impl Location {
     }
     pub fn file(file: impl Into<PathBuf>) -> Location {
         Location { file: file.into(), line: 0, col: 0 }
+    }
+    /// No file: a location that says nothing.
+    pub fn is_unknown(&self) -> bool {
+        self.file.as_os_str().is_empty()
     }
 }
 
@@ -59,27 +70,107 @@ impl Origin {
     }
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum Error {
-    /// Bad content at a known place in a file.
-    #[error("{loc}: {msg}")]
-    Syntax { loc: Location, msg: String },
-    #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("{}: {msg}", path.display())]
-    Image { path: PathBuf, msg: String },
-    #[error("{0}")]
-    Invalid(String),
+/// What went wrong, for callers that react to it (tests, the viewer, the
+/// reload loop); the message says it for people.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Malformed text: XML, RON, OBJ, MTL syntax.
+    Syntax,
+    /// A name that is not registered or not defined (a BxDF type, a
+    /// texture, a material); the message suggests the closest one.
+    UnknownName,
+    /// A parameter the entry does not declare.
+    UnknownParameter,
+    /// A parameter of the wrong type, out of its range, or not one of its
+    /// choices.
+    BadValue,
+    /// A required parameter or element is absent.
+    Missing,
+    /// The same name defined twice.
+    Duplicate,
+    /// Reading or writing a file failed.
+    Io,
+    /// An image could not be decoded or encoded.
+    Image,
+    /// A plugin could not be loaded, or panicked while making something.
+    Plugin,
+    /// Input beyond a hard limit (file size, image size, nesting depth).
+    Limit,
+    /// Anything else that is wrong with the input.
+    Invalid,
+}
+
+#[derive(Debug)]
+pub struct Error {
+    kind: ErrorKind,
+    location: Option<Location>,
+    message: String,
+    source: Option<Box<dyn std::error::Error + Send + Sync + 'static>>,
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
-    pub fn at(loc: Location, msg: impl Into<String>) -> Error {
-        Error::Syntax { loc, msg: msg.into() }
+    pub fn new(kind: ErrorKind, message: impl Into<String>) -> Error {
+        Error { kind, location: None, message: message.into(), source: None }
+    }
+    /// Bad content at a known place in a file.
+    pub fn at(loc: Location, message: impl Into<String>) -> Error {
+        Error::new(ErrorKind::Syntax, message).or_at(loc)
+    }
+    pub fn invalid(message: impl Into<String>) -> Error {
+        Error::new(ErrorKind::Invalid, message)
     }
     pub fn io(path: &Path, source: std::io::Error) -> Error {
-        Error::Io { path: path.to_path_buf(), source }
+        let message = source.to_string();
+        Error { kind: ErrorKind::Io, location: Some(Location::file(path)), message, source: Some(Box::new(source)) }
+    }
+    pub fn image(path: &Path, message: impl Into<String>) -> Error {
+        Error::new(ErrorKind::Image, message).or_at(Location::file(path))
+    }
+
+    pub fn kind(&self) -> ErrorKind {
+        self.kind
+    }
+    pub fn location(&self) -> Option<&Location> {
+        self.location.as_ref()
+    }
+    /// The message without the location.
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+
+    /// The same error of another kind.
+    pub fn with_kind(mut self, kind: ErrorKind) -> Error {
+        self.kind = kind;
+        self
+    }
+    /// Puts `loc` on an error that has no (known) location yet.
+    pub fn or_at(mut self, loc: Location) -> Error {
+        if self.location.as_ref().is_none_or(Location::is_unknown) && !loc.is_unknown() {
+            self.location = Some(loc);
+        }
+        self
+    }
+    /// Prefixes the message with what was being done: "material 'wood'".
+    pub fn context(mut self, what: impl fmt::Display) -> Error {
+        self.message = format!("{what}: {}", self.message);
+        self
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.location {
+            Some(l) if !l.is_unknown() => write!(f, "{l}: {}", self.message),
+            _ => f.write_str(&self.message),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source.as_deref().map(|e| e as &(dyn std::error::Error + 'static))
     }
 }
 
@@ -115,5 +206,17 @@ mod tests {
     fn locations_print_as_file_line_col() {
         assert_eq!(Location::new("a.xml", 3, 7).to_string(), "a.xml:3:7");
         assert_eq!(Location::file("a.xml").to_string(), "a.xml");
+    }
+
+    #[test]
+    fn errors_keep_the_first_known_location_and_gather_context() {
+        let e = Error::new(ErrorKind::BadValue, "eta -1 must be positive").context("material 'glass'");
+        assert_eq!(e.to_string(), "material 'glass': eta -1 must be positive");
+        let e = e.or_at(Location::new("s.ron", 4, 9)).or_at(Location::new("other.ron", 1, 1));
+        assert_eq!(e.to_string(), "s.ron:4:9: material 'glass': eta -1 must be positive");
+        assert_eq!((e.kind(), e.location().map(|l| l.line)), (ErrorKind::BadValue, Some(4)));
+        let io = Error::io(Path::new("x.obj"), std::io::Error::new(std::io::ErrorKind::NotFound, "gone"));
+        assert_eq!((io.kind(), io.to_string()), (ErrorKind::Io, "x.obj: gone".to_string()));
+        assert!(std::error::Error::source(&io).is_some());
     }
 }

@@ -12,6 +12,7 @@
 
 pub mod bxdf;
 pub mod camera;
+pub mod context;
 pub mod error;
 pub mod film;
 pub mod geometry;
@@ -19,9 +20,10 @@ pub mod guard;
 pub mod integrator;
 pub mod light;
 pub mod math;
+pub mod registries;
 pub mod registry;
 pub mod render;
 pub mod scene;
 pub mod texture;
 
-pub use error::{Error, Result};
+pub use error::{Error, ErrorKind, Result};

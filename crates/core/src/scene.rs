@@ -6,7 +6,7 @@
 use crate::bxdf::Material;
 use crate::camera::Camera;
 use crate::geometry::Bvh;
-use crate::light::{EnvironmentLight, Light, PowerLightSampler, SceneSphere};
+use crate::light::{Light, PowerLightSampler, SceneSphere};
 use crate::math::{Ray, Vec2, Vec3};
 use std::sync::Arc;
 
@@ -67,9 +67,9 @@ pub struct Scene {
     /// the lights the scene names.
     pub lights: Vec<Light>,
     pub light_sampler: PowerLightSampler,
-    /// Index in `lights` of the environment, if there is one: rays that
-    /// escape see it.
-    pub environment: Option<u32>,
+    /// Indices in `lights` of the lights at infinity: rays that escape see
+    /// them.
+    pub infinite_lights: Vec<u32>,
     pub sphere: SceneSphere,
     pub stats: SceneStats,
 }
@@ -85,16 +85,6 @@ impl Scene {
 
     pub fn has_lights(&self) -> bool {
         !self.light_sampler.is_empty()
-    }
-
-    /// The environment light and its index, if the scene has one.
-    #[inline]
-    pub fn environment(&self) -> Option<(u32, &EnvironmentLight)> {
-        let i = self.environment?;
-        match &self.lights[i as usize] {
-            Light::Environment(e) => Some((i, e)),
-            _ => None,
-        }
     }
 
     #[inline]

@@ -7,7 +7,7 @@ use crate::stage::stage;
 use crate::Plugin;
 use caustic_core::error::{Error, Result};
 use caustic_core::guard::catch_panic;
-use caustic_core::registry::Registries;
+use caustic_core::registries::Registries;
 use std::collections::BTreeMap;
 use std::ffi::{c_char, CStr};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -101,7 +101,7 @@ struct Guarded<P>(P);
 
 impl<P: Plugin> PluginObject for Guarded<P> {
     fn name(&self) -> Result<String> {
-        catch_panic(|| self.0.name().to_string()).map_err(|p| Error::Invalid(format!("panicked in Plugin::name: {p}")))
+        catch_panic(|| self.0.name().to_string()).map_err(|p| Error::invalid(format!("panicked in Plugin::name: {p}")))
     }
     fn stage(&self, report: fn(&str)) -> Result<Registries> {
         stage(&self.0, report)
@@ -114,7 +114,7 @@ pub fn guarded_create<P: Plugin + 'static>(make: impl FnOnce() -> P) -> Result<B
     install_quiet_panic_hook();
     match catch_panic(make) {
         Ok(p) => Ok(Box::new(Guarded(p))),
-        Err(p) => Err(Error::Invalid(format!("panicked while being created: {p}"))),
+        Err(p) => Err(Error::invalid(format!("panicked while being created: {p}"))),
     }
 }
 

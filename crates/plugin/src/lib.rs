@@ -107,7 +107,7 @@ pub use search::{find_plugin, plugin_files, search_paths};
 /// The core, as a plugin sees it: `caustic_plugin::bxdf::BxdfModel`, ...
 pub use caustic_core::*;
 
-use caustic_core::registry::Registries;
+use caustic_core::registries::Registries;
 
 /// A plugin: registers what it adds. `build` gets empty registries; what it
 /// registered is merged into the host's when it returns, all or nothing (a

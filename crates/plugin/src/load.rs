@@ -6,7 +6,7 @@ use crate::stage::stage;
 use crate::Plugin;
 use caustic_core::error::{Error, Result};
 use caustic_core::guard::{catch_panic, report_panic};
-use caustic_core::registry::Registries;
+use caustic_core::registries::Registries;
 use std::ffi::{c_char, CStr};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -30,7 +30,7 @@ pub struct LoadedPlugin {
 /// guards as a loaded one.
 pub fn add_plugin(plugin: &dyn Plugin, registries: &mut Registries) -> Result<LoadedPlugin> {
     let name = catch_panic(|| plugin.name().to_string())
-        .map_err(|p| Error::Invalid(format!("a plugin panicked in Plugin::name: {p}")))?;
+        .map_err(|p| Error::invalid(format!("a plugin panicked in Plugin::name: {p}")))?;
     let staged = stage(plugin, report_panic)?;
     let registered = registries.merge(staged, &format!("plugin {name} (linked in)"))?;
     Ok(LoadedPlugin { name, package: String::new(), version: String::new(), path: PathBuf::new(), registered })
@@ -43,7 +43,7 @@ pub fn add_plugin(plugin: &dyn Plugin, registries: &mut Registries) -> Result<Lo
 /// code, into registries that do not yet have its names.
 pub fn load_plugin(path: &Path, registries: &mut Registries) -> Result<LoadedPlugin> {
     let shown = path.display().to_string();
-    let fail = |msg: String| Error::Invalid(format!("{shown}: {msg}"));
+    let fail = |msg: String| Error::invalid(format!("{shown}: {msg}"));
     std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     let lib = open_copy(path)?;
     // SAFETY: the symbol's type is the one `export_plugin!` defines; a
@@ -82,7 +82,7 @@ fn open_copy(path: &Path) -> Result<&'static libloading::Library> {
         // The mapping outlives the name; nothing to clean up at exit.
         let _ = std::fs::remove_file(&copy);
     }
-    let lib = opened.map_err(|e| Error::Invalid(format!("{}: cannot load the plugin library: {e}", path.display())))?;
+    let lib = opened.map_err(|e| Error::invalid(format!("{}: cannot load the plugin library: {e}", path.display())))?;
     Ok(Box::leak(Box::new(lib)))
 }
 
@@ -148,7 +148,8 @@ mod tests {
     use caustic_core::error::Location;
     use caustic_core::guard::{first_plugin_panic, plugin_panics};
     use caustic_core::math::{Rgb, Vec2, Vec3};
-    use caustic_core::registry::{param, BuildContext, CheckedParams, ParamKind, ParamValue, Params};
+    use caustic_core::registry::{param, CheckedParams, ParamKind, ParamValue, Params};
+    use caustic_core::context::BuildContext;
 
     #[test]
     fn library_names_give_the_package() {

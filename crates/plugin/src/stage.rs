@@ -8,7 +8,8 @@ use caustic_core::error::{Error, Result};
 use caustic_core::film::Film;
 use caustic_core::guard::catch_panic;
 use caustic_core::integrator::{Integrator, PassContext, PassStats};
-use caustic_core::registry::{CheckedParams, Registries, Registry};
+use caustic_core::registry::{CheckedParams, Registry};
+use caustic_core::registries::Registries;
 use caustic_core::scene::Scene;
 use std::sync::Arc;
 
@@ -22,7 +23,7 @@ pub(crate) fn stage(plugin: &dyn Plugin, report: fn(&str)) -> Result<Registries>
     match catch_panic(|| plugin.build(&mut staged)) {
         Ok(Ok(())) => {}
         Ok(Err(e)) => return Err(e),
-        Err(p) => return Err(Error::Invalid(format!("plugin '{name}' panicked in build: {p}"))),
+        Err(p) => return Err(Error::invalid(format!("plugin '{name}' panicked in build: {p}"))),
     }
     // Destructured so that a new kind of registry cannot be left unguarded.
     let Registries { bxdfs, textures, lights, integrators } = &mut staged;
@@ -47,7 +48,7 @@ fn guard_factories<T: 'static, Ctx: 'static>(
         let wrap = wrap.clone();
         entry.factory = Arc::new(move |p: &CheckedParams, ctx: &Ctx| match catch_panic(|| inner(p, ctx)) {
             Ok(made) => made.map(|t| wrap(&what, t)),
-            Err(panic) => Err(Error::Invalid(format!("{what} panicked while being created: {panic}"))),
+            Err(panic) => Err(Error::invalid(format!("{what} panicked while being created: {panic}"))),
         });
     }
 }

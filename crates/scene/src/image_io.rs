@@ -55,7 +55,7 @@ pub fn write_exr(path: &Path, img: &RgbImage, comment: &str) -> Result<()> {
         Image::from_layer(layer)
             .write()
             .to_file(tmp)
-            .map_err(|e| caustic_core::Error::Image { path: path.to_path_buf(), msg: e.to_string() })
+            .map_err(|e| caustic_core::Error::image(path, e.to_string()))
     })
 }
 
@@ -66,7 +66,7 @@ pub fn read_exr(path: &Path) -> Result<RgbImage> {
         |res, _| (res.width(), res.height(), vec![Rgb::BLACK; res.width() * res.height()]),
         |(w, _, px), p, (r, g, b, _a): (f32, f32, f32, f32)| px[p.1 * *w + p.0] = Rgb([r, g, b]),
     )
-    .map_err(|e| caustic_core::Error::Image { path: path.to_path_buf(), msg: e.to_string() })?;
+    .map_err(|e| caustic_core::Error::image(path, e.to_string()))?;
     let (w, h, pixels) = img.layer_data.channel_data.pixels;
     Ok(RgbImage { width: w as u32, height: h as u32, pixels })
 }
@@ -92,7 +92,7 @@ pub fn write_png(path: &Path, img: &RgbImage, exposure: f32) -> Result<()> {
     let bytes = to_srgb8(img, exposure);
     write_atomic(path, |tmp| {
         image::save_buffer_with_format(tmp, &bytes, img.width, img.height, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
-            .map_err(|e| caustic_core::Error::Image { path: path.to_path_buf(), msg: e.to_string() })
+            .map_err(|e| caustic_core::Error::image(path, e.to_string()))
     })
 }
 
@@ -116,7 +116,7 @@ pub fn read_image(path: &Path) -> Result<RgbImage> {
 
 /// Portable float map (PF, colour); rows are stored bottom to top.
 pub fn read_pfm(path: &Path) -> Result<RgbImage> {
-    let bad = |m: &str| Error::Image { path: path.to_path_buf(), msg: format!("not a colour PFM: {m}") };
+    let bad = |m: &str| Error::image(path, format!("not a colour PFM: {m}"));
     let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let mut fields = Vec::new();
     let mut pos = 0;

@@ -2,7 +2,7 @@
 //! linear RGB, EXR is linear already) and the cache that loads each file
 //! once and keeps it across scene builds until the file changes.
 
-use crate::cache::Stamp;
+use crate::stamp::Stamp;
 use caustic_core::error::{Error, Result};
 use caustic_core::math::Rgb;
 use caustic_core::texture::{srgb_lut, ImageLoader, ImageTexture};
@@ -13,10 +13,10 @@ use std::sync::{Arc, Mutex};
 /// Decodes an image file: 8-bit formats sRGB-decoded, float formats (EXR)
 /// as they are.
 pub fn load_image(path: &Path) -> Result<ImageTexture> {
-    let img = ::image::open(path).map_err(|e| Error::Image { path: path.to_path_buf(), msg: e.to_string() })?;
+    let img = ::image::open(path).map_err(|e| Error::image(path, e.to_string()))?;
     let (w, h) = (img.width(), img.height());
     if w == 0 || h == 0 {
-        return Err(Error::Image { path: path.to_path_buf(), msg: "image has no pixels".into() });
+        return Err(Error::image(path, "image has no pixels"));
     }
     let texels = match img {
         ::image::DynamicImage::ImageRgb32F(buf) => buf.pixels().map(|p| Rgb(p.0)).collect(),

@@ -3,7 +3,7 @@
 //! itself, directly or not, is an error naming the cycle.
 
 use super::desc::FileDesc;
-use caustic_core::error::{Error, Location, Result};
+use caustic_core::error::{Error, ErrorKind, Location, Result};
 use std::path::{Path, PathBuf};
 
 /// Reads a scene file of either format into a `FileDesc`, includes merged.
@@ -25,10 +25,9 @@ pub fn expand(mut desc: FileDesc, path: &Path, stack: &mut Vec<PathBuf>) -> Resu
     let mut seen = Vec::new();
     stack.push(me);
     for inc in includes {
-        let canon = inc.canonicalize().map_err(|e| Error::Syntax {
-            loc: Location::file(path),
-            msg: format!("cannot include {}: {e}", inc.display()),
-        })?;
+        let canon = inc
+            .canonicalize()
+            .map_err(|e| Error::new(ErrorKind::Io, format!("cannot include {}: {e}", inc.display())).or_at(Location::file(path)))?;
         if let Some(i) = stack.iter().position(|p| *p == canon) {
             let cycle: Vec<String> = stack[i..].iter().chain([&canon]).map(|p| p.display().to_string()).collect();
             stack.pop();

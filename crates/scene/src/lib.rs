@@ -8,11 +8,10 @@
 //! | [`obj`], [`mtl`] | Wavefront OBJ through tobj, and the MTL rules |
 //! | [`images`] | image textures from files, decoded once and cached |
 //! | [`image_io`] | PNG, EXR and PFM in and out, tone mapping |
-//! | [`build`], [`cache`] | SceneDesc -> Scene through the registries, reusing what did not change |
+//! | [`build`] | SceneDesc -> Scene through the registries, in stages that keep what did not change |
 //! | [`reload`], [`live`] | file watching, the reload diff, and the live render session |
 
 pub mod build;
-pub mod cache;
 pub mod desc;
 pub mod image_io;
 pub mod images;
@@ -22,9 +21,10 @@ pub mod mtl;
 pub mod obj;
 pub mod reload;
 pub mod ron;
+pub mod stamp;
 pub mod xml;
 
-pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc};
-pub use cache::{BuildCounters, SceneCache, Stamp};
+pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc, BuildCounters, SceneCache};
+pub use stamp::Stamp;
 pub use caustic_core::scene::{Prim, Scene, SceneStats, SurfaceHit, NONE};
 pub use desc::SceneDesc;

@@ -15,7 +15,7 @@
 use caustic_core::film::Film;
 use caustic_core::integrator::{Integrator, PassContext};
 use caustic_core::math::Rgb;
-use caustic_core::registry::Registries;
+use caustic_core::registries::Registries;
 use crate::reload::{Changed, FileWatcher, Loaded, Overrides, Reloader};
 use crate::desc::NamedDesc;
 use crate::{BuildCounters, Scene};
@@ -150,7 +150,7 @@ impl Session {
         let cancel = Arc::new(AtomicBool::new(false));
         let (jtx, jrx) = channel::<RenderMsg>();
         let render = RenderThread { jobs: jrx, cancel: cancel.clone(), snapshot: snapshot.clone(), events: etx.clone(), wake: wake.clone(), preview: opts.preview };
-        std::thread::Builder::new().name("caustic-render".into()).spawn(move || render.run()).map_err(|e| caustic_core::Error::Invalid(format!("cannot start the render thread: {e}")))?;
+        std::thread::Builder::new().name("caustic-render".into()).spawn(move || render.run()).map_err(|e| caustic_core::Error::invalid(format!("cannot start the render thread: {e}")))?;
         let watcher = if opts.watch {
             let tx = tx.clone();
             Some(FileWatcher::new(move |files| {
@@ -169,7 +169,7 @@ impl Session {
         let handle = std::thread::Builder::new()
             .name("caustic-control".into())
             .spawn(move || control.run(rx))
-            .map_err(|e| caustic_core::Error::Invalid(format!("cannot start the control thread: {e}")))?;
+            .map_err(|e| caustic_core::Error::invalid(format!("cannot start the control thread: {e}")))?;
         Ok(Session { tx, events: Mutex::new(erx), snapshot, control: Some(handle) })
     }
 
@@ -206,7 +206,7 @@ impl Drop for Session {
 fn guard<T>(f: impl FnOnce() -> caustic_core::Result<T>) -> caustic_core::Result<T> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
         let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
-        Err(caustic_core::Error::Invalid(format!("internal error while loading (please report it): {msg}")))
+        Err(caustic_core::Error::invalid(format!("internal error while loading (please report it): {msg}")))
     })
 }
 

@@ -1,34 +1,54 @@
-//! From MTL materials to ours, with the course's conventions. The table is
-//! in docs/materials.md; in short, an explicit `illum` decides, else:
-//! glass is `Ni > 1` with `Ks 0`; a mirror is `Kd 0` with `Ks > 0` and
-//! `Ns >= 10000`; `Ks > 0` is modified Phong; the rest is Lambert. `Tr` is
-//! the glass's transmission tint and is ignored on opaque materials (the
-//! course puts `Tr 1 1 1` on every one of them).
+//! From MTL materials to registry entries, with the course's conventions.
+//! The table is in docs/materials.md; in short, an explicit `illum`
+//! decides, else: glass is `Ni > 1` with `Ks 0`; a mirror is `Kd 0` with
+//! `Ks > 0` and `Ns >= 10000`; `Ks > 0` is modified Phong; the rest is
+//! Lambert. `Tr` is the glass's transmission tint and is ignored on opaque
+//! materials (the course puts `Tr 1 1 1` on every one of them).
+//!
+//! A conversion is a registry name with parameters, and the image textures
+//! those parameters name: the scene build makes both through the
+//! registries, like any scene material.
 
 use super::obj::MtlLib;
-use caustic_core::bxdf::Material;
 use caustic_core::error::Result;
 use caustic_core::math::Rgb;
-use crate::images::TextureCache;
+use caustic_core::registry::{ParamValue, Params};
 use caustic_core::texture::TexParam;
 
 /// Ns at or above which a material with black Kd is a perfect mirror.
 const MIRROR_NS: f32 = 10_000.0;
+/// The registry's ranges for what MTL files may exceed.
+const NS_MAX: f32 = 1e5;
+const NI_RANGE: (f32, f32) = (0.25, 4.0);
 
 pub struct Converted {
-    pub material: Material,
+    /// The BxDF's registry name and parameters.
+    pub kind: &'static str,
+    pub params: Params,
+    /// The textures `params` names, by the names used there.
+    pub textures: Vec<(String, TexParam)>,
     /// `Ke`, when the MTL gives a non-black one.
     pub emission: Option<Rgb>,
 }
 
-/// Converts one MTL material; pushes any warning onto `warnings`.
-pub fn convert(m: &tobj::Material, lib: &MtlLib, textures: &TextureCache, warnings: &mut Vec<String>) -> Result<Converted> {
+/// Converts one MTL material; `image(file, scale)` makes an image texture
+/// (through the texture registry); pushes any warning onto `warnings`.
+pub fn convert(
+    m: &tobj::Material,
+    lib: &MtlLib,
+    image: &mut dyn FnMut(&std::path::Path, Rgb) -> Result<TexParam>,
+    warnings: &mut Vec<String>,
+) -> Result<Converted> {
     let name = m.name.as_str();
     let mut warn = |w: String| warnings.push(format!("material '{name}': {w}"));
     let kd = sanitize(Rgb(m.diffuse.unwrap_or([0.0; 3])), "Kd", &mut warn);
     let ks = sanitize(Rgb(m.specular.unwrap_or([0.0; 3])), "Ks", &mut warn);
     let ns = match m.shininess {
-        Some(n) if n.is_finite() && n >= 0.0 => n,
+        Some(n) if n.is_finite() && (0.0..=NS_MAX).contains(&n) => n,
+        Some(n) if n > NS_MAX => {
+            warn(format!("Ns {n} is above {NS_MAX}; using {NS_MAX}"));
+            NS_MAX
+        }
         Some(n) => {
             warn(format!("Ns {n} is not a non-negative number; using 1"));
             1.0
@@ -37,96 +57,85 @@ pub fn convert(m: &tobj::Material, lib: &MtlLib, textures: &TextureCache, warnin
     };
     let ni = m.optical_density.filter(|n| n.is_finite() && *n > 0.0).unwrap_or(1.0);
     let tr = m.unknown_param.get("Tr").and_then(|s| parse_rgb(s));
-    let map = |file: &Option<String>| -> Result<Option<TexParam>> {
-        match file {
-            Some(f) => Ok(Some(TexParam::Image { tex: textures.get(&lib.dir.join(f.trim()))?, scale: Rgb::WHITE })),
-            None => Ok(None),
-        }
+    let mut textures = Vec::new();
+    let mut map = |file: &Option<String>, key: &str, scale: Rgb| -> Result<Option<(ParamValue, TexParam)>> {
+        let Some(f) = file else { return Ok(None) };
+        let tex = image(&lib.dir.join(f.trim()), scale)?;
+        let tex_name = format!("{name}:{key}");
+        textures.push((tex_name.clone(), tex.clone()));
+        Ok(Some((ParamValue::Texture { texture: tex_name }, tex)))
     };
     // map_Kd replaces Kd (the course's textured materials have Kd 0);
     // map_Ks modulates Ks (the MTL spec multiplies the map by Ks).
-    let kd_param = map(&m.diffuse_texture)?.unwrap_or(TexParam::Const(kd));
-    let ks_param = match map(&m.specular_texture)? {
-        Some(TexParam::Image { tex, .. }) => TexParam::Image { tex, scale: if m.specular.is_some() { ks } else { Rgb::WHITE } },
-        _ => TexParam::Const(ks),
+    let (kd_value, kd_tex) = match map(&m.diffuse_texture, "map_Kd", Rgb::WHITE)? {
+        Some(t) => t,
+        None => (ParamValue::Rgb(kd.0), TexParam::constant(kd)),
     };
-    let has_ks = !ks_param.max_value().is_black();
+    let ks_scale = if m.specular.is_some() { ks } else { Rgb::WHITE };
+    let (ks_value, ks_tex) = match map(&m.specular_texture, "map_Ks", ks_scale)? {
+        Some(t) => t,
+        None => (ParamValue::Rgb(ks.0), TexParam::constant(ks)),
+    };
+    let has_ks = !ks_tex.max_value().is_black();
+    let kd_black = kd_tex.max_value().is_black();
     let emission = m.emissive.map(Rgb).filter(|e| e.is_finite() && e.0.iter().all(|&c| (0.0..=1e20).contains(&c)) && !e.is_black());
 
-    let glass = |tint: Option<Rgb>| Material::Dielectric { eta: ni, tint: tint.unwrap_or(Rgb::WHITE).map(|c| c.clamp(0.0, 1.0)) };
-    let mirror = || Material::Mirror { reflectance: ks_param.clone() };
-    let phong = |warn: &mut dyn FnMut(String)| phong(kd_param.clone(), ks_param.clone(), ns, warn);
-    let diffuse = || Material::Diffuse { reflectance: kd_param.clone() };
+    let glass = |eta: f32, tint: Option<Rgb>, warn: &mut dyn FnMut(String)| {
+        let clamped = eta.clamp(NI_RANGE.0, NI_RANGE.1);
+        if clamped != eta {
+            warn(format!("Ni {eta} is outside [{}, {}]; using {clamped}", NI_RANGE.0, NI_RANGE.1));
+        }
+        let tint = tint.unwrap_or(Rgb::WHITE);
+        let clamped_tint = tint.map(|c| if c.is_finite() { c.clamp(0.0, 1.0) } else { 1.0 });
+        if clamped_tint != tint {
+            warn(format!("Tr {:?} is outside [0, 1]; using {:?}", tint.0, clamped_tint.0));
+        }
+        let tint = clamped_tint;
+        ("dielectric", vec![("eta", ParamValue::Float(clamped as f64)), ("tint", ParamValue::Rgb(tint.0))])
+    };
+    let mirror = || ("mirror", vec![("reflectance", ks_value.clone())]);
+    let phong = || ("phong", vec![("kd", kd_value.clone()), ("ks", ks_value.clone()), ("exponent", ParamValue::Float(ns as f64))]);
+    let diffuse = || ("diffuse", vec![("reflectance", kd_value.clone())]);
+    // The course's rules where no illum decides.
+    let by_convention = |warn: &mut dyn FnMut(String)| {
+        if ni > 1.0 && !has_ks {
+            glass(ni, tr, warn)
+        } else if has_ks && kd_black && ns >= MIRROR_NS {
+            mirror()
+        } else if has_ks {
+            phong()
+        } else {
+            diffuse()
+        }
+    };
 
-    let material = match m.illumination_model {
+    let (kind, values) = match m.illumination_model {
         // MTL spec: 0 colour, 1 diffuse, 2 highlight, 3 reflection, 4/6/7/9
         // transparency with refraction or reflection, 5 Fresnel reflection,
         // 8 reflection without ray tracing, 10 shadow matte.
         Some(0) | Some(1) => diffuse(),
-        Some(2) => {
-            if has_ks {
-                phong(&mut warn)
-            } else {
-                diffuse()
-            }
+        Some(2) if has_ks => phong(),
+        Some(2) => diffuse(),
+        Some(3) | Some(5) | Some(8) if kd_black || !has_ks => mirror(),
+        Some(3) | Some(5) | Some(8) => phong(),
+        Some(4) | Some(6) | Some(7) | Some(9) if ni == 1.0 => {
+            warn("illum asks for refraction but Ni is 1; using IOR 1.5".into());
+            glass(1.5, tr, &mut warn)
         }
-        Some(3) | Some(5) | Some(8) => {
-            if kd_param.max_value().is_black() || !has_ks {
-                mirror()
-            } else {
-                phong(&mut warn)
-            }
-        }
-        Some(4) | Some(6) | Some(7) | Some(9) => {
-            if ni == 1.0 {
-                warn("illum asks for refraction but Ni is 1; using IOR 1.5".into());
-                Material::Dielectric { eta: 1.5, tint: tr.unwrap_or(Rgb::WHITE) }
-            } else {
-                glass(tr)
-            }
-        }
+        Some(4) | Some(6) | Some(7) | Some(9) => glass(ni, tr, &mut warn),
         Some(i) => {
             warn(format!("illum {i} is not one of 0..=9; using the course's rules"));
-            by_convention(ni, has_ks, &kd_param, ns, tr, glass, mirror, diffuse, || phong(&mut warn))
+            by_convention(&mut warn)
         }
-        None => by_convention(ni, has_ks, &kd_param, ns, tr, glass, mirror, diffuse, || phong(&mut warn)),
+        None => by_convention(&mut warn),
     };
-    if m.dissolve.is_some_and(|d| d < 1.0) && !matches!(material, Material::Dielectric { .. }) {
+    if m.dissolve.is_some_and(|d| d < 1.0) && kind != "dielectric" {
         warnings.push(format!("material '{name}': d (dissolve) < 1 is not supported; rendered opaque"));
     }
-    Ok(Converted { material, emission })
-}
-
-#[allow(clippy::too_many_arguments)]
-fn by_convention(
-    ni: f32,
-    has_ks: bool,
-    kd: &TexParam,
-    ns: f32,
-    tr: Option<Rgb>,
-    glass: impl Fn(Option<Rgb>) -> Material,
-    mirror: impl Fn() -> Material,
-    diffuse: impl Fn() -> Material,
-    phong: impl FnOnce() -> Material,
-) -> Material {
-    if ni > 1.0 && !has_ks {
-        glass(tr)
-    } else if has_ks && kd.max_value().is_black() && ns >= MIRROR_NS {
-        mirror()
-    } else if has_ks {
-        phong()
-    } else {
-        diffuse()
-    }
-}
-
-/// Phong with kd + ks scaled to at most 1 per channel (warned once).
-fn phong(kd: TexParam, ks: TexParam, ns: f32, warn: &mut dyn FnMut(String)) -> Material {
-    let (m, warning) = caustic_core::bxdf::phong_material(kd, ks, TexParam::Const(Rgb::splat(ns)));
-    if let Some(w) = warning {
-        warn(w);
-    }
-    m
+    let params = values.into_iter().fold(Params::new(), |p, (n, v)| p.with(n, v));
+    // Only the textures the chosen model names.
+    textures.retain(|(t, _)| params.values.values().any(|v| matches!(v, ParamValue::Texture { texture } if texture == t)));
+    Ok(Converted { kind, params, textures, emission })
 }
 
 fn parse_rgb(s: &str) -> Option<Rgb> {

@@ -6,7 +6,7 @@
 //! normalised (some files carry unnormalised `vn`).
 
 use caustic_core::error::{Error, Location, Result};
-use super::cache::Stamp;
+use crate::stamp::Stamp;
 use caustic_core::math::{Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -77,10 +77,7 @@ pub use caustic_core::scene::NONE;
 /// Reads an OBJ and the MTL files it names.
 pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
     if !path.is_file() {
-        return Err(Error::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "OBJ file not found"),
-        });
+        return Err(Error::io(path, std::io::Error::new(std::io::ErrorKind::NotFound, "OBJ file not found")));
     }
     let opts = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
     let mtl_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -235,7 +232,7 @@ fn locate_obj_error(path: &Path, e: tobj::LoadError) -> Error {
             (&["f"], "a face: 3 or more v, v/vt, v//vn or v/vt/vn indices of existing vertices")
         }
         L::OpenFileFailed | L::ReadError => {
-            return Error::Io { path: path.to_path_buf(), source: std::io::Error::other(format!("{e}")) }
+            return Error::io(path, std::io::Error::other(format!("{e}")))
         }
         _ => return Error::at(Location::file(path), format!("cannot read OBJ: {e}")),
     };

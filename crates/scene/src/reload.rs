@@ -13,7 +13,8 @@
 
 use caustic_core::error::{Error, Result};
 use caustic_core::integrator::Integrator;
-use caustic_core::registry::{ParamValue, Params, Registries};
+use caustic_core::registry::{ParamValue, Params};
+use caustic_core::registries::Registries;
 use crate::desc::NamedDesc;
 use crate::{build_integrator, read_desc, BuildCounters, Scene, SceneCache, SceneDesc, Stamp};
 use notify::event::{AccessKind, AccessMode, EventKind};
@@ -43,7 +44,7 @@ impl FileWatcher {
         let watcher = notify::recommended_watcher(move |e: notify::Result<notify::Event>| {
             let _ = tx.send(e);
         })
-        .map_err(|e| Error::Invalid(format!("cannot watch files: {e}")))?;
+        .map_err(|e| Error::invalid(format!("cannot watch files: {e}")))?;
         let files: Arc<Mutex<HashSet<PathBuf>>> = Arc::default();
         let watched = files.clone();
         std::thread::Builder::new()
@@ -87,7 +88,7 @@ impl FileWatcher {
                     on_change(changed.into_iter().collect());
                 }
             })
-            .map_err(|e| Error::Invalid(format!("cannot start the watcher thread: {e}")))?;
+            .map_err(|e| Error::invalid(format!("cannot start the watcher thread: {e}")))?;
         Ok(FileWatcher { watcher, files, dirs: HashSet::new() })
     }
 
@@ -234,7 +235,7 @@ fn in_file(e: Error, path: &Path) -> Error {
     if msg.contains(".xml:") || msg.contains(".ron:") || msg.contains(".obj") || msg.contains(".mtl") || msg.starts_with('/') {
         e
     } else {
-        Error::Invalid(format!("{}: {msg}", path.display()))
+        Error::invalid(format!("{}: {msg}", path.display()))
     }
 }
 

@@ -27,7 +27,8 @@
 use caustic_plugin::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, TexturedModel, TransportMode};
 use caustic_plugin::math::{warp, Rgb, Vec3, INV_PI};
 use caustic_plugin::Plugin;
-use caustic_plugin::registry::{param, ParamKind, ParamValue, Registries};
+use caustic_plugin::registry::{param, ParamKind, ParamValue};
+use caustic_plugin::registries::Registries;
 use caustic_plugin::Error;
 
 /// The Oren–Nayar BxDF with its constants for one σ.
@@ -111,7 +112,7 @@ impl Plugin for OrenNayarPlugin {
             bxdf_entry(doc, params, |p, ctx| {
                 let sigma = p.float("sigma");
                 if !(0.0..=90.0).contains(&sigma) {
-                    return Err(Error::Invalid(format!(
+                    return Err(Error::invalid(format!(
                         "parameter 'sigma' of bxdf 'oren_nayar' is {sigma}: expected degrees in [0, 90]"
                     )));
                 }

@@ -8,14 +8,20 @@
 //! The normal (z) points outside: wo.z < 0 means the ray arrives from
 //! inside, where the relative IOR is 1 / eta.
 //!
-//! | parameter | type | meaning |
-//! |---|---|---|
-//! | `eta` | float > 0 | IOR inside / outside (MTL `Ni`) |
-//! | `tint` | rgb | transmission colour (the course's MTL `Tr`) |
+//! | parameter | type | default | meaning |
+//! |---|---|---|---|
+//! | `eta` | float in [0.25, 4] | 1.5 | IOR inside / outside (MTL `Ni`); below 1 for a bubble |
+//! | `tint` | rgb in [0, 1] | 1 | transmission colour (the course's MTL `Tr`) |
 
-use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
-use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
-use crate::math::{Rgb, Vec3};
+use super::{BsdfSample, BuiltinMaterial, BxdfFlags, BxdfModel, TransportMode};
+use crate::context::BuildContext;
+use crate::math::{Rgb, Vec2, Vec3};
+use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
+use crate::Result;
+
+/// The parameters are constants, so the material is its BxDF.
+#[derive(Clone, Copy, Debug)]
+pub struct DielectricMaterial(pub DielectricBxdf);
 
 #[derive(Clone, Copy, Debug)]
 pub struct DielectricBxdf {
@@ -96,21 +102,41 @@ impl BxdfModel for DielectricBxdf {
     }
 }
 
-pub(super) fn entry() -> Entry<Material, BuildContext> {
-    builtin(
-        "smooth dielectric interface (glass, water)",
+impl BuiltinMaterial for DielectricMaterial {
+    const NAME: &'static str = "dielectric";
+    const DOC: &'static str = "smooth dielectric interface (glass, water)";
+    type Bxdf = DielectricBxdf;
+
+    fn params() -> Vec<ParamSpec> {
         vec![
-            param("eta", ParamKind::Float, ParamValue::Float(1.5), "IOR inside / outside"),
-            param("tint", ParamKind::Rgb, ParamValue::Float(1.0), "transmission colour"),
-        ],
-        |p, _| {
-            let eta = p.float("eta") as f32;
-            if !(eta > 0.0 && eta.is_finite()) {
-                return Err(crate::Error::Invalid(format!("dielectric: eta {eta} must be a positive number")));
-            }
-            Ok(Material::Dielectric { eta, tint: p.rgb("tint").map(|c| c.clamp(0.0, 1.0)) })
-        },
-    )
+            param("eta", ParamKind::Float, ParamValue::Float(1.5), "IOR inside / outside").range(0.25, 4.0),
+            param("tint", ParamKind::Rgb, ParamValue::Float(1.0), "transmission colour").range(0.0, 1.0),
+        ]
+    }
+
+    fn cases() -> Vec<Case> {
+        let mut cases = Case::standard(&Self::params());
+        cases.extend([1.0001, 1.33, 2.4].map(|eta| Case::with(format!("eta={eta}"), &[("eta", ParamValue::Float(eta))])));
+        // White tint: everything is reflected or transmitted.
+        for c in &mut cases {
+            c.lossless = c.label != "tint=0";
+        }
+        cases.push(Case::with("eta=1.5 tinted", &[("tint", ParamValue::Rgb([0.8, 1.0, 0.95]))]));
+        cases
+    }
+
+    fn build(p: &CheckedParams, _: &BuildContext) -> Result<DielectricMaterial> {
+        Ok(DielectricMaterial(DielectricBxdf { eta: p.float("eta") as f32, tint: p.rgb("tint") }))
+    }
+
+    #[inline]
+    fn bxdf(&self, _: Vec2) -> DielectricBxdf {
+        self.0
+    }
+
+    fn uses_uv(&self) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -1,12 +1,20 @@
 //! Lambertian reflection: f = R / pi, cosine-weighted sampling.
 //!
-//! | parameter | type | meaning |
-//! |---|---|---|
-//! | `reflectance` | rgb or texture | albedo R in [0, 1] (MTL `Kd` / `map_Kd`) |
+//! | parameter | type | default | meaning |
+//! |---|---|---|---|
+//! | `reflectance` | rgb or texture in [0, 1] | 0.5 | albedo R (MTL `Kd` / `map_Kd`) |
 
-use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
-use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
-use crate::math::{warp, Rgb, Vec3, INV_PI};
+use super::{same_hemisphere, BsdfSample, BuiltinMaterial, BxdfFlags, BxdfModel, TransportMode};
+use crate::context::BuildContext;
+use crate::math::{warp, Rgb, Vec2, Vec3, INV_PI};
+use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
+use crate::texture::TexParam;
+use crate::Result;
+
+#[derive(Clone, Debug)]
+pub struct DiffuseMaterial {
+    pub reflectance: TexParam,
+}
 
 #[derive(Clone, Copy, Debug)]
 pub struct DiffuseBxdf {
@@ -48,10 +56,33 @@ impl BxdfModel for DiffuseBxdf {
     }
 }
 
-pub(super) fn entry() -> Entry<Material, BuildContext> {
-    builtin(
-        "Lambertian diffuse reflection",
-        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo in [0, 1]")],
-        |p, ctx: &BuildContext| Ok(Material::Diffuse { reflectance: ctx.tex_param(p, "reflectance")? }),
-    )
+impl BuiltinMaterial for DiffuseMaterial {
+    const NAME: &'static str = "diffuse";
+    const DOC: &'static str = "Lambertian diffuse reflection";
+    type Bxdf = DiffuseBxdf;
+
+    fn params() -> Vec<ParamSpec> {
+        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo in [0, 1]").range(0.0, 1.0)]
+    }
+
+    fn cases() -> Vec<Case> {
+        let mut cases = Case::standard(&Self::params());
+        // reflectance=1 loses nothing: the furnace demands exactly 1.
+        cases.iter_mut().filter(|c| c.label == "reflectance=1").for_each(|c| c.lossless = true);
+        cases.push(Case::with("reflectance=(0.9, 0.4, 0.05)", &[("reflectance", ParamValue::Rgb([0.9, 0.4, 0.05]))]));
+        cases
+    }
+
+    fn build(p: &CheckedParams, ctx: &BuildContext) -> Result<DiffuseMaterial> {
+        Ok(DiffuseMaterial { reflectance: ctx.tex_param(p, "reflectance")? })
+    }
+
+    #[inline]
+    fn bxdf(&self, uv: Vec2) -> DiffuseBxdf {
+        DiffuseBxdf { r: self.reflectance.eval(uv) }
+    }
+
+    fn uses_uv(&self) -> bool {
+        !self.reflectance.is_const()
+    }
 }

@@ -1,13 +1,21 @@
 //! Perfect specular reflection tinted by a reflectance: a single delta lobe
 //! (light sampling skips it).
 //!
-//! | parameter | type | meaning |
-//! |---|---|---|
-//! | `reflectance` | rgb or texture | mirror colour (MTL `Ks`) |
+//! | parameter | type | default | meaning |
+//! |---|---|---|---|
+//! | `reflectance` | rgb or texture in [0, 1] | 1 | mirror colour (MTL `Ks`) |
 
-use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
-use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
-use crate::math::{Rgb, Vec3};
+use super::{BsdfSample, BuiltinMaterial, BxdfFlags, BxdfModel, TransportMode};
+use crate::context::BuildContext;
+use crate::math::{Rgb, Vec2, Vec3};
+use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
+use crate::texture::TexParam;
+use crate::Result;
+
+#[derive(Clone, Debug)]
+pub struct MirrorMaterial {
+    pub reflectance: TexParam,
+}
 
 #[derive(Clone, Copy, Debug)]
 pub struct MirrorBxdf {
@@ -37,10 +45,32 @@ impl BxdfModel for MirrorBxdf {
     }
 }
 
-pub(super) fn entry() -> Entry<Material, BuildContext> {
-    builtin(
-        "perfect specular reflection",
-        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(1.0), "mirror colour")],
-        |p, ctx: &BuildContext| Ok(Material::Mirror { reflectance: ctx.tex_param(p, "reflectance")? }),
-    )
+impl BuiltinMaterial for MirrorMaterial {
+    const NAME: &'static str = "mirror";
+    const DOC: &'static str = "perfect specular reflection";
+    type Bxdf = MirrorBxdf;
+
+    fn params() -> Vec<ParamSpec> {
+        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(1.0), "mirror colour").range(0.0, 1.0)]
+    }
+
+    fn cases() -> Vec<Case> {
+        let mut cases = Case::standard(&Self::params());
+        cases.iter_mut().filter(|c| c.label == "defaults" || c.label == "reflectance=1").for_each(|c| c.lossless = true);
+        cases.push(Case::with("tinted", &[("reflectance", ParamValue::Rgb([0.9, 0.6, 0.2]))]));
+        cases
+    }
+
+    fn build(p: &CheckedParams, ctx: &BuildContext) -> Result<MirrorMaterial> {
+        Ok(MirrorMaterial { reflectance: ctx.tex_param(p, "reflectance")? })
+    }
+
+    #[inline]
+    fn bxdf(&self, uv: Vec2) -> MirrorBxdf {
+        MirrorBxdf { r: self.reflectance.eval(uv) }
+    }
+
+    fn uses_uv(&self) -> bool {
+        !self.reflectance.is_const()
+    }
 }

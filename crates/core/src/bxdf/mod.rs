@@ -13,26 +13,30 @@
 //! Built-ins are dispatched through the [`Bxdf`] enum (static dispatch in
 //! the hot loop); a plugin's BxDF is the enum's one `dyn` variant
 //! ([`plugin`]), a reference to its material plus the hit's uv, so making a
-//! `Bxdf` at a hit never allocates.
+//! `Bxdf` at a hit never allocates. A built-in is one file implementing
+//! [`BuiltinMaterial`] and one line in the `builtin_bxdfs!` list below
+//! (docs/extending.md); the [`conformance`] suite then covers it through
+//! its registry entry.
 
-mod cases;
+#[macro_use]
+mod builtin;
 pub mod conformance;
-mod dielectric;
-mod diffuse;
-mod material;
-mod mirror;
-mod phong;
 pub mod plugin;
 
-pub use dielectric::{fresnel_dielectric, refract, DielectricBxdf};
-pub use diffuse::DiffuseBxdf;
-pub use material::Material;
-pub use mirror::MirrorBxdf;
-pub use phong::{phong_material, PhongBxdf};
+pub use builtin::BuiltinMaterial;
 pub use plugin::{bxdf_entry, ConstantModel, PluginBxdf, PluginMaterial, TexturedModel};
 
-use crate::math::{Rgb, Vec3};
-use crate::registry::BxdfRegistry;
+use crate::math::{Rgb, Vec2, Vec3};
+use crate::registry::Registry;
+
+builtin_bxdfs! {
+    diffuse::DiffuseMaterial => Diffuse,
+    phong::PhongMaterial => Phong,
+    mirror::MirrorMaterial => Mirror,
+    dielectric::DielectricMaterial => Dielectric,
+}
+
+pub type BxdfRegistry = Registry<Material, crate::context::BuildContext>;
 
 /// Which quantity a path carries: radiance from the camera, or importance
 /// from a light. Only non-symmetric BxDFs (refraction) care.
@@ -74,58 +78,6 @@ pub trait BxdfModel {
     fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample>;
     fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32;
     fn flags(&self) -> BxdfFlags;
-}
-
-/// A BxDF with its parameters resolved at one hit point; it borrows the
-/// material it came from (only plugin BxDFs use the borrow).
-#[derive(Clone, Copy, Debug)]
-pub enum Bxdf<'a> {
-    Diffuse(DiffuseBxdf),
-    Phong(PhongBxdf),
-    Mirror(MirrorBxdf),
-    Dielectric(DielectricBxdf),
-    Plugin(PluginBxdf<'a>),
-}
-
-macro_rules! dispatch {
-    ($self:ident, $b:ident => $e:expr) => {
-        match $self {
-            Bxdf::Diffuse($b) => $e,
-            Bxdf::Phong($b) => $e,
-            Bxdf::Mirror($b) => $e,
-            Bxdf::Dielectric($b) => $e,
-            Bxdf::Plugin($b) => $e,
-        }
-    };
-}
-
-impl BxdfModel for Bxdf<'_> {
-    #[inline]
-    fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
-        dispatch!(self, b => b.f(wo, wi, mode))
-    }
-    #[inline]
-    fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample> {
-        dispatch!(self, b => b.sample_f(wo, uc, u, mode))
-    }
-    #[inline]
-    fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
-        dispatch!(self, b => b.pdf(wo, wi, mode))
-    }
-    #[inline]
-    fn flags(&self) -> BxdfFlags {
-        dispatch!(self, b => b.flags())
-    }
-}
-
-/// Registers the built-in BxDFs (one line each; the entry lives beside the
-/// BxDF).
-pub fn register_builtins(r: &mut BxdfRegistry) -> crate::Result<()> {
-    r.register("diffuse", diffuse::entry())?;
-    r.register("phong", phong::entry())?;
-    r.register("mirror", mirror::entry())?;
-    r.register("dielectric", dielectric::entry())?;
-    Ok(())
 }
 
 #[inline]

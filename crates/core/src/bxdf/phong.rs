@@ -12,14 +12,29 @@
 //!
 //! | parameter | type | meaning |
 //! |---|---|---|
-//! | `kd` | rgb or texture | diffuse albedo (MTL `Kd`, `map_Kd`) |
-//! | `ks` | rgb or texture | specular albedo (MTL `Ks`, `map_Ks`) |
-//! | `exponent` | float >= 0 or texture | Phong exponent n (MTL `Ns`; a texture's first channel) |
+//! | `kd` | rgb or texture in [0, 1], default 0.5 | diffuse albedo (MTL `Kd`, `map_Kd`) |
+//! | `ks` | rgb or texture in [0, 1], default 0.2 | specular albedo (MTL `Ks`, `map_Ks`) |
+//! | `exponent` | float in [0, 1e5] or texture, default 20 | Phong exponent n (MTL `Ns`; a texture's first channel) |
+//!
+//! Where kd + ks exceeds 1 in some channel, both are scaled by the same
+//! factor so that the largest sum is 1 (and the build warns once).
 
-use super::{same_hemisphere, BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
-use crate::registry::{builtin, param, BuildContext, Entry, ParamKind, ParamValue};
+use super::{same_hemisphere, BsdfSample, BuiltinMaterial, BxdfFlags, BxdfModel, TransportMode};
+use crate::context::BuildContext;
+use crate::math::{warp, Frame, Rgb, Vec2, Vec3, INV_2PI, INV_PI};
+use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
 use crate::texture::TexParam;
-use crate::math::{warp, Frame, Rgb, Vec3, INV_2PI, INV_PI};
+use crate::Result;
+
+/// `scale` keeps kd + ks <= 1 per channel (1 when already so); the
+/// exponent is read from the first channel of its parameter.
+#[derive(Clone, Debug)]
+pub struct PhongMaterial {
+    pub kd: TexParam,
+    pub ks: TexParam,
+    pub exponent: TexParam,
+    pub scale: f32,
+}
 
 #[derive(Clone, Copy, Debug)]
 pub struct PhongBxdf {
@@ -40,6 +55,17 @@ impl PhongBxdf {
         }
     }
 
+    /// cos^n(alpha), zero past 90 degrees from the mirror direction (where
+    /// n = 0 would otherwise give 0^0 = 1 outside the sampled hemisphere).
+    #[inline]
+    fn lobe(c: f32, n: f32) -> f32 {
+        if c > 0.0 {
+            c.powf(n)
+        } else {
+            0.0
+        }
+    }
+
     #[inline]
     fn cos_alpha(wo: Vec3, wi: Vec3) -> f32 {
         let r = Vec3::new(-wo.x, -wo.y, wo.z);
@@ -54,7 +80,7 @@ impl BxdfModel for PhongBxdf {
             return Rgb::BLACK;
         }
         let c = Self::cos_alpha(wo, wi);
-        let spec = (self.n + 2.0) * INV_2PI * c.powf(self.n);
+        let spec = (self.n + 2.0) * INV_2PI * Self::lobe(c, self.n);
         self.kd * INV_PI + self.ks * spec
     }
 
@@ -90,7 +116,7 @@ impl BxdfModel for PhongBxdf {
         }
         let ps = self.p_spec();
         let c = Self::cos_alpha(wo, wi);
-        let spec = (self.n + 1.0) * INV_2PI * c.powf(self.n);
+        let spec = (self.n + 1.0) * INV_2PI * Self::lobe(c, self.n);
         ps * spec + (1.0 - ps) * warp::cosine_hemisphere_pdf(wi.z)
     }
 
@@ -99,40 +125,48 @@ impl BxdfModel for PhongBxdf {
     }
 }
 
-/// A Phong material with kd + ks scaled to at most 1 per channel; the
-/// warning says by how much when it had to.
-pub fn phong_material(kd: TexParam, ks: TexParam, exponent: TexParam) -> (Material, Option<String>) {
-    let m = (kd.max_value() + ks.max_value()).max_component();
-    let (scale, warning) = if m > 1.0 {
-        (1.0 / m, Some(format!("Kd + Ks reaches {m:.3} > 1; both scaled by {:.3} to conserve energy", 1.0 / m)))
-    } else {
-        (1.0, None)
-    };
-    (Material::Phong { kd, ks, exponent, scale }, warning)
-}
+impl BuiltinMaterial for PhongMaterial {
+    const NAME: &'static str = "phong";
+    const DOC: &'static str = "modified Phong: Lambert plus a normalised cosine-power lobe (Lafortune & Willems)";
+    type Bxdf = PhongBxdf;
 
-pub(super) fn entry() -> Entry<Material, BuildContext> {
-    builtin(
-        "modified Phong: Lambert plus a normalised cosine-power lobe (Lafortune & Willems)",
+    fn params() -> Vec<ParamSpec> {
         vec![
-            param("kd", ParamKind::Spectrum, ParamValue::Float(0.5), "diffuse albedo"),
-            param("ks", ParamKind::Spectrum, ParamValue::Float(0.2), "specular albedo"),
-            param("exponent", ParamKind::FloatTexture, ParamValue::Float(20.0), "Phong exponent (MTL Ns); a texture's first channel"),
-        ],
-        |p, ctx: &BuildContext| {
-            let n = ctx.tex_param(p, "exponent")?;
-            let lo = match &n {
-                TexParam::Const(c) => c.r(),
-                _ => 0.0,
-            };
-            if !(lo >= 0.0 && lo.is_finite()) {
-                return Err(crate::Error::Invalid(format!("phong: exponent {lo} must be a non-negative number")));
-            }
-            let (m, warning) = phong_material(ctx.tex_param(p, "kd")?, ctx.tex_param(p, "ks")?, n);
-            if let Some(w) = warning {
-                log::warn!("phong: {w}");
-            }
-            Ok(m)
-        },
-    )
+            param("kd", ParamKind::Spectrum, ParamValue::Float(0.5), "diffuse albedo").range(0.0, 1.0),
+            param("ks", ParamKind::Spectrum, ParamValue::Float(0.2), "specular albedo").range(0.0, 1.0),
+            param("exponent", ParamKind::FloatTexture, ParamValue::Float(20.0), "Phong exponent (MTL Ns); a texture's first channel")
+                .range(0.0, 1e5),
+        ]
+    }
+
+    fn cases() -> Vec<Case> {
+        let phong = |kd: f64, ks: f64, n: f64| {
+            let v = [("kd", ParamValue::Float(kd)), ("ks", ParamValue::Float(ks)), ("exponent", ParamValue::Float(n))];
+            Case::with(format!("kd={kd} ks={ks} n={n}"), &v)
+        };
+        let mut cases = Case::standard(&Self::params());
+        cases.extend([phong(0.5, 0.5, 1.0), phong(0.3, 0.7, 20.0), phong(0.1, 0.8, 500.0), phong(0.0, 1.0, 10_000.0), phong(0.8, 0.1, 100.0)]);
+        cases
+    }
+
+    fn build(p: &CheckedParams, ctx: &BuildContext) -> Result<PhongMaterial> {
+        let (kd, ks, exponent) = (ctx.tex_param(p, "kd")?, ctx.tex_param(p, "ks")?, ctx.tex_param(p, "exponent")?);
+        let m = (kd.max_value() + ks.max_value()).max_component();
+        let scale = if m > 1.0 {
+            ctx.warn(format!("Kd + Ks reaches {m:.3} > 1; both scaled by {:.3} to conserve energy", 1.0 / m));
+            1.0 / m
+        } else {
+            1.0
+        };
+        Ok(PhongMaterial { kd, ks, exponent, scale })
+    }
+
+    #[inline]
+    fn bxdf(&self, uv: Vec2) -> PhongBxdf {
+        PhongBxdf { kd: self.kd.eval(uv) * self.scale, ks: self.ks.eval(uv) * self.scale, n: self.exponent.eval(uv).r().max(0.0) }
+    }
+
+    fn uses_uv(&self) -> bool {
+        !self.kd.is_const() || !self.ks.is_const() || !self.exponent.is_const()
+    }
 }

@@ -37,7 +37,8 @@
 use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
 use crate::math::{Rgb, Vec2, Vec3};
 use crate::guard::{catch_panic, record_panic, PluginPanic};
-use crate::registry::{BuildContext, CheckedParams, Entry, ParamSpec};
+use crate::context::BuildContext;
+use crate::registry::{CheckedParams, Entry, ParamSpec};
 use std::fmt;
 use std::marker::PhantomData;
 use std::sync::Arc;
@@ -218,18 +219,16 @@ impl<B: BxdfModel, F: Fn(Vec2) -> B + Send + Sync> PluginMaterial for TexturedMo
 /// A registry entry for a plugin BxDF: `factory` reads the checked
 /// parameters (and the scene's textures through `ctx`) and returns the
 /// material, which becomes a [`Material::Plugin`]. The origin is filled in
-/// when the plugin is loaded.
+/// when the plugin is loaded. Declare its conformance cases with
+/// `.with_cases(..)`: an entry without any fails the suite.
 pub fn bxdf_entry<M, F>(doc: &'static str, params: Vec<ParamSpec>, factory: F) -> Entry<Material, BuildContext>
 where
     M: PluginMaterial + 'static,
     F: Fn(&CheckedParams, &BuildContext) -> crate::Result<M> + Send + Sync + 'static,
 {
-    Entry {
-        doc,
-        params,
-        factory: Arc::new(move |p: &CheckedParams, ctx: &BuildContext| {
-            factory(p, ctx).map(|m| Material::Plugin(Arc::new(m)))
-        }),
-        origin: "plugin".into(),
-    }
+    let mut e = Entry::new(doc, params, move |p: &CheckedParams, ctx: &BuildContext| {
+        factory(p, ctx).map(|m| Material::Plugin(Arc::new(m)))
+    });
+    e.origin = "plugin".into();
+    e
 }

@@ -6,11 +6,13 @@
 //! | `albedo` | the directional albedo of the first surface (one BSDF sample per camera sample) |
 //! | `depth` | distance to the first hit along the ray, in scene units (0 where the ray escapes) |
 
-use super::{render_pixel_pass, Integrator, PassContext, PassStats, PixelIntegrator};
+use super::{render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::film::Film;
 use crate::math::{Frame, Pcg32, Ray, Rgb};
+use crate::registry::{CheckedParams, Conformance, ParamSpec};
 use crate::scene::Scene;
+use crate::Result;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DebugView {
@@ -52,4 +54,38 @@ impl PixelIntegrator for DebugIntegrator {
             }
         }
     }
+}
+
+/// One registry entry per view: a type each, as the list wants.
+macro_rules! debug_views {
+    ($($ty:ident => $view:ident, $name:literal, $doc:literal;)+) => {$(
+        #[derive(Clone, Debug)]
+        pub struct $ty(pub DebugIntegrator);
+
+        impl Integrator for $ty {
+            fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
+                self.0.render_pass(scene, film, ctx)
+            }
+        }
+
+        impl BuiltinIntegrator for $ty {
+            const NAME: &'static str = $name;
+            const DOC: &'static str = $doc;
+            fn params() -> Vec<ParamSpec> {
+                Vec::new()
+            }
+            fn conformance() -> Conformance {
+                Conformance::Exempt("a debug view, not a radiance estimate")
+            }
+            fn build(_: &CheckedParams, _: &IntegratorContext) -> Result<$ty> {
+                Ok($ty(DebugIntegrator { view: DebugView::$view }))
+            }
+        }
+    )+};
+}
+
+debug_views! {
+    NormalsView => Normals, "normals", "debug view: shading normals mapped to [0, 1]";
+    AlbedoView => Albedo, "albedo", "debug view: directional albedo of the first surface";
+    DepthView => Depth, "depth", "debug view: distance to the first hit";
 }

@@ -4,13 +4,27 @@
 //! [`PixelIntegrator`] and get tiling, seeding and NaN accounting from
 //! [`render_pixel_pass`].
 
-mod debug;
-mod path;
+#[macro_use]
+mod builtin;
 
-pub use debug::{DebugIntegrator, DebugView};
-pub use path::{PathIntegrator, Strategy};
+pub use builtin::BuiltinIntegrator;
 
-use crate::registry::{builtin, param, IntegratorRegistry, ParamKind as K, ParamValue as V};
+use crate::registry::Registry;
+
+builtin_integrators! {
+    path: PathIntegrator;
+    direct: DirectIntegrator;
+    debug: NormalsView, AlbedoView, DepthView;
+}
+
+pub type IntegratorRegistry = Registry<Box<dyn Integrator>, IntegratorContext>;
+
+/// Settings an integrator factory may default to (the scene's render
+/// settings; a parameter given explicitly wins).
+#[derive(Clone, Debug, Default)]
+pub struct IntegratorContext {
+    pub max_depth: Option<u32>,
+}
 
 use crate::film::Film;
 use crate::math::{hash_u64, Pcg32, Ray, Rgb};
@@ -54,43 +68,6 @@ pub trait Integrator: Send + Sync {
 /// Radiance along one camera ray; `rays` counts the rays traced.
 pub trait PixelIntegrator: Send + Sync {
     fn li(&self, scene: &Scene, ray: Ray, rng: &mut Pcg32, rays: &mut u64) -> Rgb;
-}
-
-/// Registers the built-in integrators.
-pub fn register_builtins(r: &mut IntegratorRegistry) -> crate::Result<()> {
-    r.register(
-        "path",
-        builtin(
-            "MIS path tracer: next-event estimation and BSDF sampling, power heuristic, Russian roulette",
-            vec![
-                param("max_depth", K::Int, V::Int(-1), "scattering events per path (-1: the scene's render setting, else 5)"),
-                param("strategy", K::String, V::String("mis".into()), "mis, light (light sampling only) or bsdf (BSDF sampling only)"),
-                param("rr_depth", K::Int, V::Int(3), "scattering events before Russian roulette may end a path"),
-            ],
-            |p, ctx: &crate::registry::IntegratorContext| {
-                let strategy = p.string("strategy").parse::<Strategy>().map_err(crate::Error::Invalid)?;
-                let max_depth = match p.int("max_depth") {
-                    d if d >= 0 => d as u32,
-                    _ => ctx.max_depth.unwrap_or(5),
-                };
-                Ok(Box::new(PathIntegrator { max_depth, strategy, rr_depth: p.int("rr_depth").max(0) as u32 }) as Box<dyn Integrator>)
-            },
-        ),
-    )?;
-    r.register(
-        "direct",
-        builtin("direct lighting only: emitters seen directly plus one bounce, with MIS", vec![], |_, _| {
-            Ok(Box::new(PathIntegrator { max_depth: 1, ..Default::default() }) as Box<dyn Integrator>)
-        }),
-    )?;
-    for (name, view, doc) in [
-        ("normals", DebugView::Normals, "debug view: shading normals mapped to [0, 1]"),
-        ("albedo", DebugView::Albedo, "debug view: directional albedo of the first surface"),
-        ("depth", DebugView::Depth, "debug view: distance to the first hit"),
-    ] {
-        r.register(name, builtin(doc, vec![], move |_, _| Ok(Box::new(DebugIntegrator { view }) as Box<dyn Integrator>)))?;
-    }
-    Ok(())
 }
 
 const TILE: u32 = 16;

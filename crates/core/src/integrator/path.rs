@@ -4,23 +4,25 @@
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
-//! | `max_depth` | 5 | scattering events: 0 shows emitters seen directly, 1 adds direct light; ours N equals Mitsuba's `max_depth` N + 1 |
+//! | `max_depth` | -1 | scattering events: 0 shows emitters seen directly, 1 adds direct light; -1 takes the scene's render setting (else 5); caustic's N is Mitsuba's `max_depth` N + 1 |
 //! | `strategy` | `mis` | `mis`, `light` (light sampling only) or `bsdf` (BSDF sampling only) |
 //! | `rr_depth` | 3 | scattering events before Russian roulette may end a path |
+//!
+//! Emitters are handled through [`LightModel`] alone (area lights where a
+//! ray hits an emitting triangle, lights at infinity where it escapes), so
+//! a plugin's light is sampled and weighted like a built-in.
 
-use super::{PixelIntegrator, PassContext, PassStats, Integrator, render_pixel_pass};
+use super::{render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
 use crate::bxdf::{BxdfModel, TransportMode};
+use crate::error::{suggest, Error, ErrorKind};
 use crate::film::Film;
-use crate::light::{AreaLight, EnvironmentLight, Light};
-use crate::math::{offset_ray_origin, power_heuristic, Frame, Pcg32, Ray, Rgb};
-use crate::scene::NONE;
-use crate::scene::Scene;
+use crate::light::{LightHit, LightModel};
+use crate::math::{offset_ray_origin, power_heuristic, Frame, Pcg32, Ray, Rgb, Vec3};
+use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamSpec, ParamValue};
+use crate::scene::{Scene, NONE};
+use crate::Result;
 
-/// What a ray reached that emits, for its light-sampling pdf.
-enum Emitter<'a> {
-    Area(&'a AreaLight, crate::math::Vec3),
-    Environment(&'a EnvironmentLight),
-}
+const STRATEGIES: [&str; 3] = ["mis", "light", "bsdf"];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Strategy {
@@ -36,7 +38,7 @@ impl std::str::FromStr for Strategy {
             "mis" => Ok(Strategy::Mis),
             "light" => Ok(Strategy::Light),
             "bsdf" => Ok(Strategy::Bsdf),
-            o => Err(format!("unknown strategy '{o}': expected mis, light or bsdf{}", crate::error::suggest(o, ["mis", "light", "bsdf"]))),
+            o => Err(format!("unknown strategy '{o}': expected mis, light or bsdf{}", suggest(o, STRATEGIES))),
         }
     }
 }
@@ -60,6 +62,69 @@ impl Integrator for PathIntegrator {
     }
 }
 
+impl BuiltinIntegrator for PathIntegrator {
+    const NAME: &'static str = "path";
+    const DOC: &'static str = "MIS path tracer: next-event estimation and BSDF sampling, power heuristic, Russian roulette";
+
+    fn params() -> Vec<ParamSpec> {
+        vec![
+            param("max_depth", ParamKind::Int, ParamValue::Int(-1), "scattering events per path (-1: the scene's render setting, else 5)")
+                .range(-1.0, 1e4),
+            param("strategy", ParamKind::String, ParamValue::String("mis".into()), "mis, light (light sampling only) or bsdf (BSDF sampling only)")
+                .choices(&STRATEGIES),
+            param("rr_depth", ParamKind::Int, ParamValue::Int(3), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
+        ]
+    }
+
+    fn conformance() -> Conformance {
+        let strategies = STRATEGIES.iter().map(|s| Case::with(format!("strategy={s}"), &[("strategy", ParamValue::String(s.to_string()))]));
+        Conformance::Cases(std::iter::once(Case::new("defaults", Default::default())).chain(strategies).collect())
+    }
+
+    fn build(p: &CheckedParams, ctx: &IntegratorContext) -> Result<PathIntegrator> {
+        let strategy = p.string("strategy").parse::<Strategy>().map_err(|e| Error::new(ErrorKind::BadValue, e))?;
+        let max_depth = match p.int("max_depth") {
+            d if d >= 0 => d as u32,
+            _ => ctx.max_depth.unwrap_or(5),
+        };
+        Ok(PathIntegrator { max_depth, strategy, rr_depth: p.int("rr_depth").max(0) as u32 })
+    }
+}
+
+impl PathIntegrator {
+    /// Emission reached at `at` of light `index` (seen directly, or by BSDF
+    /// sampling from `prev_p`), and its MIS weight against light sampling
+    /// where light sampling could have made the same path. The light's
+    /// solid-angle pdf is only needed for the weight, so it is computed
+    /// there.
+    #[inline]
+    fn emission(&self, scene: &Scene, index: u32, at: &LightHit, w: Vec3, prev: &Previous) -> Option<(Rgb, f32)> {
+        let light = &scene.lights[index as usize];
+        let le = light.radiance(at, w);
+        if le.is_black() {
+            return None;
+        }
+        let weight = if prev.depth == 0 || prev.delta {
+            1.0
+        } else {
+            match self.strategy {
+                Strategy::Bsdf => 1.0,
+                Strategy::Light => 0.0,
+                Strategy::Mis => power_heuristic(prev.pdf, scene.light_sampler.pmf(index as usize) * light.pdf_li(prev.p, at)),
+            }
+        };
+        Some((le, weight))
+    }
+}
+
+/// What emission weighting needs of the vertex the ray left.
+struct Previous {
+    depth: u32,
+    delta: bool,
+    pdf: f32,
+    p: Vec3,
+}
+
 impl PixelIntegrator for PathIntegrator {
     fn li(&self, scene: &Scene, mut ray: Ray, rng: &mut Pcg32, rays: &mut u64) -> Rgb {
         let mode = TransportMode::Radiance;
@@ -74,36 +139,20 @@ impl PixelIntegrator for PathIntegrator {
         loop {
             *rays += 1;
             let hit = scene.intersect(&ray);
-            // Emission reached by BSDF sampling (or seen directly), weighted
-            // against light sampling where light sampling could have made it.
-            // The light's solid-angle pdf is only needed for the MIS weight,
-            // so it is computed there.
-            let emitted = match &hit {
-                Some(h) if h.light != NONE => match &scene.lights[h.light as usize] {
-                    Light::Area(l) => Some((h.light, l.emitted(-ray.d), Emitter::Area(l, h.p))),
-                    _ => None,
-                },
-                Some(_) => None,
-                None => scene.environment().map(|(i, env)| (i, env.radiance, Emitter::Environment(env))),
-            };
-            if let Some((li, le, emitter)) = emitted {
-                if !le.is_black() {
-                    let w = if depth == 0 || prev_delta {
-                        1.0
-                    } else {
-                        match self.strategy {
-                            Strategy::Bsdf => 1.0,
-                            Strategy::Light => 0.0,
-                            Strategy::Mis => {
-                                let pdf_dir = match emitter {
-                                    Emitter::Area(l, p) => l.pdf(prev_p, p),
-                                    Emitter::Environment(env) => env.pdf(),
-                                };
-                                power_heuristic(prev_pdf, scene.light_sampler.pmf(li as usize) * pdf_dir)
-                            }
+            let prev = Previous { depth, delta: prev_delta, pdf: prev_pdf, p: prev_p };
+            match &hit {
+                Some(h) if h.light != NONE => {
+                    if let Some((le, w)) = self.emission(scene, h.light, &LightHit::Surface { p: h.p }, -ray.d, &prev) {
+                        l += beta * le * w;
+                    }
+                }
+                Some(_) => {}
+                None => {
+                    for &i in &scene.infinite_lights {
+                        if let Some((le, w)) = self.emission(scene, i, &LightHit::Infinite { dir: ray.d }, -ray.d, &prev) {
+                            l += beta * le * w;
                         }
-                    };
-                    l += beta * le * w;
+                    }
                 }
             }
             let Some(hit) = hit else { break };
@@ -126,7 +175,7 @@ impl PixelIntegrator for PathIntegrator {
                 if let Some((li, pmf)) = scene.light_sampler.sample(rng.next_f32()) {
                     let u = rng.next_2d();
                     let light = &scene.lights[li];
-                    if let Some(ls) = light.sample(hit.p, u, &scene.sphere) {
+                    if let Some(ls) = light.sample_li(hit.p, u, &scene.sphere) {
                         let cos_gi = ng.dot(ls.wi);
                         let wi = frame.to_local(ls.wi);
                         // The geometric normal decides reflection versus
@@ -147,7 +196,7 @@ impl PixelIntegrator for PathIntegrator {
                             if !scene.occluded(&shadow) {
                                 let light_pdf = pmf * ls.pdf;
                                 let w = match self.strategy {
-                                    Strategy::Mis if !light.is_delta() => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),
+                                    Strategy::Mis if !light.flags().delta => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),
                                     _ => 1.0,
                                 };
                                 l += beta * f * ls.radiance * (wi.z.abs() * w / light_pdf);

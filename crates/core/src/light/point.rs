@@ -1,15 +1,17 @@
-//! Point and spot lights: delta positions, reached only by light sampling.
+//! An isotropic point light: a delta position, reached only by light
+//! sampling.
 //!
-//! | light | parameter | default | meaning |
+//! | parameter | type | default | meaning |
 //! |---|---|---|---|
-//! | `point` | `position` | (0, 0, 0) | |
-//! | | `intensity` | (1, 1, 1) | radiant intensity, W/sr |
-//! | `spot` | `position`, `look_at` | | the cone's apex and a point on its axis |
-//! | | `intensity` | (1, 1, 1) | on the axis, W/sr |
-//! | | `cutoff`, `falloff_start` | 30, 25 | cone half-angles, degrees; smoothstep between |
+//! | `position` | vector | (0, 0, 0) | where it is |
+//! | `intensity` | rgb >= 0 | (1, 1, 1) | radiant intensity, W/sr |
 
-use super::LightSample;
+use super::{BuiltinLight, LightFlags, LightHit, LightModel, LightSample, SceneSphere};
+use crate::context::BuildContext;
+use crate::geometry::Aabb;
 use crate::math::{Rgb, Vec3, PI};
+use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
+use crate::Result;
 
 #[derive(Clone, Copy, Debug)]
 pub struct PointLight {
@@ -17,53 +19,60 @@ pub struct PointLight {
     pub intensity: Rgb,
 }
 
-impl PointLight {
+impl LightModel for PointLight {
     #[inline]
-    pub fn sample(&self, p_ref: Vec3) -> Option<LightSample> {
+    fn sample_li(&self, p_ref: Vec3, _: [f32; 2], _: &SceneSphere) -> Option<LightSample> {
         delta_sample(self.p, p_ref, |_| self.intensity)
     }
-
-    pub fn power(&self) -> f32 {
+    fn pdf_li(&self, _: Vec3, _: &LightHit) -> f32 {
+        0.0
+    }
+    fn radiance(&self, _: &LightHit, _: Vec3) -> Rgb {
+        Rgb::BLACK
+    }
+    fn intersect(&self, _: Vec3, _: Vec3) -> Option<LightHit> {
+        None
+    }
+    fn power(&self, _: &SceneSphere) -> f32 {
         4.0 * PI * self.intensity.luminance()
     }
-}
-
-#[derive(Clone, Copy, Debug)]
-pub struct SpotLight {
-    pub p: Vec3,
-    pub axis: Vec3,
-    pub intensity: Rgb,
-    pub cos_cutoff: f32,
-    pub cos_start: f32,
-}
-
-impl SpotLight {
-    /// Smoothstep from the cutoff (0) to the falloff start (1).
-    fn falloff(&self, cos_t: f32) -> f32 {
-        if cos_t <= self.cos_cutoff {
-            return 0.0;
-        }
-        if cos_t >= self.cos_start {
-            return 1.0;
-        }
-        let t = (cos_t - self.cos_cutoff) / (self.cos_start - self.cos_cutoff);
-        t * t * (3.0 - 2.0 * t)
+    fn bounds(&self) -> Option<Aabb> {
+        Some(Aabb::from_points(&[self.p]))
     }
-
-    #[inline]
-    pub fn sample(&self, p_ref: Vec3) -> Option<LightSample> {
-        delta_sample(self.p, p_ref, |w_out| self.intensity * self.falloff(self.axis.dot(w_out)))
-    }
-
-    pub fn power(&self) -> f32 {
-        // pbrt-v4's approximation: the cone's solid angle at mid-falloff.
-        self.intensity.luminance() * 2.0 * PI * (1.0 - 0.5 * (self.cos_start + self.cos_cutoff))
+    fn flags(&self) -> LightFlags {
+        LightFlags { delta: true, infinite: false }
     }
 }
 
-/// A delta light at `p` seen from `p_ref`: intensity / distance^2.
+impl BuiltinLight for PointLight {
+    const NAME: &'static str = "point";
+    const DOC: &'static str = "isotropic point light";
+
+    fn params() -> Vec<ParamSpec> {
+        vec![
+            param("position", ParamKind::Vector, ParamValue::Rgb([0.0; 3]), "position (x, y, z)"),
+            param("intensity", ParamKind::Rgb, ParamValue::Rgb([1.0; 3]), "radiant intensity, W/sr per channel").range(0.0, 1e20),
+        ]
+    }
+
+    fn cases() -> Vec<Case> {
+        let mut cases = Case::standard(&Self::params());
+        cases.push(Case::with("coloured, off the origin", &[
+            ("position", ParamValue::Rgb([1.0, -2.0, 0.5])),
+            ("intensity", ParamValue::Rgb([5.0, 2.0, 0.5])),
+        ]));
+        cases
+    }
+
+    fn build(p: &CheckedParams, _: &BuildContext) -> Result<PointLight> {
+        Ok(PointLight { p: p.vector("position"), intensity: p.rgb("intensity") })
+    }
+}
+
+/// A delta light at `p` seen from `p_ref`: intensity toward `-wi` over
+/// distance squared.
 #[inline]
-fn delta_sample(p: Vec3, p_ref: Vec3, intensity: impl Fn(Vec3) -> Rgb) -> Option<LightSample> {
+pub(super) fn delta_sample(p: Vec3, p_ref: Vec3, intensity: impl Fn(Vec3) -> Rgb) -> Option<LightSample> {
     let d = p - p_ref;
     let dist2 = d.length_squared();
     if !(dist2 > 0.0) {
@@ -72,7 +81,7 @@ fn delta_sample(p: Vec3, p_ref: Vec3, intensity: impl Fn(Vec3) -> Rgb) -> Option
     let dist = dist2.sqrt();
     let wi = d / dist;
     let radiance = intensity(-wi) / dist2;
-    if radiance.is_black() {
+    if radiance.is_black() || !radiance.is_finite() {
         return None;
     }
     Some(LightSample { p, wi, dist, n: -wi, radiance, pdf: 1.0, infinite: false })

@@ -1,89 +1,56 @@
-//! Textures: RGB images sampled bilinearly with wrapping UVs, and the
-//! `TexParam` that makes any material colour either a constant or a texture.
-//! A constant costs no lookup at shading time.
+//! Textures: what makes any material parameter a constant or a lookup.
+//! [`TexParam`] is a constant (no lookup at shading time), a built-in
+//! texture, or a plugin's; colours use all three channels, scalar
+//! parameters the first.
+//!
+//! A built-in is one file implementing [`BuiltinTexture`] and one line in
+//! the list below (docs/extending.md).
 
-mod image;
+#[macro_use]
+mod builtin;
+pub mod conformance;
+mod image_data;
+mod plugin;
 
-pub use self::image::{srgb_lut, srgb_to_linear, ImageLoader, ImageTexture};
+pub use builtin::BuiltinTexture;
+pub use image_data::{srgb_lut, srgb_to_linear, ImageLoader, ImageTexture};
+pub use plugin::{texture_entry, PluginTexture};
 
 use crate::math::{Rgb, Vec2};
-use crate::registry::{builtin, param, required, ParamKind as K, ParamValue as V, TextureRegistry};
+use crate::registry::Registry;
+use std::path::PathBuf;
 use std::sync::Arc;
 
-/// A colour parameter: a constant, an image texture (optionally scaled), or
-/// a procedural checkerboard.
-#[derive(Clone, Debug)]
-pub enum TexParam {
-    Const(Rgb),
-    Image { tex: Arc<ImageTexture>, scale: Rgb },
-    /// Squares of `1 / scale` in UV space alternating `a` and `b`.
-    Checker { a: Rgb, b: Rgb, scale: f32 },
+builtin_textures! {
+    constant::ConstantTexture => Const,
+    image::ImageMap => Image,
+    checkerboard::Checkerboard => Checker,
 }
 
+/// Context of texture factories: where relative file names are resolved,
+/// and the scene layer's image cache (it loads each file once).
+pub struct TextureContext {
+    pub base_dir: PathBuf,
+    pub images: Arc<dyn ImageLoader>,
+}
+
+pub type TextureRegistry = Registry<TexParam, TextureContext>;
+
 impl TexParam {
-    #[inline]
-    pub fn eval(&self, uv: Vec2) -> Rgb {
+    /// A constant.
+    pub fn constant(c: Rgb) -> TexParam {
+        TexParam::Const(ConstantTexture(c))
+    }
+
+    /// The value, when it is a constant.
+    pub fn as_const(&self) -> Option<Rgb> {
         match self {
-            TexParam::Const(c) => *c,
-            TexParam::Image { tex, scale } => tex.lookup(uv) * *scale,
-            TexParam::Checker { a, b, scale } => {
-                let (i, j) = ((uv.x * scale).floor() as i64, (uv.y * scale).floor() as i64);
-                if (i + j).rem_euclid(2) == 0 {
-                    *a
-                } else {
-                    *b
-                }
-            }
+            TexParam::Const(c) => Some(c.0),
+            _ => None,
         }
     }
 
     pub fn is_const(&self) -> bool {
         matches!(self, TexParam::Const(_))
     }
-
-    /// The largest value per channel (a constant, or the texture's maximum).
-    pub fn max_value(&self) -> Rgb {
-        match self {
-            TexParam::Const(c) => *c,
-            TexParam::Image { tex, scale } => tex.max_value() * *scale,
-            TexParam::Checker { a, b, .. } => Rgb::new(a.r().max(b.r()), a.g().max(b.g()), a.b().max(b.b())),
-        }
-    }
-}
-
-/// Registers the built-in textures.
-pub fn register_builtins(r: &mut TextureRegistry) -> crate::Result<()> {
-    r.register(
-        "image",
-        builtin(
-            "an image file (PNG, JPEG: sRGB-decoded; EXR: linear), bilinear, wrapping",
-            vec![
-                required("filename", K::String, "path, relative to the scene file"),
-                param("scale", K::Rgb, V::Float(1.0), "multiplies every texel"),
-            ],
-            |p, ctx: &crate::registry::TextureContext| {
-                let path = ctx.base_dir.join(p.string("filename"));
-                Ok(TexParam::Image { tex: ctx.images.load(&path)?, scale: p.rgb("scale") })
-            },
-        ),
-    )?;
-    r.register(
-        "constant",
-        builtin("one colour everywhere", vec![param("value", K::Rgb, V::Float(0.5), "the colour")], |p, _| {
-            Ok(TexParam::Const(p.rgb("value")))
-        }),
-    )?;
-    r.register(
-        "checkerboard",
-        builtin(
-            "two colours in squares over UV space",
-            vec![
-                param("color0", K::Rgb, V::Float(0.4), "first colour"),
-                param("color1", K::Rgb, V::Float(0.2), "second colour"),
-                param("scale", K::Float, V::Float(10.0), "squares per unit of u and v"),
-            ],
-            |p, _| Ok(TexParam::Checker { a: p.rgb("color0"), b: p.rgb("color1"), scale: p.float("scale") as f32 }),
-        ),
-    )?;
-    Ok(())
 }

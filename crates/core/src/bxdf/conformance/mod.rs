@@ -585,3 +585,84 @@ pub fn check_all<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool) -> V
         .filter_map(|o| o.outcome.err().map(|why| CheckFailure { check: o.check, at: o.at, why }))
         .collect()
 }
+
+// ---------------------------------------------------------------------------
+// Registered entries
+
+/// A registered BxDF made at one of its conformance cases: the material
+/// (its BxDF is taken at uv (0.5, 0.5)) and whether it is lossless.
+pub struct EntryCase {
+    /// `ENTRY [CASE]`: unique, and the seed of the case's random numbers.
+    pub name: String,
+    pub material: super::Material,
+    pub lossless: bool,
+}
+
+/// The uv every case's BxDF is evaluated at.
+pub const CASE_UV: crate::math::Vec2 = crate::math::Vec2::new(0.5, 0.5);
+
+/// The cases entry `name` declares, made through its factory; `Err` says
+/// why the entry cannot be tested: it is missing, declares no case, lacks
+/// one of the standard cases (its defaults and the ends of every
+/// parameter range), or a case cannot be made. An exempt entry has none.
+pub fn entry_cases(registry: &super::BxdfRegistry, name: &str) -> Result<Vec<EntryCase>, String> {
+    use crate::registry::{Case, Conformance};
+    let entry = registry.get(name).ok_or_else(|| format!("bxdf '{name}' is not registered"))?;
+    let cases = match &entry.conformance {
+        Conformance::Exempt(_) => return Ok(Vec::new()),
+        Conformance::Cases(c) if c.is_empty() => {
+            return Err(format!("bxdf '{name}' declares no conformance case: give its entry `with_cases`"))
+        }
+        Conformance::Cases(c) => c,
+    };
+    let missing = Case::missing_standard(&entry.params, cases);
+    if !missing.is_empty() {
+        return Err(format!("bxdf '{name}' lacks the standard cases {} (see Case::standard)", missing.join(", ")));
+    }
+    let ctx = crate::context::BuildContext::default();
+    cases
+        .iter()
+        .map(|c| {
+            let material = registry
+                .create(name, &c.params, &ctx, &crate::error::Location::default())
+                .map_err(|e| format!("bxdf '{name}' [{}] cannot be made: {e}", c.label))?;
+            Ok(EntryCase { name: format!("{name} [{}]", c.label), material, lossless: c.lossless })
+        })
+        .collect()
+}
+
+/// Every check at every case of entry `name`: one line per failure, empty
+/// when it conforms (what `tests/plugins.rs` runs on a plugin loaded from
+/// its shared library).
+pub fn check_entry(registry: &super::BxdfRegistry, name: &str) -> Vec<String> {
+    match entry_cases(registry, name) {
+        Err(why) => vec![why],
+        Ok(cases) => cases
+            .iter()
+            .flat_map(|c| check_all(&c.name, &c.material.bxdf(CASE_UV), c.lossless).into_iter().map(|f| f.to_string()))
+            .collect(),
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The density checks for other samplers
+
+/// The chi-square and normalisation checks of any direction sampler with a
+/// density, posed as a BxDF at incident direction `wo` (the light suite
+/// wraps a light seen from a point this way), with `samples` samples.
+/// `family` is the number of chi-square tests run together, for the Šidák
+/// correction; `labels` seed the samples.
+pub(crate) fn density_checks(model: &impl BxdfModel, wo: Vec3, labels: &[&str], family: usize, samples: u64) -> [Outcome; 2] {
+    let flags = model.flags();
+    let mut seed: Vec<&str> = labels.to_vec();
+    seed.push("fit");
+    let fit = Fit::new(model, wo, &mut rng_for(&seed), samples);
+    let chi2 = if flags.specular_only {
+        Ok("skipped: delta only, no density".to_string())
+    } else if fit.unmatched == fit.samples && fit.pdf_integral == 0.0 {
+        Ok("skipped: no sample and no density from here".to_string())
+    } else {
+        check_chi2(&fit, stats::sidak(SIGNIFICANCE, family.max(1)))
+    };
+    [chi2, check_normalisation(&fit, flags)]
+}

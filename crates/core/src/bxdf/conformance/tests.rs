@@ -1,10 +1,32 @@
-//! The suite over every setting in `cases.rs`, one test per property, and
-//! the tests that show each check can fail.
+//! The suite over every case of every registered built-in (what each
+//! entry declares), one test per property, and the tests that show each
+//! check can fail.
 
 use super::*;
-use crate::bxdf::cases::{cases, Case};
-use crate::bxdf::DiffuseBxdf;
+use crate::bxdf::{Bxdf, DiffuseBxdf};
+use crate::registries::Registries;
 use std::sync::OnceLock;
+
+/// A case of a registered entry, made once for all tests.
+struct Case {
+    name: String,
+    bxdf: Bxdf<'static>,
+    lossless: bool,
+}
+
+/// Every case of every built-in BxDF.
+fn cases() -> &'static [Case] {
+    static CASES: OnceLock<Vec<Case>> = OnceLock::new();
+    static MATERIALS: OnceLock<Vec<EntryCase>> = OnceLock::new();
+    CASES.get_or_init(|| {
+        let made = MATERIALS.get_or_init(|| {
+            let r = Registries::with_builtins();
+            let names: Vec<String> = r.bxdfs.names().map(String::from).collect();
+            names.iter().flat_map(|n| entry_cases(&r.bxdfs, n).unwrap_or_else(|e| panic!("{e}"))).collect()
+        });
+        made.iter().map(|c| Case { name: c.name.clone(), bxdf: c.material.bxdf(CASE_UV), lossless: c.lossless }).collect()
+    })
+}
 
 /// Every case at each of its incident directions.
 fn incidences(cases: &[Case]) -> Vec<(&Case, &'static str, Vec3)> {
@@ -16,8 +38,7 @@ fn incidences(cases: &[Case]) -> Vec<(&Case, &'static str, Vec3)> {
 
 /// Runs `check` for every case at every incident direction, in parallel.
 fn over_incidences(check: impl Fn(&Case, &str, Vec3) -> Outcome + Sync) -> Vec<(String, Outcome)> {
-    let cases = cases();
-    let runs = incidences(&cases);
+    let runs = incidences(cases());
     runs.par_iter().map(|&(case, label, wo)| (format!("{} @ {label}", case.name), check(case, label, wo))).collect()
 }
 
@@ -47,8 +68,7 @@ fn assert_all_pass(property: &str, outcomes: Vec<(String, Outcome)>) {
 fn fits() -> &'static [(String, BxdfFlags, Fit)] {
     static FITS: OnceLock<Vec<(String, BxdfFlags, Fit)>> = OnceLock::new();
     FITS.get_or_init(|| {
-        let cases = cases();
-        incidences(&cases)
+        incidences(cases())
             .par_iter()
             .map(|&(case, label, wo)| {
                 let fit = Fit::new(&case.bxdf, wo, &mut rng_for(&[&case.name, label, "fit"]), CHI2_SAMPLES);
@@ -60,7 +80,7 @@ fn fits() -> &'static [(String, BxdfFlags, Fit)] {
 
 /// Number of chi-square tests the suite runs, for the Šidák correction.
 fn chi2_test_count() -> usize {
-    incidences(&cases()).iter().filter(|(case, _, _)| !case.bxdf.flags().specular_only).count()
+    incidences(cases()).iter().filter(|(case, _, _)| !case.bxdf.flags().specular_only).count()
 }
 
 
@@ -292,9 +312,23 @@ fn quadrature_integrates_a_phong_lobe_of_exponent_ten_thousand_to_one() {
 
 #[test]
 fn case_names_are_unique() {
-    let mut names: Vec<String> = cases().into_iter().map(|c| c.name).collect();
+    let mut names: Vec<String> = cases().iter().map(|c| c.name.clone()).collect();
     names.sort();
     let n = names.len();
     names.dedup();
     assert_eq!(names.len(), n, "two cases share a name, and so their random numbers");
+}
+
+#[test]
+fn an_entry_without_cases_or_without_the_standard_ones_fails_the_suite() {
+    use crate::bxdf::{bxdf_entry, BxdfRegistry, ConstantModel};
+    use crate::registry::{param, Case as ParamCase, ParamKind, ParamValue};
+    let mut r = BxdfRegistry::new("bxdf");
+    let lambert = |_: &crate::registry::CheckedParams, _: &crate::context::BuildContext| Ok(ConstantModel(DiffuseBxdf { r: Rgb::splat(0.5) }));
+    r.register("caseless", bxdf_entry("", vec![], lambert)).unwrap();
+    assert_eq!(check_entry(&r, "caseless"), ["bxdf 'caseless' declares no conformance case: give its entry `with_cases`"]);
+    let ranged = vec![param("sigma", ParamKind::Float, ParamValue::Float(0.0), "").range(0.0, 90.0)];
+    let only_defaults = bxdf_entry("", ranged, lambert).with_cases(vec![ParamCase::new("defaults", Default::default())]);
+    r.register("partial", only_defaults).unwrap();
+    assert_eq!(check_entry(&r, "partial"), ["bxdf 'partial' lacks the standard cases sigma=0, sigma=90 (see Case::standard)"]);
 }

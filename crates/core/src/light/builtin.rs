@@ -1,0 +1,118 @@
+//! How a built-in light is declared: one file that implements
+//! [`LightModel`](super::LightModel) and [`BuiltinLight`], and one line in
+//! the `builtin_lights!` list of `light/mod.rs`, which makes the
+//! [`Light`](super::Light) enum, its static dispatch and the registration.
+//! Lights the scene makes itself (area lights, from emitting materials) are
+//! listed apart: they are variants of the enum but have no registry name.
+
+use super::LightModel;
+use crate::context::BuildContext;
+use crate::registry::{Case, CheckedParams, ParamSpec};
+use crate::Result;
+
+pub trait BuiltinLight: LightModel + Clone + std::fmt::Debug + Send + Sync + Sized + 'static {
+    const NAME: &'static str;
+    const DOC: &'static str;
+    fn params() -> Vec<ParamSpec>;
+    /// Parameter sets the light conformance suite runs.
+    fn cases() -> Vec<Case>;
+    fn build(p: &CheckedParams, ctx: &BuildContext) -> Result<Self>;
+}
+
+macro_rules! builtin_lights {
+    (
+        made_by_the_scene: $($smodule:ident :: $stype:ident => $svariant:ident),* ;
+        registered: $($module:ident :: $light:ident => $variant:ident),+ $(,)?
+    ) => {
+        $(mod $smodule; pub use $smodule::*;)*
+        $(mod $module; pub use $module::*;)+
+
+        /// Any light: a built-in (static dispatch) or a plugin's.
+        #[derive(Clone, Debug)]
+        pub enum Light {
+            $($svariant($stype),)*
+            $($variant($light),)+
+            Plugin(std::sync::Arc<dyn PluginLight>),
+        }
+
+        impl LightModel for Light {
+            #[inline]
+            fn sample_li(&self, p_ref: Vec3, u: [f32; 2], sphere: &SceneSphere) -> Option<LightSample> {
+                match self {
+                    $(Light::$svariant(l) => l.sample_li(p_ref, u, sphere),)*
+                    $(Light::$variant(l) => l.sample_li(p_ref, u, sphere),)+
+                    Light::Plugin(l) => guarded(l.guarded_sample_li(p_ref, u, sphere), None),
+                }
+            }
+            #[inline]
+            fn pdf_li(&self, p_ref: Vec3, at: &LightHit) -> f32 {
+                match self {
+                    $(Light::$svariant(l) => l.pdf_li(p_ref, at),)*
+                    $(Light::$variant(l) => l.pdf_li(p_ref, at),)+
+                    Light::Plugin(l) => guarded(l.guarded_pdf_li(p_ref, at), 0.0),
+                }
+            }
+            #[inline]
+            fn radiance(&self, at: &LightHit, w: Vec3) -> Rgb {
+                match self {
+                    $(Light::$svariant(l) => l.radiance(at, w),)*
+                    $(Light::$variant(l) => l.radiance(at, w),)+
+                    Light::Plugin(l) => guarded(l.guarded_radiance(at, w), Rgb::BLACK),
+                }
+            }
+            fn intersect(&self, p: Vec3, w: Vec3) -> Option<LightHit> {
+                match self {
+                    $(Light::$svariant(l) => l.intersect(p, w),)*
+                    $(Light::$variant(l) => l.intersect(p, w),)+
+                    Light::Plugin(l) => guarded(l.guarded_intersect(p, w), None),
+                }
+            }
+            fn power(&self, sphere: &SceneSphere) -> f32 {
+                match self {
+                    $(Light::$svariant(l) => l.power(sphere),)*
+                    $(Light::$variant(l) => l.power(sphere),)+
+                    Light::Plugin(l) => guarded(l.guarded_power(sphere), 0.0),
+                }
+            }
+            fn bounds(&self) -> Option<Aabb> {
+                match self {
+                    $(Light::$svariant(l) => l.bounds(),)*
+                    $(Light::$variant(l) => l.bounds(),)+
+                    Light::Plugin(l) => guarded(l.guarded_bounds(), None),
+                }
+            }
+            #[inline]
+            fn flags(&self) -> LightFlags {
+                match self {
+                    $(Light::$svariant(l) => l.flags(),)*
+                    $(Light::$variant(l) => l.flags(),)+
+                    Light::Plugin(l) => guarded(l.guarded_flags(), LightFlags::default()),
+                }
+            }
+        }
+
+        impl Light {
+            /// The registry name of its kind ("area" for area lights,
+            /// "plugin" for a plugin's).
+            pub fn kind(&self) -> &'static str {
+                match self {
+                    $(Light::$svariant(_) => stringify!($smodule),)*
+                    $(Light::$variant(_) => <$light as BuiltinLight>::NAME,)+
+                    Light::Plugin(_) => "plugin",
+                }
+            }
+        }
+
+        /// Registers every built-in light, through the same path as plugins.
+        pub fn register_builtins(r: &mut LightRegistry) -> crate::Result<()> {
+            $(r.register(
+                <$light as BuiltinLight>::NAME,
+                crate::registry::builtin(<$light>::DOC, <$light>::params(), |p, ctx: &crate::context::BuildContext| {
+                    <$light>::build(p, ctx).map(Light::$variant)
+                })
+                .with_cases(<$light>::cases()),
+            )?;)+
+            Ok(())
+        }
+    };
+}

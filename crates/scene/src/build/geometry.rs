@@ -1,0 +1,195 @@
+//! The geometry stage: every shape's triangles in world space with their
+//! normals, UVs and material slots, kept while the shapes and their meshes
+//! are unchanged. Triangles name material *slots* (per OBJ one per MTL
+//! material name plus one for faces with none, per sphere or quad one), so
+//! materials are not an input of this stage.
+
+use super::counters::BuildCounters;
+use super::objs::{CachedObj, ObjStage};
+use super::shapes::{tessellate_sphere, unit_quad, Xform};
+use super::Ids;
+use crate::desc::{SceneDesc, ShapeDesc, TransformOp};
+use caustic_core::geometry::Aabb;
+use caustic_core::math::{Vec2, Vec3};
+use caustic_core::scene::NONE;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The triangles of all shapes in world space, before lights. Each
+/// triangle names a material slot: per OBJ one per MTL material name plus
+/// one for faces with none, per sphere or quad one. The material stage
+/// maps slots to materials, so the geometry does not depend on them.
+pub(crate) struct RawGeometry {
+    pub id: u64,
+    pub tris: Vec<[Vec3; 3]>,
+    pub normals: Arc<[[Vec3; 3]]>,
+    pub uvs: Arc<[[Vec2; 3]]>,
+    pub prim_normals: Vec<u32>,
+    pub prim_uvs: Vec<u32>,
+    pub prim_slot: Vec<u32>,
+    /// Per shape, its first slot.
+    pub shape_slots: Vec<u32>,
+    pub slot_used: Vec<bool>,
+    pub extent: Aabb,
+    pub dropped_degenerate: usize,
+    pub dropped_non_finite: usize,
+    pub warnings: Vec<String>,
+}
+
+/// What the geometry depends on: per shape its kind, placement and mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum ShapeKey {
+    Obj { mesh_id: u64, slots: usize, transform: Vec<TransformOp> },
+    Sphere { center: [f32; 3], radius: f32, transform: Vec<TransformOp> },
+    Quad { transform: Vec<TransformOp> },
+}
+
+impl ShapeKey {
+    pub fn new(s: &ShapeDesc, objs: &HashMap<PathBuf, CachedObj>) -> ShapeKey {
+        match s {
+            ShapeDesc::Obj { path, transform, .. } => {
+                let o = &objs[path];
+                ShapeKey::Obj { mesh_id: o.mesh_id, slots: o.mesh.material_names.len(), transform: transform.clone() }
+            }
+            ShapeDesc::Sphere { center, radius, transform, .. } => ShapeKey::Sphere { center: *center, radius: *radius, transform: transform.clone() },
+            ShapeDesc::Quad { transform, .. } => ShapeKey::Quad { transform: transform.clone() },
+        }
+    }
+}
+
+#[derive(Default)]
+pub(crate) struct GeometryStage {
+    last: Option<(Vec<ShapeKey>, Arc<RawGeometry>)>,
+}
+
+impl GeometryStage {
+    /// World-space triangles of every shape, with material slots.
+    pub fn run(&mut self, desc: &SceneDesc, objs: &ObjStage, ids: &mut Ids, counters: &mut BuildCounters, fresh_warnings: &mut Vec<String>) -> Arc<RawGeometry> {
+        let key: Vec<ShapeKey> = desc.shapes.iter().map(|s| ShapeKey::new(s, &objs.objs)).collect();
+        if let Some((k, g)) = &self.last {
+            if *k == key {
+                return g.clone();
+            }
+        }
+        counters.geometry_builds += 1;
+        let mut geo = Geometry::default();
+        let mut shape_slots = Vec::with_capacity(desc.shapes.len());
+        let mut nslots = 0u32;
+        let (mut dropped_degenerate, mut dropped_non_finite) = (0, 0);
+        for shape in &desc.shapes {
+            shape_slots.push(nslots);
+            match shape {
+                ShapeDesc::Obj { path, transform, .. } => {
+                    let mesh = &objs.objs[path].mesh;
+                    dropped_degenerate += mesh.dropped_degenerate;
+                    dropped_non_finite += mesh.dropped_non_finite;
+                    let none_slot = mesh.material_names.len() as u32;
+                    let xf = Xform::new(transform);
+                    for i in 0..mesh.tris.len() {
+                        let slot = nslots + if mesh.material_ids[i] == NONE { none_slot } else { mesh.material_ids[i] };
+                        let n = (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
+                        let uv = (mesh.uv_ids[i] != NONE).then(|| mesh.uvs[mesh.uv_ids[i] as usize]);
+                        geo.push(xf.points(mesh.tris[i]), n, uv, slot);
+                    }
+                    nslots += none_slot + 1;
+                }
+                ShapeDesc::Sphere { center, radius, transform, .. } => {
+                    let xf = Xform::new(transform);
+                    for (v, n, uv) in tessellate_sphere(Vec3::from(*center), *radius) {
+                        geo.push(xf.points(v), Some(xf.normals(n)), Some(uv), nslots);
+                    }
+                    nslots += 1;
+                }
+                ShapeDesc::Quad { transform, .. } => {
+                    let xf = Xform::new(transform);
+                    for (v, n, uv) in unit_quad() {
+                        geo.push(xf.points(v), Some(xf.normals(n)), Some(uv), nslots);
+                    }
+                    nslots += 1;
+                }
+            }
+        }
+        // Transforms can make triangles degenerate (a zero scale).
+        let before = geo.tris.len();
+        drop_degenerate(&mut geo);
+        dropped_degenerate += before - geo.tris.len();
+        let mut warnings = Vec::new();
+        let dropped = dropped_degenerate + dropped_non_finite;
+        if dropped > 0 {
+            warnings.push(format!("dropped {dropped} triangles ({dropped_degenerate} of zero area, {dropped_non_finite} with non-finite vertices)"));
+        }
+        fresh_warnings.extend(warnings.iter().cloned());
+        let mut slot_used = vec![false; nslots as usize];
+        for &s in &geo.slots {
+            slot_used[s as usize] = true;
+        }
+        let extent = geo.tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let g = Arc::new(RawGeometry {
+            id: ids.fresh(),
+            tris: geo.tris,
+            normals: geo.normals.into(),
+            uvs: geo.uvs.into(),
+            prim_normals: geo.prim_normals,
+            prim_uvs: geo.prim_uvs,
+            prim_slot: geo.slots,
+            shape_slots,
+            slot_used,
+            extent,
+            dropped_degenerate,
+            dropped_non_finite,
+            warnings,
+        });
+        self.last = Some((key, g.clone()));
+        g
+    }
+}
+
+/// The triangles of all shapes with their attributes, before lights and
+/// the BVH.
+#[derive(Default)]
+struct Geometry {
+    tris: Vec<[Vec3; 3]>,
+    slots: Vec<u32>,
+    prim_normals: Vec<u32>,
+    prim_uvs: Vec<u32>,
+    normals: Vec<[Vec3; 3]>,
+    uvs: Vec<[Vec2; 3]>,
+}
+
+impl Geometry {
+    fn push(&mut self, v: [Vec3; 3], n: Option<[Vec3; 3]>, uv: Option<[Vec2; 3]>, slot: u32) {
+        let normals = n.map_or(NONE, |n| {
+            self.normals.push(n);
+            (self.normals.len() - 1) as u32
+        });
+        let uvs = uv.map_or(NONE, |t| {
+            self.uvs.push(t);
+            (self.uvs.len() - 1) as u32
+        });
+        self.tris.push(v);
+        self.slots.push(slot);
+        self.prim_normals.push(normals);
+        self.prim_uvs.push(uvs);
+    }
+}
+
+fn drop_degenerate(geo: &mut Geometry) {
+    let keep: Vec<bool> = geo
+        .tris
+        .iter()
+        .map(|v| {
+            let c = (v[1] - v[0]).cross(v[2] - v[0]);
+            c.length_squared() > 0.0 && c.is_finite()
+        })
+        .collect();
+    if keep.iter().all(|&k| k) {
+        return;
+    }
+    let mut k = keep.iter();
+    geo.tris.retain(|_| *k.next().unwrap());
+    for list in [&mut geo.slots, &mut geo.prim_normals, &mut geo.prim_uvs] {
+        let mut k = keep.iter();
+        list.retain(|_| *k.next().unwrap());
+    }
+}
