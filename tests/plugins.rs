@@ -12,7 +12,7 @@
 //! test binary and the plugins' build makes every load fail with a
 //! mismatch (the loader is right to refuse); the failure says so.
 
-use caustic::bxdf::conformance::check_all;
+use caustic::bxdf::conformance::{check_all, check_entry};
 use caustic::bxdf::{BxdfModel, Material, TransportMode};
 use caustic::error::Location;
 use caustic::integrator::PathIntegrator;
@@ -51,7 +51,7 @@ fn plugin_dir() -> &'static Path {
             None => root.join("target"),
         };
         let mut cargo = Command::new(env!("CARGO"));
-        cargo.current_dir(root).args(["build", "-p", "oren_nayar", "-p", "test_panic", "-p", "test_bad_abi"]);
+        cargo.current_dir(root).args(["build", "-p", "oren_nayar", "-p", "noise_texture", "-p", "gradient_sky", "-p", "test_panic", "-p", "test_bad_abi"]);
         cargo.arg("--target-dir").arg(&target);
         let profile = host_profile();
         cargo.arg("--profile").arg(if profile == "debug" { "dev" } else { &profile });
@@ -130,22 +130,11 @@ fn oren_nayar_from_its_library_passes_the_conformance_suite() {
     assert_eq!(entry.origin, format!("plugin oren_nayar ({})", library("oren_nayar").display()));
     assert_eq!(entry.params.iter().map(|s| s.name).collect::<Vec<_>>(), ["reflectance", "sigma"]);
 
-    // The chi-square tests of one `check_all` run at a family-wise 1% level
-    // and are seeded by the name, so a correct BxDF fails for about 1 name
-    // in 100, always the same ones ("R=[0.9, 0.5, 0.2] sigma=60" is one:
-    // p = 0.0033 at grazing against alpha = 0.0033, while the p-values of
-    // other names are uniform).
-    for (reflectance, sigma) in [([0.8; 3], 20.0), ([0.9, 0.5, 0.2], 45.0)] {
-        let m = oren_nayar(&r, reflectance, sigma);
-        assert!(matches!(m, Material::Plugin(_)));
-        let name = format!("oren_nayar R={reflectance:?} sigma={sigma}");
-        let failures = check_all(&name, &m.bxdf(Vec2::new(0.3, 0.6)), false);
-        assert!(
-            failures.is_empty(),
-            "{name} fails:\n{}",
-            failures.iter().map(|f| format!("  {f}\n")).collect::<String>()
-        );
-    }
+    // Every case the entry declares (its defaults, the ends of its
+    // ranges, two more), through its factory in the library.
+    assert!(matches!(oren_nayar(&r, [0.8; 3], 20.0), Material::Plugin(_)));
+    let failures = check_entry(&r.bxdfs, "oren_nayar");
+    assert!(failures.is_empty(), "oren_nayar fails:\n{}", failures.join("\n"));
 }
 
 #[test]
@@ -191,7 +180,8 @@ fn oren_nayar_evaluates_the_published_formula() {
 fn oren_nayar_parameters_are_checked() {
     let r = registries_with("oren_nayar");
     let e = bxdf(&r, "oren_nayar", &Params::new().with("sigma", ParamValue::Float(120.0))).unwrap_err().to_string();
-    assert_eq!(e, "parameter 'sigma' of bxdf 'oren_nayar' is 120: expected degrees in [0, 90]");
+    // The range the plugin declares is checked by the host's loader.
+    assert_eq!(e, "parameter 'sigma' of bxdf 'oren_nayar': 120 is outside [0, 90]");
     let e = bxdf(&r, "oren_nayar", &Params::new().with("sigm", ParamValue::Float(20.0))).unwrap_err().to_string();
     assert_eq!(e, "unknown parameter 'sigm' for bxdf 'oren_nayar'; did you mean 'sigma'?");
 }
@@ -311,4 +301,50 @@ fn missing_files_and_libraries_that_are_not_plugins_are_errors() {
         }
         None => eprintln!("SKIPPED: no libm found to stand for a library that is not a plugin"),
     }
+}
+
+#[test]
+fn the_example_texture_and_light_pass_their_suites_from_their_libraries() {
+    let mut r = Registries::with_builtins();
+    assert_eq!(load("noise_texture", &mut r).registered, vec![("texture", "noise".to_string())]);
+    assert_eq!(load("gradient_sky", &mut r).registered, vec![("light", "gradient_sky".to_string())]);
+    let mut failures = caustic::texture::conformance::check_entry(&r.textures, "noise");
+    failures.extend(caustic::light::conformance::check_entry(&r.lights, "gradient_sky"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_white_sphere_under_a_uniform_plugin_sky_renders_exactly_one() {
+    // A constant sky of radiance 1 (zenith = horizon = ground) around a
+    // white diffuse sphere textured by the noise plugin between 1 and 1:
+    // the furnace, through a plugin light (MIS on escaped rays) and a
+    // plugin texture. Every pixel converges to 1.
+    let mut r = Registries::with_builtins();
+    load("noise_texture", &mut r);
+    load("gradient_sky", &mut r);
+    let dir = std::env::temp_dir().join(format!("caustic-plugin-sky-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("sky.ron");
+    std::fs::write(
+        &scene,
+        r#"(
+    camera: (eye: (0.0, 0.0, 4.0), look_at: (0.0, 0.0, 0.0), fovy: 30.0, width: 24, height: 24),
+    textures: [(name: "white", type: "noise", params: {"color0": 1.0, "color1": 1.0})],
+    materials: [(name: "white", type: "diffuse", params: {"reflectance": (texture: "white")})],
+    shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "white")],
+    lights: [Named((type: "gradient_sky", params: {"zenith": 1.0, "horizon": 1.0, "ground": 1.0}))],
+)"#,
+    )
+    .unwrap();
+    let desc = read_desc(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let built = caustic::scene::build_scene_with(&desc, &r).unwrap_or_else(|e| panic!("{e}")).0;
+    let settings = RenderSettings { spp: 64, seed: 7, pass_spp: 64 };
+    let out = render(&built, &PathIntegrator { max_depth: 64, ..Default::default() }, &settings, &AtomicBool::new(false), &|_| {});
+    let v: Vec<f64> = out.film.image().iter().map(|p| p.average() as f64).collect();
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let se = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    let worst = v.iter().map(|x| (x - 1.0).abs()).fold(0.0, f64::max);
+    // Background pixels are exactly 1; on the sphere each is 1 within noise.
+    assert!((mean - 1.0).abs() < 4.0 * se + 1e-4 && worst < 0.25, "mean {mean} ± {se}, worst pixel off by {worst}");
 }

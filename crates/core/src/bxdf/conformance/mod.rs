@@ -552,9 +552,24 @@ impl fmt::Display for CheckFailure {
 /// (a white BxDF that scatters everything) instead of <= 1. Incident
 /// directions run in parallel on the calling thread's rayon pool.
 pub fn run_all<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool) -> Vec<CheckOutcome> {
+    run_in_family(name, bxdf, lossless, chi2_tests(bxdf))
+}
+
+/// The chi-square tests `run_all` makes on `bxdf`.
+fn chi2_tests(bxdf: &impl BxdfModel) -> usize {
+    let flags = bxdf.flags();
+    if flags.specular_only {
+        0
+    } else {
+        incident_directions(flags).len()
+    }
+}
+
+/// `run_all` as one of `family` chi-square tests run together (Šidák).
+fn run_in_family<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool, family: usize) -> Vec<CheckOutcome> {
     let flags = bxdf.flags();
     let dirs = incident_directions(flags);
-    let alpha = stats::sidak(SIGNIFICANCE, if flags.specular_only { 0 } else { dirs.len() });
+    let alpha = stats::sidak(SIGNIFICANCE, family);
     let outcome = |check, at: &str, outcome| CheckOutcome { check, at: at.to_string(), outcome };
     let mut all: Vec<CheckOutcome> = dirs
         .par_iter()
@@ -633,15 +648,19 @@ pub fn entry_cases(registry: &super::BxdfRegistry, name: &str) -> Result<Vec<Ent
 
 /// Every check at every case of entry `name`: one line per failure, empty
 /// when it conforms (what `tests/plugins.rs` runs on a plugin loaded from
-/// its shared library).
+/// its shared library). The chi-square tests of all cases together run at
+/// the suite's family-wise level.
 pub fn check_entry(registry: &super::BxdfRegistry, name: &str) -> Vec<String> {
-    match entry_cases(registry, name) {
-        Err(why) => vec![why],
-        Ok(cases) => cases
-            .iter()
-            .flat_map(|c| check_all(&c.name, &c.material.bxdf(CASE_UV), c.lossless).into_iter().map(|f| f.to_string()))
-            .collect(),
-    }
+    let cases = match entry_cases(registry, name) {
+        Err(why) => return vec![why],
+        Ok(cases) => cases,
+    };
+    let family: usize = cases.iter().map(|c| chi2_tests(&c.material.bxdf(CASE_UV))).sum();
+    cases
+        .iter()
+        .flat_map(|c| run_in_family(&c.name, &c.material.bxdf(CASE_UV), c.lossless, family))
+        .filter_map(|o| o.outcome.err().map(|why| CheckFailure { check: o.check, at: o.at, why }.to_string()))
+        .collect()
 }
 
 // ---------------------------------------------------------------------------
