@@ -62,7 +62,7 @@ impl BuiltinMaterial for DiffuseMaterial {
     type Bxdf = DiffuseBxdf;
 
     fn params() -> Vec<ParamSpec> {
-        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo in [0, 1]").range(0.0, 1.0)]
+        vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo").range(0.0, 1.0)]
     }
 
     fn cases() -> Vec<Case> {

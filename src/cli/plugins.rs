@@ -1,0 +1,45 @@
+//! `caustic plugins`: every registered name with its doc and parameters,
+//! and the plugin folders searched.
+
+use anyhow::Result;
+use std::path::PathBuf;
+
+pub fn run(extra: &[PathBuf]) -> Result<i32> {
+    for d in caustic::plugin::search_paths() {
+        println!("plugin folder: {}", d.display());
+    }
+    let r = super::registries(extra)?;
+    let print = |kind: &str, entries: Vec<(&str, &str, &str, Vec<&caustic::registry::ParamSpec>)>| {
+        println!("{kind}:");
+        for (name, doc, origin, params) in entries {
+            println!("  {name:<14} {doc}{}", if origin == "built-in" { String::new() } else { format!(" [{origin}]") });
+            for p in params {
+                let default = p.default.as_ref().map_or("required".to_string(), |d| format!("default {d}"));
+                let allowed = match (p.range, p.choices) {
+                    (Some((lo, hi)), _) => format!(" [{}, {}]", number(lo), number(hi)),
+                    (None, c) if !c.is_empty() => format!(" ({})", c.join(" | ")),
+                    _ => String::new(),
+                };
+                println!("      {:<16} {:<16} {:<22} {}{allowed}", p.name, p.kind.name(), default, p.doc);
+            }
+        }
+    };
+    macro_rules! list {
+        ($reg:expr) => {
+            $reg.entries().map(|(n, e)| (n, e.doc, e.origin.as_str(), e.params.iter().collect())).collect()
+        };
+    }
+    print("bxdfs", list!(r.bxdfs));
+    print("textures", list!(r.textures));
+    print("lights", list!(r.lights));
+    print("integrators", list!(r.integrators));
+    Ok(0)
+}
+/// Short: 1e20 rather than twenty digits.
+fn number(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
