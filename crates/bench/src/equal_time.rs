@@ -8,7 +8,7 @@
 //! time, so that a time ladder's rungs, which end just after their T,
 //! still count; farther out the cell is empty rather than guessed.
 
-use super::harness::Row;
+use crate::row::Row;
 
 /// How far past its first or last rung a variant's error is extrapolated.
 pub const MAX_EXTRAPOLATION: f64 = 1.5;

@@ -26,178 +26,29 @@
 //!   an spp ladder, milliseconds of rendering for a time ladder), followed
 //!   by `Advance`s that add up to the phase's total.
 
-use super::compare::compare_images;
-use super::equal_time::{equal_time_table, table_markdown, table_text, EqualTime};
-use super::metrics::Mask;
-use super::plot::{plot_error_vs_time, Point, Series};
-use super::size::compatible_sizes;
-use super::variant::Variant;
+pub use crate::progress::{Progress, ProgressEvent, WorkUnit};
+pub use crate::reference::reference_file_name;
+pub use crate::report::BenchReport;
+pub use crate::row::Row;
+pub use crate::settings::{default_reference_spp, BenchScene, BenchSettings, Ladder};
+
+use crate::compare::compare_images;
+use crate::metrics::Mask;
+use crate::reference::{render_reference, ReferenceSource};
+use crate::report::write_outputs;
+use crate::size::compatible_sizes;
 use caustic_core::error::{Error, Result};
 use caustic_core::film::Film;
-use caustic_scene::image_io::{read_image, write_atomic, write_exr, RgbImage};
-use caustic_core::integrator::{Integrator, PassContext, PassStats, PathIntegrator};
-use caustic_core::render::{render, RenderSettings};
-use caustic_scene::{build_scene, read_desc, Scene, SceneDesc};
-use std::path::{Path, PathBuf};
+use caustic_core::integrator::{Integrator, PassContext, PassStats};
+use caustic_scene::image_io::{read_image, RgbImage};
+use caustic_scene::{build_scene, read_desc, Scene};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// The rungs of a ladder, increasing.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Ladder {
-    /// Samples per pixel at each rung.
-    Spp(Vec<u32>),
-    /// Seconds of rendering at each rung (a rung ends with the first pass
-    /// that reaches its time).
-    Seconds(Vec<f64>),
-}
 
-impl Ladder {
-    /// 1, 2, 4, ... up to `max_spp` (which ends the ladder even when it is
-    /// not a power of two).
-    pub fn doubling(max_spp: u32) -> Ladder {
-        let mut v: Vec<u32> = std::iter::successors(Some(1u32), |&s| s.checked_mul(2)).take_while(|&s| s < max_spp).collect();
-        v.push(max_spp.max(1));
-        Ladder::Spp(v)
-    }
 
-    /// "1,2,4,8" (spp), increasing and at least 1.
-    pub fn parse_spp(list: &str) -> Result<Ladder, String> {
-        let v: Vec<u32> = parse_list(list, |s| s.parse::<u32>().ok().filter(|&n| n >= 1), "a sample count of at least 1")?;
-        Ladder::Spp(v).validated()
-    }
 
-    /// "0.5,1,2" (seconds), increasing and positive.
-    pub fn parse_seconds(list: &str) -> Result<Ladder, String> {
-        let v: Vec<f64> = parse_list(list, |s| s.parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0), "a positive number of seconds")?;
-        Ladder::Seconds(v).validated()
-    }
-
-    fn validated(self) -> Result<Ladder, String> {
-        let increasing = match &self {
-            Ladder::Spp(v) => !v.is_empty() && v.windows(2).all(|w| w[0] < w[1]),
-            Ladder::Seconds(v) => !v.is_empty() && v.windows(2).all(|w| w[0] < w[1]),
-        };
-        if increasing {
-            Ok(self)
-        } else {
-            Err("a ladder needs at least one rung, in increasing order".into())
-        }
-    }
-}
-
-fn parse_list<T>(list: &str, parse: impl Fn(&str) -> Option<T>, what: &str) -> Result<Vec<T>, String> {
-    list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| parse(s).ok_or_else(|| format!("'{s}' is not {what}"))).collect()
-}
-
-/// A scene to bench and, optionally, its reference image and a region of
-/// the reference to leave out (in the reference's pixels, e.g. a banner).
-#[derive(Clone, Debug)]
-pub struct BenchScene {
-    pub path: PathBuf,
-    pub reference: Option<PathBuf>,
-    pub mask: Option<Mask>,
-}
-
-impl BenchScene {
-    pub fn new(path: impl Into<PathBuf>) -> BenchScene {
-        BenchScene { path: path.into(), reference: None, mask: None }
-    }
-}
-
-pub struct BenchSettings {
-    pub scenes: Vec<BenchScene>,
-    pub variants: Vec<Variant>,
-    pub ladder: Ladder,
-    /// Default `bench-out`.
-    pub out_dir: PathBuf,
-    /// Overrides of the scenes' own settings.
-    pub size: Option<(u32, u32)>,
-    pub max_depth: Option<u32>,
-    pub seed: Option<u64>,
-    /// Samples per pixel of the references the harness renders.
-    pub reference_spp: u32,
-    /// Samples per pixel in one pass: the granularity of a time ladder and
-    /// of cancellation.
-    pub pass_spp: u32,
-}
-
-impl BenchSettings {
-    /// Defaults: output in `bench-out`, the scenes' own size, depth and
-    /// seed, references at [`default_reference_spp`], passes of 1 spp.
-    pub fn new(scenes: Vec<BenchScene>, variants: Vec<Variant>, ladder: Ladder) -> BenchSettings {
-        let reference_spp = default_reference_spp(&ladder);
-        BenchSettings { scenes, variants, ladder, out_dir: PathBuf::from("bench-out"), size: None, max_depth: None, seed: None, reference_spp, pass_spp: 1 }
-    }
-}
-
-/// 16 times the top of an spp ladder (its noise then adds ~6% to the last
-/// rung's relMSE), at least 1024; 4096 for a time ladder.
-pub fn default_reference_spp(ladder: &Ladder) -> u32 {
-    match ladder {
-        Ladder::Spp(v) => v.last().copied().unwrap_or(1).saturating_mul(16).max(1024),
-        Ladder::Seconds(_) => 4096,
-    }
-}
-
-/// One rung of one variant on one scene: a row of `bench.csv`.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Row {
-    /// The scene file's stem (made unique within the run).
-    pub scene: String,
-    pub variant: String,
-    /// 0-based position in the ladder.
-    pub rung: usize,
-    pub spp: u32,
-    /// Wall time of the passes up to this rung, metrics excluded.
-    pub seconds: f64,
-    pub samples_per_second: f64,
-    pub rays_per_second: f64,
-    /// NaN/Inf samples discarded up to this rung.
-    pub nonfinite: u64,
-    pub rel_mse: f64,
-    pub rmse: f64,
-    pub mae: f64,
-    pub flip: f64,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum WorkUnit {
-    Samples,
-    Milliseconds,
-}
-
-#[derive(Debug)]
-pub enum ProgressEvent<'a> {
-    /// A phase begins ("references" or "ladders"): reset the bar to `total`.
-    Phase { name: &'a str, total: u64, unit: WorkUnit },
-    /// The next scene x variant (variant "reference" for a reference render).
-    Step { scene: &'a str, variant: &'a str },
-    /// Work done since the last event, in the phase's unit.
-    Advance(u64),
-    /// A rung was measured.
-    Rung(&'a Row),
-    /// Something the user should read (a reused cache, a downsampled reference).
-    Note(&'a str),
-}
-
-pub type Progress<'a> = &'a (dyn Fn(ProgressEvent) + Sync);
-
-pub struct BenchReport {
-    pub rows: Vec<Row>,
-    pub csv: PathBuf,
-    /// PNG and SVG per scene.
-    pub plots: Vec<PathBuf>,
-    pub equal_time: Vec<EqualTime>,
-    /// The equal-time table as text for the terminal (also in `table_markdown`).
-    pub table_text: String,
-    pub table_markdown: PathBuf,
-    /// The reference used for each scene, in order.
-    pub references: Vec<PathBuf>,
-    pub notes: Vec<String>,
-    /// Stopped by `cancel`: the outputs hold the rungs finished before.
-    pub cancelled: bool,
-}
 
 /// A film that samples are added to pass by pass, numbered on from the
 /// samples already in it: the image after `render_to(k)` then
@@ -270,20 +121,6 @@ struct Loaded {
     mask: Option<Mask>,
 }
 
-enum ReferenceSource {
-    Given(PathBuf),
-    Cached(PathBuf),
-    ToRender(PathBuf),
-}
-
-impl ReferenceSource {
-    fn path(&self) -> &Path {
-        match self {
-            ReferenceSource::Given(p) | ReferenceSource::Cached(p) | ReferenceSource::ToRender(p) => p,
-        }
-    }
-}
-
 /// Runs the whole bench; see the module docs for what it writes.
 pub fn run_bench(settings: &BenchSettings, cancel: &AtomicBool, progress: Progress) -> Result<BenchReport> {
     if settings.variants.is_empty() || settings.scenes.is_empty() {
@@ -323,7 +160,50 @@ pub fn run_bench(settings: &BenchSettings, cancel: &AtomicBool, progress: Progre
             }
         }
     }
-    write_outputs(settings, &ladder, &loaded, rows, references_paths(&loaded), notes, cancelled)
+    let scenes: Vec<(&str, (u32, u32))> = loaded.iter().map(|l| (l.label.as_str(), (l.scene.camera.width, l.scene.camera.height))).collect();
+    let paths = loaded.iter().map(|l| l.reference.path().to_path_buf()).collect();
+    write_outputs(settings, &ladder, &scenes, rows, paths, notes, cancelled)
+}
+
+/// Reads or renders every scene's reference; the bool is true when a
+/// render was cancelled.
+fn references(
+    settings: &BenchSettings,
+    loaded: &[Loaded],
+    cancel: &AtomicBool,
+    progress: Progress,
+    notes: &mut Vec<String>,
+) -> Result<(Vec<RgbImage>, bool)> {
+    let to_render: u64 = loaded.iter().filter(|l| matches!(l.reference, ReferenceSource::ToRender(_))).map(|l| pixels(&l.scene)).sum();
+    if to_render > 0 {
+        progress(ProgressEvent::Phase { name: "references", total: to_render * settings.reference_spp as u64, unit: WorkUnit::Samples });
+    }
+    let mut images = Vec::new();
+    for l in loaded {
+        let img = match &l.reference {
+            ReferenceSource::Given(p) => {
+                let img = read_image(p)?;
+                let size = (l.scene.camera.width, l.scene.camera.height);
+                compatible_sizes(size, (img.width, img.height)).map_err(|m| Error::image(&p, m))?;
+                img
+            }
+            ReferenceSource::Cached(p) => {
+                let n = format!("{}: reusing the cached reference {}", l.label, p.display());
+                progress(ProgressEvent::Note(&n));
+                notes.push(n);
+                read_image(p)?
+            }
+            ReferenceSource::ToRender(p) => {
+                progress(ProgressEvent::Step { scene: &l.label, variant: "reference" });
+                match render_reference(&l.scene, settings.reference_spp, p, cancel, progress)? {
+                    Some(img) => img,
+                    None => return Ok((images, true)),
+                }
+            }
+        };
+        images.push(img);
+    }
+    Ok((images, false))
 }
 
 fn ladder_unit(ladder: &Ladder) -> WorkUnit {
@@ -384,7 +264,7 @@ fn climb(
     Ok(true)
 }
 
-fn make_row(scene: &str, variant: &str, rung: usize, r: &ProgressiveRender, c: &super::compare::Comparison) -> Row {
+fn make_row(scene: &str, variant: &str, rung: usize, r: &ProgressiveRender, c: &crate::compare::Comparison) -> Row {
     let secs = r.elapsed.as_secs_f64();
     let per_sec = |n: u64| if secs > 0.0 { n as f64 / secs } else { 0.0 };
     Row {
@@ -444,160 +324,16 @@ fn unique_label(path: &Path, taken: &[String]) -> String {
     label
 }
 
-/// `reference-STEM-HASH-WxH-Nspp.exr`; HASH (FNV-1a, stable across runs
-/// and platforms) covers the canonical scene path and its description.
-pub fn reference_file_name(scene_path: &Path, desc: &SceneDesc, spp: u32) -> String {
-    let canonical = scene_path.canonicalize().unwrap_or_else(|_| scene_path.to_path_buf());
-    let key = format!("{}\n{desc:?}", canonical.display());
-    let stem = scene_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let stem: String = stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
-    format!("reference-{stem}-{:016x}-{}x{}-{spp}spp.exr", fnv1a(key.as_bytes()), desc.camera.width, desc.camera.height)
-}
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
-}
-
-/// Reads or renders every scene's reference; the bool is true when a
-/// render was cancelled.
-fn references(
-    settings: &BenchSettings,
-    loaded: &[Loaded],
-    cancel: &AtomicBool,
-    progress: Progress,
-    notes: &mut Vec<String>,
-) -> Result<(Vec<RgbImage>, bool)> {
-    let to_render: u64 = loaded.iter().filter(|l| matches!(l.reference, ReferenceSource::ToRender(_))).map(|l| pixels(&l.scene)).sum();
-    if to_render > 0 {
-        progress(ProgressEvent::Phase { name: "references", total: to_render * settings.reference_spp as u64, unit: WorkUnit::Samples });
-    }
-    let mut images = Vec::new();
-    for l in loaded {
-        let img = match &l.reference {
-            ReferenceSource::Given(p) => {
-                let img = read_image(p)?;
-                let size = (l.scene.camera.width, l.scene.camera.height);
-                compatible_sizes(size, (img.width, img.height)).map_err(|m| Error::image(&p, m))?;
-                img
-            }
-            ReferenceSource::Cached(p) => {
-                let n = format!("{}: reusing the cached reference {}", l.label, p.display());
-                progress(ProgressEvent::Note(&n));
-                notes.push(n);
-                read_image(p)?
-            }
-            ReferenceSource::ToRender(p) => {
-                progress(ProgressEvent::Step { scene: &l.label, variant: "reference" });
-                match render_reference(&l.scene, settings.reference_spp, p, cancel, progress)? {
-                    Some(img) => img,
-                    None => return Ok((images, true)),
-                }
-            }
-        };
-        images.push(img);
-    }
-    Ok((images, false))
-}
-
-/// Decorrelates the reference from the ladders, which use the scene's seed.
-const REFERENCE_SEED_SALT: u64 = 0x7265_6665_7265_6e63;
-
-fn render_reference(scene: &Scene, spp: u32, path: &Path, cancel: &AtomicBool, progress: Progress) -> Result<Option<RgbImage>> {
-    let integrator = PathIntegrator { max_depth: scene.max_depth, ..Default::default() };
-    let seed = caustic_core::math::hash_u64(scene.seed ^ REFERENCE_SEED_SALT);
-    let settings = RenderSettings { spp, seed, pass_spp: 1 };
-    let out = render(scene, &integrator, &settings, cancel, &|n| progress(ProgressEvent::Advance(n)));
-    if out.cancelled {
-        return Ok(None);
-    }
-    let img = RgbImage { width: scene.camera.width, height: scene.camera.height, pixels: out.film.image() };
-    let comment = format!("caustic bench reference: path tracer (MIS), {spp} spp, seed {seed}, max_depth {}", scene.max_depth);
-    write_exr(path, &img, &comment)?;
-    Ok(Some(img))
-}
-
-fn references_paths(loaded: &[Loaded]) -> Vec<PathBuf> {
-    loaded.iter().map(|l| l.reference.path().to_path_buf()).collect()
-}
-
-fn write_outputs(
-    settings: &BenchSettings,
-    ladder: &Ladder,
-    loaded: &[Loaded],
-    rows: Vec<Row>,
-    references: Vec<PathBuf>,
-    notes: Vec<String>,
-    cancelled: bool,
-) -> Result<BenchReport> {
-    let dir = &settings.out_dir;
-    let csv = dir.join("bench.csv");
-    write_atomic(&csv, |tmp| std::fs::write(tmp, csv_text(&rows)).map_err(|e| Error::io(tmp, e)))?;
-
-    let mut plots = Vec::new();
-    for l in loaded {
-        let series: Vec<Series> = settings
-            .variants
-            .iter()
-            .map(|v| Series {
-                name: v.name.clone(),
-                points: rows
-                    .iter()
-                    .filter(|r| r.scene == l.label && r.variant == v.name)
-                    .map(|r| Point { seconds: r.seconds, rel_mse: r.rel_mse, flip: r.flip })
-                    .collect(),
-            })
-            .collect();
-        let (w, h) = (l.scene.camera.width, l.scene.camera.height);
-        let title = format!("{}: error against time, {w}x{h}", l.label);
-        plots.extend(plot_error_vs_time(&dir.join(format!("{}-error-vs-time", l.label)), &title, &series)?);
-    }
-
-    let times = match ladder {
-        Ladder::Seconds(t) => Some(t.as_slice()),
-        Ladder::Spp(_) => None,
-    };
-    let equal_time = equal_time_table(&rows, times);
-    let md_path = dir.join("equal-time.md");
-    let md = format!("# Equal-time relMSE\n\n{}", table_markdown(&equal_time));
-    write_atomic(&md_path, |tmp| std::fs::write(tmp, &md).map_err(|e| Error::io(tmp, e)))?;
-    Ok(BenchReport { table_text: table_text(&equal_time), rows, csv, plots, equal_time, table_markdown: md_path, references, notes, cancelled })
-}
-
-const CSV_HEADER: &str = "scene,variant,rung,spp,seconds,samples_per_second,rays_per_second,nonfinite,rel_mse,rmse,mae,flip";
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-fn csv_text(rows: &[Row]) -> String {
-    let mut s = format!("{CSV_HEADER}\n");
-    for r in rows {
-        s += &format!(
-            "{},{},{},{},{:.6},{:.1},{:.1},{},{:.6e},{:.6e},{:.6e},{:.6}\n",
-            csv_field(&r.scene),
-            csv_field(&r.variant),
-            r.rung,
-            r.spp,
-            r.seconds,
-            r.samples_per_second,
-            r.rays_per_second,
-            r.nonfinite,
-            r.rel_mse,
-            r.rmse,
-            r.mae,
-            r.flip
-        );
-    }
-    s
-}
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::row::{csv_field, CSV_HEADER};
+    use crate::variant::Variant;
+    use caustic_core::integrator::PathIntegrator;
+    use caustic_core::render::{render, RenderSettings};
+    use std::path::PathBuf;
     use std::sync::Mutex;
 
     const CORNELL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../datasets/cornell-box/cornell-box.xml");

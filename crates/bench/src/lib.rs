@@ -11,7 +11,10 @@
 //! | [`compare`] | every metric in one call, as `compare` prints it |
 //! | [`error_image`] | false-colour error PNGs (FLIP or relative squared error, magma ramp) |
 //! | [`variant`] | the integrators a bench compares, by name |
-//! | [`harness`] | spp and time ladders, the cached reference, CSV, plots |
+//! | [`harness`] | runs the spp or time ladders of every scene and variant |
+//! | [`settings`], [`progress`] | what a run is asked to do, and what it reports while running |
+//! | [`reference`] | given or rendered-and-cached references |
+//! | [`row`], [`report`] | the measured rungs, `bench.csv`, plots, the equal-time table |
 //! | [`equal_time`] | which variant has the lowest error after T seconds |
 //! | [`plot`] | log-log error-against-time figures, PNG and SVG |
 //! | [`stress`] | scale invariance, light leaks, furnaces, hostile input, strategy agreement |
@@ -23,6 +26,11 @@ pub mod flip;
 pub mod harness;
 pub mod metrics;
 pub mod plot;
+pub mod progress;
+pub mod reference;
+pub mod report;
+pub mod row;
+pub mod settings;
 pub mod size;
 pub mod stress;
 pub mod variant;

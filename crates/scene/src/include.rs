@@ -6,16 +6,24 @@ use super::desc::FileDesc;
 use caustic_core::error::{Error, ErrorKind, Location, Result};
 use std::path::{Path, PathBuf};
 
-/// Reads a scene file of either format into a `FileDesc`, includes merged.
+/// Reads a scene file of either format into a `FileDesc`, includes merged;
+/// `stack` holds the files including this one (for cycle detection).
 pub fn read_file(path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("xml") => super::xml::read_xml_file(path, stack),
-        Some("ron") => super::ron::read_ron_file(path, stack),
-        _ => Err(Error::at(
-            Location::file(path),
-            "unknown scene format: expected a .xml (course homework or native tags) or .ron file",
-        )),
+    let xml = match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("xml") => true,
+        Some("ron") => false,
+        _ => {
+            let msg = "unknown scene format: expected a .xml (course homework or native tags) or .ron file";
+            return Err(Error::at(Location::file(path), msg));
+        }
+    };
+    let desc = if xml { crate::xml::read_xml_file(path)? } else { crate::ron::read_ron_file(path)? };
+    let top = stack.is_empty();
+    let mut desc = expand(desc, path, stack)?;
+    if xml && top {
+        crate::xml::add_homework_obj(&mut desc, path)?;
     }
+    Ok(desc)
 }
 
 /// Merges the includes `desc` names (already resolved to absolute paths).

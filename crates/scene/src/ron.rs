@@ -11,14 +11,14 @@ use super::desc::{FileDesc, LightDesc, ShapeDesc};
 use caustic_core::error::{Error, Location, Origin, Result};
 use std::path::{Path, PathBuf};
 
-pub fn read_ron_file(path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
+pub fn read_ron_file(path: &Path) -> Result<FileDesc> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_ron(&text, path, stack)
+    parse_ron(&text, path)
 }
 
-/// Parses RON text of a scene file; `stack` holds the files including this
-/// one (for cycle detection).
-pub fn parse_ron(text: &str, path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
+/// Parses RON text of a scene file. Includes are listed, not read (see
+/// [`crate::include`]).
+pub fn parse_ron(text: &str, path: &Path) -> Result<FileDesc> {
     let mut desc: FileDesc = ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_NEWTYPES)
         .from_str(text)
@@ -28,7 +28,7 @@ pub fn parse_ron(text: &str, path: &Path, stack: &mut Vec<PathBuf>) -> Result<Fi
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     locate_items(&mut desc, text, path);
     resolve_paths(&mut desc, &dir);
-    super::include::expand(desc, path, stack)
+    Ok(desc)
 }
 
 /// Makes relative paths absolute against `dir`.

@@ -31,14 +31,14 @@ const TOP_LEVEL: [&str; 8] = ["camera", "light", "render", "integrator", "textur
 
 const ROOT_OPEN: &str = "<caustic-root>";
 
-pub fn read_xml_file(path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
+pub fn read_xml_file(path: &Path) -> Result<FileDesc> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_xml(&text, path, stack)
+    parse_xml(&text, path)
 }
 
 /// Parses scene XML text; `path` names the file in messages and anchors
-/// relative paths; `stack` holds the files including this one.
-pub fn parse_xml(text: &str, path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
+/// relative paths. Includes are listed, not read (see [`crate::include`]).
+pub fn parse_xml(text: &str, path: &Path) -> Result<FileDesc> {
     // The files have several top-level elements: wrap them in a root. The
     // root's opening tag goes right after the XML declaration, on its line,
     // so every later line keeps its number.
@@ -49,13 +49,16 @@ pub fn parse_xml(text: &str, path: &Path, stack: &mut Vec<PathBuf>) -> Result<Fi
         Error::at(Location::new(path, p.row, col), format!("malformed XML: {e}"))
     })?;
     let r = Reader { doc: &doc, path, decl_end };
-    let desc = r.scene()?;
-    let mut desc = super::include::expand(desc, path, stack)?;
-    // The homework layout: no shapes means the OBJ of the same base name.
-    if desc.shapes.is_empty() && stack.is_empty() {
+    r.scene()
+}
+
+/// The homework layout: a scene file (with its includes merged) that names
+/// no shapes means the OBJ of the same base name beside it.
+pub fn add_homework_obj(desc: &mut FileDesc, path: &Path) -> Result<()> {
+    if desc.shapes.is_empty() {
         desc.shapes.push(ShapeDesc::Obj { path: find_obj(path)?, materials: BTreeMap::new(), transform: Vec::new() });
     }
-    Ok(desc)
+    Ok(())
 }
 
 fn wrap(text: &str) -> (usize, String) {
@@ -468,7 +471,10 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("caustic-xml-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("s.obj"), "").unwrap();
-        parse_xml(s, &dir.join("s.xml"), &mut Vec::new())?.into_scene(&dir.join("s.xml"))
+        let path = dir.join("s.xml");
+        let mut desc = parse_xml(s, &path)?;
+        add_homework_obj(&mut desc, &path)?;
+        desc.into_scene(&path)
     }
 
     #[test]
