@@ -92,6 +92,7 @@ pub enum Command {
 /// Runs the command; the exit code on success (130 when interrupted).
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
+        Command::Render(a) if a.watch => watch::run(&a, render::overrides(&a)?),
         Command::Render(a) => render::run(a),
         Command::View { scene, size, plugins } => view::run(scene, size, &plugins),
         Command::Plugins { plugins } => plugins::run(&plugins),

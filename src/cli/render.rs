@@ -1,5 +1,5 @@
 //! `caustic render`: one scene to an EXR and a PNG, with a progress bar;
-//! Ctrl-C writes what is finished. `--watch` hands over to [`super::watch`].
+//! Ctrl-C writes what is finished. (`--watch` is [`super::watch`].)
 
 use super::{output_paths, parse_size, registries, thread_pool, write_outputs, RenderRecord};
 use anyhow::{bail, Context, Result};
@@ -109,9 +109,6 @@ pub(crate) fn overrides(a: &RenderArgs) -> Result<Overrides> {
 
 pub fn run(a: RenderArgs) -> Result<i32> {
     let ov = overrides(&a)?;
-    if a.watch {
-        return super::watch::run(&a, ov);
-    }
     let mut desc = read_desc(&a.scene)?;
     ov.apply(&mut desc);
     let registries = registries(&a.plugins)?;
