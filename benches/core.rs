@@ -123,10 +123,8 @@ fn make_batches(scene: &Scene) -> Option<Batches> {
 
     // Hit points of the camera rays (origin offset to the side the ray came
     // from, and the facing normal).
-    let hits: Vec<(Vec3, Vec3)> = camera
-        .iter()
-        .filter_map(|r| scene.intersect(r).map(|h| (h.p, facing(h.ng, r.d))))
-        .collect();
+    let hits: Vec<(Vec3, Vec3)> =
+        camera.iter().filter_map(|r| scene.intersect(r).map(|h| (h.p, facing(h.ng, r.d)))).collect();
     if hits.is_empty() {
         eprintln!("notice: no camera ray hits the scene; skipping the secondary-ray batches");
         return None;

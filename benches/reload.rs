@@ -47,14 +47,19 @@ fn measure(s: &Session, edit: &dyn Fn(usize), round: usize) -> Option<Sample> {
     while s.try_event().is_some() {}
     let t0 = Instant::now();
     edit(round);
-    let (generation, load, rebuilt) = match wait_for(s, Duration::from_secs(30), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. }))? {
-        Event::Loaded { generation, elapsed, rebuilt, .. } => (generation, elapsed, rebuilt.to_string()),
-        Event::Failed { error, .. } => panic!("the edit failed to load: {error}"),
-        _ => unreachable!(),
-    };
+    let (generation, load, rebuilt) =
+        match wait_for(s, Duration::from_secs(30), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. }))? {
+            Event::Loaded { generation, elapsed, rebuilt, .. } => (generation, elapsed, rebuilt.to_string()),
+            Event::Failed { error, .. } => panic!("the edit failed to load: {error}"),
+            _ => unreachable!(),
+        };
     let mut first = None;
     let full = loop {
-        match wait_for(s, Duration::from_secs(60), |e| matches!(e, Event::Pass { generation: g, .. } if *g == generation))? {
+        match wait_for(
+            s,
+            Duration::from_secs(60),
+            |e| matches!(e, Event::Pass { generation: g, .. } if *g == generation),
+        )? {
             Event::Pass { preview, at, .. } => {
                 first.get_or_insert(at - t0);
                 if !preview {
@@ -89,11 +94,21 @@ fn main() {
     let mtl_text = std::fs::read_to_string(&mtl).unwrap();
     let obj_text = std::fs::read_to_string(&obj).unwrap();
 
-    let opts = SessionOptions { registries: Arc::new(Registries::with_builtins()), overrides: Overrides::default(), watch: true, preview: true };
+    let opts = SessionOptions {
+        registries: Arc::new(Registries::with_builtins()),
+        overrides: Overrides::default(),
+        watch: true,
+        preview: true,
+    };
     let t = Instant::now();
     let s = Session::start(Some(&xml), opts, Arc::new(|| {})).unwrap();
-    wait_for(&s, Duration::from_secs(60), |e| matches!(e, Event::Pass { preview: false, .. })).expect("the staircase should render");
-    println!("first load and first full pass: {:.0} ms; {} rayon threads", t.elapsed().as_secs_f64() * 1e3, rayon::current_num_threads());
+    wait_for(&s, Duration::from_secs(60), |e| matches!(e, Event::Pass { preview: false, .. }))
+        .expect("the staircase should render");
+    println!(
+        "first load and first full pass: {:.0} ms; {} rayon threads",
+        t.elapsed().as_secs_f64() * 1e3,
+        rayon::current_num_threads()
+    );
 
     let first_v = xml_text.find("<eye x=\"").unwrap() + "<eye x=\"".len();
     let camera = |i: usize| {
@@ -102,7 +117,8 @@ fn main() {
         std::fs::write(&xml, format!("{}{x}{}", &xml_text[..first_v], &xml_text[end..])).unwrap();
     };
     let light = |i: usize| {
-        let t = xml_text.replace("radiance=\"1.3,1.3,1.3\"", &format!("radiance=\"1.3,1.3,{:.2}\"", 1.3 + 0.1 * (i + 1) as f64));
+        let t = xml_text
+            .replace("radiance=\"1.3,1.3,1.3\"", &format!("radiance=\"1.3,1.3,{:.2}\"", 1.3 + 0.1 * (i + 1) as f64));
         std::fs::write(&xml, t).unwrap();
     };
     // The wallpaper strip's diffuse colour scale.
@@ -132,9 +148,13 @@ fn main() {
         w[2] = format!("{}", y + 1e-4 * (i + 1) as f64);
         std::fs::write(&obj, format!("{}{}{}", &obj_text[..at], w.join(" "), &obj_text[end..])).unwrap();
     };
-    let edits: [(&str, &dyn Fn(usize)); 4] = [("camera (XML)", &camera), ("light (XML)", &light), ("material (MTL)", &material), ("mesh (OBJ)", &mesh)];
+    let edits: [(&str, &dyn Fn(usize)); 4] =
+        [("camera (XML)", &camera), ("light (XML)", &light), ("material (MTL)", &material), ("mesh (OBJ)", &mesh)];
     println!("{rounds} rounds per edit; milliseconds from the write");
-    println!("{:<16} {:>14} {:>10} {:>16} {:>10}  rebuilt", "edit", "first pass med", "max", "full-res pass med", "load med");
+    println!(
+        "{:<16} {:>14} {:>10} {:>16} {:>10}  rebuilt",
+        "edit", "first pass med", "max", "full-res pass med", "load med"
+    );
     for (name, edit) in edits {
         let mut v = Vec::new();
         for r in 0..rounds {

@@ -16,7 +16,10 @@ use std::sync::atomic::AtomicBool;
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let scene_path = PathBuf::from(args.first().map_or("../shared/datasets/veach-mis/veach-mis.xml", String::as_str));
-    let (w, h) = args.get(1).and_then(|s| s.split_once('x')).map_or((320, 180), |(a, b)| (a.parse().unwrap(), b.parse().unwrap()));
+    let (w, h) = args
+        .get(1)
+        .and_then(|s| s.split_once('x'))
+        .map_or((320, 180), |(a, b)| (a.parse().unwrap(), b.parse().unwrap()));
     let spp: u32 = args.get(2).map_or(16, |s| s.parse().unwrap());
     let ref_spp: u32 = args.get(3).map_or(1024, |s| s.parse().unwrap());
     let out = PathBuf::from(args.get(4).map_or("docs/mis-veach.png", String::as_str));
@@ -28,7 +31,13 @@ fn main() -> anyhow::Result<()> {
     let mats = scene.materials_at_pixel_centres();
     let no_cancel = AtomicBool::new(false);
     let run = |strategy, spp, seed| {
-        let o = render(&scene, &PathIntegrator { strategy, ..Default::default() }, &RenderSettings { spp, seed, pass_spp: 4 }, &no_cancel, &|_| {});
+        let o = render(
+            &scene,
+            &PathIntegrator { strategy, ..Default::default() },
+            &RenderSettings { spp, seed, pass_spp: 4 },
+            &no_cancel,
+            &|_| {},
+        );
         (RgbImage { width: w, height: h, pixels: o.film.image() }, o.elapsed.as_secs_f64())
     };
     let (reference, t_ref) = run(Strategy::Mis, ref_spp, 1000);
@@ -38,7 +47,13 @@ fn main() -> anyhow::Result<()> {
 
     println!("| plate (Phong exponent) | light sampling | BSDF sampling | MIS |");
     println!("|---|---|---|---|");
-    let mut plates: Vec<(String, u32)> = scene.material_names.iter().enumerate().filter(|(_, n)| n.starts_with("material") && n.as_str() != "material0").map(|(i, n)| (n.clone(), i as u32)).collect();
+    let mut plates: Vec<(String, u32)> = scene
+        .material_names
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.starts_with("material") && n.as_str() != "material0")
+        .map(|(i, n)| (n.clone(), i as u32))
+        .collect();
     plates.sort();
     for (name, m) in plates {
         let errs: Vec<f64> = images.iter().map(|(img, _)| rel_mse_where(img, &reference, |i| mats[i] == m)).collect();
@@ -50,7 +65,10 @@ fn main() -> anyhow::Result<()> {
         };
         println!("| {name} ({ns}) | {} | {} | {} |", cell(errs[0]), cell(errs[1]), cell(errs[2]));
     }
-    println!("\n{w}x{h}, {spp} spp each (times: {}), reference {ref_spp} spp MIS.", images.iter().zip(&strategies).map(|((_, t), (n, _))| format!("{n} {t:.2} s")).collect::<Vec<_>>().join(", "));
+    println!(
+        "\n{w}x{h}, {spp} spp each (times: {}), reference {ref_spp} spp MIS.",
+        images.iter().zip(&strategies).map(|((_, t), (n, _))| format!("{n} {t:.2} s")).collect::<Vec<_>>().join(", ")
+    );
 
     // Side by side, with a 4-pixel black gutter.
     let gutter = 4;
@@ -66,4 +84,3 @@ fn main() -> anyhow::Result<()> {
     eprintln!("wrote {}", out.display());
     Ok(())
 }
-

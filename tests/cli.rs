@@ -26,7 +26,8 @@ fn missing_obj_is_an_error_naming_what_was_expected() {
     let d = tmp_dir("noobj");
     let xml = d.join("scene.xml");
     std::fs::write(&xml, CAMERA).unwrap();
-    let (code, err) = caustic(&["render", xml.to_str().unwrap(), "--spp", "1", "--out", d.join("o.png").to_str().unwrap()]);
+    let (code, err) =
+        caustic(&["render", xml.to_str().unwrap(), "--spp", "1", "--out", d.join("o.png").to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("scene.xml") && err.contains("expected") && err.contains("scene.obj"), "{err}");
 }
@@ -61,12 +62,24 @@ fn bad_numbers_and_bad_flags_exit_non_zero_with_position() {
 fn render_writes_png_and_exr_atomically() {
     let scene = common::repo("datasets/cornell-box/cornell-box.xml");
     let d = tmp_dir("out");
-    let (code, err) = caustic(&["render", scene.to_str().unwrap(), "--spp", "2", "--size", "16x16", "--out", d.join("c.png").to_str().unwrap()]);
+    let (code, err) = caustic(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--spp",
+        "2",
+        "--size",
+        "16x16",
+        "--out",
+        d.join("c.png").to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let exr = caustic::image_io::read_exr(&d.join("c.exr")).unwrap();
     assert_eq!((exr.width, exr.height), (16, 16));
     assert!(d.join("c.png").is_file());
-    let leftovers = std::fs::read_dir(&d).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("tmp")).count();
+    let leftovers = std::fs::read_dir(&d)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("tmp"))
+        .count();
     assert_eq!(leftovers, 0);
 }
 

@@ -54,7 +54,10 @@ fn phong_in_a_furnace_never_gains_energy() {
     // Kd + Ks = 1: white-furnace albedo is at most 1 (it loses the specular
     // lobe's mass below the horizon at grazing angles).
     for ns in [1, 50, 1000] {
-        let scene = load(&furnace(&format!("phong{ns}"), &format!("Kd 0.5 0.5 0.5\nKs 0.5 0.5 0.5\nNs {ns}\nNi 1"), true), None);
+        let scene = load(
+            &furnace(&format!("phong{ns}"), &format!("Kd 0.5 0.5 0.5\nKs 0.5 0.5 0.5\nNs {ns}\nNi 1"), true),
+            None,
+        );
         let (m, se, _) = centre_stats(&scene, 5, 64);
         assert!(m < 1.0 + 4.0 * se && m > 0.8, "phong Ns {ns}: {m} +- {se}");
     }

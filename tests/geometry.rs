@@ -26,9 +26,13 @@ fn rays_through_shared_edges_and_vertices_never_slip_through() {
             for k in 0..3 {
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
                 for target in [a, (a + b) * 0.5, a + (b - a) * 0.25] {
-                    let o = centre + warp::uniform_sphere(rng.next_f32(), rng.next_f32()) * (0.3 * scale * rng.next_f32());
+                    let o =
+                        centre + warp::uniform_sphere(rng.next_f32(), rng.next_f32()) * (0.3 * scale * rng.next_f32());
                     let ray = Ray::new(o, (target - o).normalize());
-                    assert!(bvh.intersect(&ray).is_some(), "scale {scale}: ray {ray:?} slipped through toward {target:?}");
+                    assert!(
+                        bvh.intersect(&ray).is_some(),
+                        "scale {scale}: ray {ray:?} slipped through toward {target:?}"
+                    );
                     assert!(bvh.occluded(&ray));
                     tested += 1;
                 }
@@ -45,7 +49,8 @@ fn offset_origins_do_not_self_intersect_at_any_scale() {
     // from the origin.
     for scale in [1e-3f32, 1.0, 1e3] {
         for offset in [Vec3::ZERO, Vec3::splat(1e4 * scale)] {
-            let tri = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.1, 0.0), Vec3::new(0.2, 1.0, 0.3)].map(|v| v * scale + offset);
+            let tri = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.1, 0.0), Vec3::new(0.2, 1.0, 0.3)]
+                .map(|v| v * scale + offset);
             let ng = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
             let bvh = Bvh::build(&[tri]);
             let mut rng = Pcg32::new(1, 2);

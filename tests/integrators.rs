@@ -59,7 +59,10 @@ fn image(scene: &Scene, integrator: &dyn Integrator, spp: u32, seed: u64) -> Vec
 fn furnace_value(scene: &Scene, integrator: &dyn Integrator) -> (f64, f64) {
     let img = image(scene, integrator, 64, 3);
     let w = scene.camera.width as usize;
-    let v: Vec<f64> = (10..22).flat_map(|y| (10..22).map(move |x| (x, y))).map(|(x, y)| (0..3).map(|c| img[3 * (y * w + x) + c]).sum::<f64>() / 3.0).collect();
+    let v: Vec<f64> = (10..22)
+        .flat_map(|y| (10..22).map(move |x| (x, y)))
+        .map(|(x, y)| (0..3).map(|c| img[3 * (y * w + x) + c]).sum::<f64>() / 3.0)
+        .collect();
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt())
@@ -74,7 +77,10 @@ fn block_relmse(a: &[f64], b: &[f64], w: usize, k: usize) -> f64 {
         for bx in 0..w / k {
             for c in 0..3 {
                 let mean = |img: &[f64]| {
-                    (0..k).flat_map(|y| (0..k).map(move |x| (x, y))).map(|(x, y)| img[3 * ((by * k + y) * w + bx * k + x) + c]).sum::<f64>()
+                    (0..k)
+                        .flat_map(|y| (0..k).map(move |x| (x, y)))
+                        .map(|(x, y)| img[3 * ((by * k + y) * w + bx * k + x) + c])
+                        .sum::<f64>()
                         / (k * k) as f64
                 };
                 let (x, r) = (mean(a), mean(b));
@@ -137,7 +143,8 @@ fn every_registered_integrator_passes_the_furnace_and_agrees_with_path() {
             let allowed = 3.0 * (0.5 * own + noise) + 1e-5;
             println!("{what}: block relMSE against path {e:.2e} (allowed {allowed:.2e}: own noise {own:.2e}, path's {noise:.2e})");
             if !(e < allowed) {
-                failures.push(format!("{what}: block relMSE {e:.2e} against path, above the {allowed:.2e} noise explains"));
+                failures
+                    .push(format!("{what}: block relMSE {e:.2e} against path, above the {allowed:.2e} noise explains"));
             }
         }
     }
@@ -150,7 +157,8 @@ fn an_integrator_that_declares_no_case_fails_the_suite_and_a_biased_one_is_caugh
     use caustic::integrator::PathIntegrator;
     use caustic::registry::Entry;
     let mut r = Registries::empty();
-    let e: Entry<Box<dyn Integrator>, IntegratorContext> = Entry::new("", vec![], |_, _| Ok(Box::new(PathIntegrator::default()) as Box<dyn Integrator>));
+    let e: Entry<Box<dyn Integrator>, IntegratorContext> =
+        Entry::new("", vec![], |_, _| Ok(Box::new(PathIntegrator::default()) as Box<dyn Integrator>));
     r.integrators.register("caseless", e).unwrap();
     assert!(matches!(&r.integrators.get("caseless").unwrap().conformance, Conformance::Cases(c) if c.is_empty()));
     // The furnace check the suite makes catches a 5% gain: path at

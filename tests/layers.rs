@@ -262,12 +262,20 @@ fn cycles(edges: &BTreeMap<(ModPath, ModPath), BTreeSet<String>>) -> Vec<String>
         if reported.contains(n) || !reach(n).contains(n) {
             continue;
         }
-        let cycle: Vec<&ModPath> = nodes.iter().copied().filter(|m| reach(n).contains(*m) && reach(m).contains(n)).collect();
+        let cycle: Vec<&ModPath> =
+            nodes.iter().copied().filter(|m| reach(n).contains(*m) && reach(m).contains(n)).collect();
         let names: Vec<String> = cycle.iter().map(|m| m.join("::")).collect();
         let why: Vec<String> = edges
             .iter()
             .filter(|((a, b), _)| cycle.contains(&a) && cycle.contains(&b))
-            .map(|((a, b), files)| format!("    {} -> {} (in {})", a.join("::"), b.join("::"), files.iter().cloned().collect::<Vec<_>>().join(", ")))
+            .map(|((a, b), files)| {
+                format!(
+                    "    {} -> {} (in {})",
+                    a.join("::"),
+                    b.join("::"),
+                    files.iter().cloned().collect::<Vec<_>>().join(", ")
+                )
+            })
             .collect();
         reported.extend(cycle.iter().map(|m| (*m).clone()));
         out.push(format!("  {}:\n{}", names.join(" <-> "), why.join("\n")));

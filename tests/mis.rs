@@ -7,7 +7,6 @@ use caustic::bench::metrics::rel_mse_where;
 use caustic::integrator::{PathIntegrator, Strategy};
 use common::*;
 
-
 #[test]
 fn mis_is_at_least_as_good_as_the_better_strategy_on_every_plate() {
     let Some(dir) = shared("datasets/veach-mis") else { return };
@@ -20,7 +19,11 @@ fn mis_is_at_least_as_good_as_the_better_strategy_on_every_plate() {
         let m = scene.material_id(plate).unwrap();
         let px = mats.iter().filter(|&&x| x == m).count();
         assert!(px > 100, "{plate} covers only {px} pixels");
-        let (el, eb, em) = (rel_mse_where(&light, &reference, |i| mats[i] == m), rel_mse_where(&bsdf, &reference, |i| mats[i] == m), rel_mse_where(&mis, &reference, |i| mats[i] == m));
+        let (el, eb, em) = (
+            rel_mse_where(&light, &reference, |i| mats[i] == m),
+            rel_mse_where(&bsdf, &reference, |i| mats[i] == m),
+            rel_mse_where(&mis, &reference, |i| mats[i] == m),
+        );
         eprintln!("{plate}: light {el:.4e}  bsdf {eb:.4e}  mis {em:.4e}");
         // The long reference has its own noise (1/32 of the 16-spp MIS
         // render's), so allow that much slack.

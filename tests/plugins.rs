@@ -14,14 +14,14 @@
 
 use caustic::bxdf::conformance::{check_all, check_entry};
 use caustic::bxdf::{BxdfModel, Material, TransportMode};
+use caustic::context::BuildContext;
 use caustic::error::Location;
+use caustic::guard::plugin_panics;
 use caustic::integrator::PathIntegrator;
 use caustic::math::{Rgb, Vec2, Vec3};
-use caustic::guard::plugin_panics;
 use caustic::plugin::{load_plugin, LoadedPlugin, ABI_FINGERPRINT};
-use caustic::registry::{ParamValue, Params};
-use caustic::context::BuildContext;
 use caustic::registries::Registries;
+use caustic::registry::{ParamValue, Params};
 use caustic::render::{render, RenderOutput, RenderSettings};
 use caustic::scene::{build_scene, read_desc, Scene};
 use std::path::{Path, PathBuf};
@@ -51,7 +51,19 @@ fn plugin_dir() -> &'static Path {
             None => root.join("target"),
         };
         let mut cargo = Command::new(env!("CARGO"));
-        cargo.current_dir(root).args(["build", "-p", "oren_nayar", "-p", "noise_texture", "-p", "gradient_sky", "-p", "test_panic", "-p", "test_bad_abi"]);
+        cargo.current_dir(root).args([
+            "build",
+            "-p",
+            "oren_nayar",
+            "-p",
+            "noise_texture",
+            "-p",
+            "gradient_sky",
+            "-p",
+            "test_panic",
+            "-p",
+            "test_bad_abi",
+        ]);
         cargo.arg("--target-dir").arg(&target);
         let profile = host_profile();
         cargo.arg("--profile").arg(if profile == "debug" { "dev" } else { &profile });
@@ -339,7 +351,13 @@ fn a_white_sphere_under_a_uniform_plugin_sky_renders_exactly_one() {
     let desc = read_desc(&scene).unwrap_or_else(|e| panic!("{e}"));
     let built = caustic::scene::build_scene_with(&desc, &r).unwrap_or_else(|e| panic!("{e}")).0;
     let settings = RenderSettings { spp: 64, seed: 7, pass_spp: 64 };
-    let out = render(&built, &PathIntegrator { max_depth: 64, ..Default::default() }, &settings, &AtomicBool::new(false), &|_| {});
+    let out = render(
+        &built,
+        &PathIntegrator { max_depth: 64, ..Default::default() },
+        &settings,
+        &AtomicBool::new(false),
+        &|_| {},
+    );
     let v: Vec<f64> = out.film.image().iter().map(|p| p.average() as f64).collect();
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;

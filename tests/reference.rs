@@ -8,7 +8,8 @@ use common::*;
 
 #[test]
 fn cornell_box_cg21_converges_to_mitsuba() {
-    let (Some(scene_dir), Some(ref_dir)) = (shared("datasets/cornell-box-cg21"), shared("references/cornell-box-cg21")) else {
+    let (Some(scene_dir), Some(ref_dir)) = (shared("datasets/cornell-box-cg21"), shared("references/cornell-box-cg21"))
+    else {
         return;
     };
     let reference = caustic::image_io::read_exr(&ref_dir.join("cornell-box.ref.exr")).unwrap();

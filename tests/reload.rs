@@ -4,7 +4,7 @@
 //! broken or vanished file keeps the last good scene and recovers.
 
 use caustic::film::Film;
-use caustic::integrator::{PassContext, PathIntegrator, Integrator};
+use caustic::integrator::{Integrator, PassContext, PathIntegrator};
 use caustic::live::{wait_for, Command, Event, Session, SessionOptions};
 use caustic::registries::Registries;
 use caustic::reload::{Overrides, Reloader};
@@ -54,7 +54,8 @@ usemtl Ceiling
 f 9 10 11 12
 ";
 
-const ROOM_MTL: &str = "newmtl Floor\nKd 0.7 0.7 0.7\nmap_Kd floor.png\nnewmtl Lamp\nKd 0 0 0\nnewmtl Ceiling\nKd 0.6 0.6 0.6\n";
+const ROOM_MTL: &str =
+    "newmtl Floor\nKd 0.7 0.7 0.7\nmap_Kd floor.png\nnewmtl Lamp\nKd 0 0 0\nnewmtl Ceiling\nKd 0.6 0.6 0.6\n";
 
 fn block_obj(height: f32) -> String {
     format!("v -0.2 0 -0.2\nv 0.2 0 -0.2\nv 0.2 {height} 0\nv -0.2 {height} 0\nf 1 2 3 4\n")
@@ -153,7 +154,11 @@ fn each_edit_rebuilds_only_what_it_changed() {
     let f = Fixture::new("diff");
     let mut r = Reloader::new(&f.scene(), Arc::new(Registries::with_builtins()));
     let first = reload(&mut r);
-    assert_eq!((first.obj_reads, first.texture_reads, first.bvh_builds, first.material_builds), (2, 1, 1, 1), "{first:?}");
+    assert_eq!(
+        (first.obj_reads, first.texture_reads, first.bvh_builds, first.material_builds),
+        (2, 1, 1, 1),
+        "{first:?}"
+    );
     assert_same_as_fresh(&r, &f.scene());
 
     // Camera: nothing heavy is redone.
@@ -186,19 +191,31 @@ fn each_edit_rebuilds_only_what_it_changed() {
     // The MTL alone: re-read without its OBJ.
     std::fs::write(f.path("room.mtl"), ROOM_MTL.replace("Kd 0.6 0.6 0.6", "Kd 0.2 0.3 0.9")).unwrap();
     let c = reload(&mut r);
-    assert_eq!(c, only_scene(BuildCounters { mtl_reads: 1, material_builds: 1, ..Default::default() }), "MTL edit: {c}");
+    assert_eq!(
+        c,
+        only_scene(BuildCounters { mtl_reads: 1, material_builds: 1, ..Default::default() }),
+        "MTL edit: {c}"
+    );
     assert_same_as_fresh(&r, &f.scene());
 
     // One OBJ: that OBJ is re-read, the other is not.
     std::fs::write(f.path("block.obj"), block_obj(1.2)).unwrap();
     let c = reload(&mut r);
-    assert_eq!((c.obj_reads, c.mtl_reads, c.geometry_builds, c.bvh_builds, c.texture_reads), (1, 0, 1, 1, 0), "OBJ edit: {c}");
+    assert_eq!(
+        (c.obj_reads, c.mtl_reads, c.geometry_builds, c.bvh_builds, c.texture_reads),
+        (1, 0, 1, 1, 0),
+        "OBJ edit: {c}"
+    );
     assert_same_as_fresh(&r, &f.scene());
 
     // A texture: decoded again, materials rebuilt, geometry kept.
     f.texture([10, 220, 30]);
     let c = reload(&mut r);
-    assert_eq!(c, only_scene(BuildCounters { texture_reads: 1, material_builds: 1, ..Default::default() }), "texture edit: {c}");
+    assert_eq!(
+        c,
+        only_scene(BuildCounters { texture_reads: 1, material_builds: 1, ..Default::default() }),
+        "texture edit: {c}"
+    );
     assert_same_as_fresh(&r, &f.scene());
 
     // Saving without a change is not a reload.
@@ -231,9 +248,15 @@ fn a_broken_edit_keeps_the_last_good_scene_and_the_next_good_edit_recovers() {
 }
 
 fn session(f: &Fixture) -> Session {
-    let opts = SessionOptions { registries: Arc::new(Registries::with_builtins()), overrides: Overrides::default(), watch: true, preview: false };
+    let opts = SessionOptions {
+        registries: Arc::new(Registries::with_builtins()),
+        overrides: Overrides::default(),
+        watch: true,
+        preview: false,
+    };
     let s = Session::start(Some(&f.scene()), opts, Arc::new(|| {})).unwrap();
-    let e = wait_for(&s, Duration::from_secs(20), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. })).expect("no first load");
+    let e = wait_for(&s, Duration::from_secs(20), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. }))
+        .expect("no first load");
     assert!(matches!(e, Event::Loaded { .. }), "first load failed: {e:?}");
     s
 }
@@ -304,7 +327,9 @@ fn every_editor_save_pattern_gives_exactly_one_reload() {
     // loads are compared by stamp, so a touched OBJ does reload).
     let same = std::fs::read(f.scene()).unwrap();
     std::fs::write(f.scene(), same).unwrap();
-    let e = wait_for(&s, Duration::from_secs(5), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. } | Event::Unchanged));
+    let e = wait_for(&s, Duration::from_secs(5), |e| {
+        matches!(e, Event::Loaded { .. } | Event::Failed { .. } | Event::Unchanged)
+    });
     assert!(matches!(e, Some(Event::Unchanged)), "an unchanged save must not reload: {e:?}");
 }
 
@@ -312,7 +337,8 @@ fn every_editor_save_pattern_gives_exactly_one_reload() {
 fn broken_and_vanished_files_keep_the_last_image_and_recover() {
     let f = Fixture::new("vanish");
     let s = session(&f);
-    wait_for(&s, Duration::from_secs(20), |e| matches!(e, Event::Finished { .. })).expect("the first render should finish");
+    wait_for(&s, Duration::from_secs(20), |e| matches!(e, Event::Finished { .. }))
+        .expect("the first render should finish");
     let before = s.snapshot().unwrap();
 
     // A broken edit: the error names the place; the image stays.
@@ -323,7 +349,11 @@ fn broken_and_vanished_files_keep_the_last_image_and_recover() {
     }
     std::thread::sleep(Duration::from_millis(100));
     let after = s.snapshot().unwrap();
-    assert_eq!((after.generation, after.spp), (before.generation, before.spp), "a failed reload must keep the last image");
+    assert_eq!(
+        (after.generation, after.spp),
+        (before.generation, before.spp),
+        "a failed reload must keep the last image"
+    );
     f.write_scene(&SceneParams { paint: 0.3, ..BASE });
     expect_one_reload(&s, "fix after a broken edit");
 
@@ -355,7 +385,11 @@ fn broken_and_vanished_files_keep_the_last_image_and_recover() {
 #[test]
 fn an_included_file_is_watched_and_its_edit_rebuilds_materials_only() {
     let f = Fixture::new("include");
-    std::fs::write(f.path("lib.ron"), "(materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.5, 0.5, 0.5)})])\n").unwrap();
+    std::fs::write(
+        f.path("lib.ron"),
+        "(materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.5, 0.5, 0.5)})])\n",
+    )
+    .unwrap();
     let text = Fixture::scene_text(&BASE).replace(
         "    materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.5, 0.5, 0.5)})],\n",
         "    include: [\"lib.ron\"],\n",
@@ -366,7 +400,11 @@ fn an_included_file_is_watched_and_its_edit_rebuilds_materials_only() {
     reload(&mut r);
     assert!(r.files().iter().any(|p| p.ends_with("lib.ron")), "the include must be watched: {:?}", r.files());
     assert!(r.files().iter().any(|p| p.ends_with("room.mtl")) && r.files().iter().any(|p| p.ends_with("floor.png")));
-    std::fs::write(f.path("lib.ron"), "(materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.1, 0.8, 0.1)})])\n").unwrap();
+    std::fs::write(
+        f.path("lib.ron"),
+        "(materials: [(name: \"paint\", type: \"diffuse\", params: {\"reflectance\": (0.1, 0.8, 0.1)})])\n",
+    )
+    .unwrap();
     let c = reload(&mut r);
     assert_eq!(c, only_scene(BuildCounters { material_builds: 1, ..Default::default() }), "include edit: {c}");
     assert_same_as_fresh(&r, &f.scene());
@@ -381,7 +419,12 @@ fn a_file_missing_at_the_first_load_is_watched_and_paths_with_dotdot_match() {
     let text = Fixture::scene_text(&BASE)
         .replace("Obj(path: \"block.obj\")", "Obj(path: \"sub/../block.obj\"),\n        Obj(path: \"later.obj\")");
     std::fs::write(f.scene(), text).unwrap();
-    let opts = SessionOptions { registries: Arc::new(Registries::with_builtins()), overrides: Overrides::default(), watch: true, preview: false };
+    let opts = SessionOptions {
+        registries: Arc::new(Registries::with_builtins()),
+        overrides: Overrides::default(),
+        watch: true,
+        preview: false,
+    };
     let s = Session::start(Some(&f.scene()), opts, Arc::new(|| {})).unwrap();
     match wait_for(&s, Duration::from_secs(20), |e| matches!(e, Event::Loaded { .. } | Event::Failed { .. })) {
         Some(Event::Failed { error, .. }) => assert!(error.contains("later.obj"), "{error}"),

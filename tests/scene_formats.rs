@@ -49,18 +49,35 @@ fn unknown_names_and_parameters_are_located_and_suggested() {
         &format!("(\n    {CAM}\n    materials: [\n        (name: \"m\", type: \"phong\", params: {{\"exponnent\": 5.0}}),\n    ],\n)\n"),
     );
     let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
-    assert!(e.contains("typo.ron:4:45") && e.contains("unknown parameter 'exponnent' for bxdf 'phong'; did you mean 'exponent'?"), "{e}");
+    assert!(
+        e.contains("typo.ron:4:45")
+            && e.contains("unknown parameter 'exponnent' for bxdf 'phong'; did you mean 'exponent'?"),
+        "{e}"
+    );
 
     let p = tmp("badtype.ron", &format!("(\n    {CAM}\n    materials: [(name: \"m\", type: \"difuse\")],\n)\n"));
     let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
-    assert!(e.contains("badtype.ron:3:") && e.contains("unknown bxdf 'difuse'; did you mean 'diffuse'?") && e.contains("registered: dielectric, diffuse"), "{e}");
+    assert!(
+        e.contains("badtype.ron:3:")
+            && e.contains("unknown bxdf 'difuse'; did you mean 'diffuse'?")
+            && e.contains("registered: dielectric, diffuse"),
+        "{e}"
+    );
 
     let p = tmp("wrongtype.xml", "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<material name=\"g\" type=\"dielectric\">\n  <string name=\"eta\" value=\"high\"/>\n</material>\n<shape type=\"sphere\" material=\"g\"/>\n");
     let e = build_scene(&read_desc(&p).unwrap()).err().unwrap().to_string();
-    assert!(e.contains("wrongtype.xml:3:3") && e.contains("parameter 'eta' of bxdf 'dielectric' is string \"high\": expected float"), "{e}");
+    assert!(
+        e.contains("wrongtype.xml:3:3")
+            && e.contains("parameter 'eta' of bxdf 'dielectric' is string \"high\": expected float"),
+        "{e}"
+    );
 
     let p = tmp("integ.ron", &format!("(\n    {CAM}\n    integrator: (type: \"pathh\"),\n)\n"));
-    let e = caustic::scene::build_integrator(&read_desc(&p).unwrap(), &caustic::registries::Registries::with_builtins()).err().unwrap().to_string();
+    let e =
+        caustic::scene::build_integrator(&read_desc(&p).unwrap(), &caustic::registries::Registries::with_builtins())
+            .err()
+            .unwrap()
+            .to_string();
     assert!(e.contains("integ.ron:3:5") && e.contains("did you mean 'path'?"), "{e}");
 }
 
@@ -86,7 +103,10 @@ fn syntax_errors_missing_files_and_include_cycles() {
 
 #[test]
 fn includes_merge_materials_from_another_file() {
-    let lib = tmp("lib.xml", "<material name=\"red\" type=\"diffuse\"><rgb name=\"reflectance\" value=\"0.8 0.1 0.1\"/></material>\n");
+    let lib = tmp(
+        "lib.xml",
+        "<material name=\"red\" type=\"diffuse\"><rgb name=\"reflectance\" value=\"0.8 0.1 0.1\"/></material>\n",
+    );
     let main = tmp(
         "main.ron",
         &format!("(\n    {CAM}\n    include: [\"lib.xml\"],\n    shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: \"red\")],\n    lights: [Named((type: \"environment\"))],\n)\n"),

@@ -14,15 +14,13 @@ use caustic::stress::{self, render_files, scale, stats, Check, Status, StressOpt
 /// everything else meanwhile. Each says what is wrong; the command
 /// (`caustic stress`) still reports them as FAILED. Remove an entry when
 /// its bug is fixed (the test says when a listed row passes).
-const KNOWN_BUGS: &[(&str, &str, &str)] = &[
-    (
-        "scale",
-        "box at scale 1, moved by 1e4 (x, y, z)",
-        "offsets that grow with |p|: ray origins move 64 ULPs per unit normal component (math/offset.rs), \
+const KNOWN_BUGS: &[(&str, &str, &str)] = &[(
+    "scale",
+    "box at scale 1, moved by 1e4 (x, y, z)",
+    "offsets that grow with |p|: ray origins move 64 ULPs per unit normal component (math/offset.rs), \
          0.0625 at |p| = 1e4, 3% of the 2-unit box, and one-sided lights 8 ULPs (scene/build.rs); \
          an error-bound offset (pbrt-v4's) would not grow with the distance from the origin",
-    ),
-];
+)];
 
 fn run(checks: &[Check]) -> StressReport {
     // Only the dataset checks look for ../shared (absent under CI=true, that
@@ -40,9 +38,22 @@ fn assert_passes(report: &StressReport) {
     for row in &report.rows {
         let known = KNOWN_BUGS.iter().find(|(c, i, _)| *c == row.check.name() && *i == row.input);
         match (row.status, known) {
-            (Status::Fail, Some((_, _, why))) => eprintln!("KNOWN BUG (not failing this test): {} / {}: {why}", row.check.name(), row.input),
-            (Status::Fail, None) => unexpected.push(format!("{} / {}: {} (bound {}): {}", row.check.name(), row.input, row.measured, row.bound, row.message)),
-            (_, Some(_)) => eprintln!("NOTE: {} / {} is listed in KNOWN_BUGS but passes now: remove the entry", row.check.name(), row.input),
+            (Status::Fail, Some((_, _, why))) => {
+                eprintln!("KNOWN BUG (not failing this test): {} / {}: {why}", row.check.name(), row.input)
+            }
+            (Status::Fail, None) => unexpected.push(format!(
+                "{} / {}: {} (bound {}): {}",
+                row.check.name(),
+                row.input,
+                row.measured,
+                row.bound,
+                row.message
+            )),
+            (_, Some(_)) => eprintln!(
+                "NOTE: {} / {} is listed in KNOWN_BUGS but passes now: remove the entry",
+                row.check.name(),
+                row.input
+            ),
             _ => {}
         }
     }
@@ -75,7 +86,10 @@ fn hostile_input_is_rendered_or_rejected_never_a_panic_or_nan() {
     let r = run(&[Check::Hostile]);
     assert_eq!(r.rows.len(), hostile::cases().len(), "{r}");
     // Both outcomes occur: the cases are not all trivially accepted.
-    assert!(r.rows.iter().any(|x| x.measured == "rejected") && r.rows.iter().any(|x| x.measured.starts_with("rendered")), "{r}");
+    assert!(
+        r.rows.iter().any(|x| x.measured == "rejected") && r.rows.iter().any(|x| x.measured.starts_with("rendered")),
+        "{r}"
+    );
     assert_passes(&r);
 }
 

@@ -53,7 +53,9 @@ fn switching_the_integrator_restarts_accumulation() {
     });
     let s = h.state().snapshot().unwrap().clone();
     assert!(s.spp <= 4);
-    step_until(&mut h, "the normals render to finish", |a| a.snapshot().is_some_and(|s| s.integrator == "normals" && s.done));
+    step_until(&mut h, "the normals render to finish", |a| {
+        a.snapshot().is_some_and(|s| s.integrator == "normals" && s.done)
+    });
     // Normals map to [0, 1]: the image differs from the path tracer's.
     let n = h.state().snapshot().unwrap().clone();
     assert_ne!(n.pixels, first.pixels);
@@ -84,7 +86,11 @@ fn importing_a_bad_file_shows_its_error_and_keeps_the_image() {
     assert!(e.contains("bad.ron") && e.contains("'nope'"), "{e}");
     h.step();
     // Over the image and in the log.
-    assert_eq!(h.query_all_by_label_contains("which the scene does not define").count(), 2, "the error must be on screen twice");
+    assert_eq!(
+        h.query_all_by_label_contains("which the scene does not define").count(),
+        2,
+        "the error must be on screen twice"
+    );
     // The last good image is still shown.
     assert_eq!(h.state().snapshot().unwrap().generation, generation);
 

@@ -28,7 +28,8 @@ fn main() {
     let var = |k: &str| env::var(k).unwrap_or_default();
 
     // crates/plugin -> the workspace root.
-    let root = manifest.parent().and_then(Path::parent).expect("crates/plugin sits two levels below the workspace root");
+    let root =
+        manifest.parent().and_then(Path::parent).expect("crates/plugin sits two levels below the workspace root");
     let core = root.join("crates").join("core");
     let lock = root.join("Cargo.lock");
     let mut sources = vec![manifest.join("Cargo.toml"), manifest.join("build.rs"), core.join("Cargo.toml"), lock];

@@ -34,7 +34,6 @@ pub struct BenchArgs {
     pub out: PathBuf,
 }
 
-
 pub fn run(a: BenchArgs) -> Result<i32> {
     use caustic::bench::harness::{run_bench, BenchScene, BenchSettings, Ladder, ProgressEvent};
     use caustic::bench::variant::Variant;
@@ -48,11 +47,7 @@ pub fn run(a: BenchArgs) -> Result<i32> {
     if a.reference.is_some() && a.scenes.len() != 1 {
         bail!("--reference applies to one scene; {} were given", a.scenes.len());
     }
-    let scenes = a
-        .scenes
-        .iter()
-        .map(|p| BenchScene { reference: a.reference.clone(), ..BenchScene::new(p) })
-        .collect();
+    let scenes = a.scenes.iter().map(|p| BenchScene { reference: a.reference.clone(), ..BenchScene::new(p) }).collect();
     let mut settings = BenchSettings::new(scenes, variants, ladder);
     settings.out_dir = a.out.clone();
     settings.size = a.size;
@@ -62,7 +57,8 @@ pub fn run(a: BenchArgs) -> Result<i32> {
     let cancel = super::on_ctrl_c()?;
     let bar = ProgressBar::new(0);
     bar.set_style(
-        ProgressStyle::with_template("{msg:30} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("{msg:30} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let progress = |e: ProgressEvent| match e {
         ProgressEvent::Phase { name, total, .. } => {

@@ -5,9 +5,14 @@ use anyhow::Result;
 use std::path::Path;
 
 pub(crate) fn parse_rect(s: &str) -> Result<caustic::bench::metrics::Mask, String> {
-    let v: Vec<u32> = s.split(',').map(|t| t.trim().parse().map_err(|_| format!("'{t}' is not a pixel coordinate"))).collect::<Result<_, _>>()?;
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|t| t.trim().parse().map_err(|_| format!("'{t}' is not a pixel coordinate")))
+        .collect::<Result<_, _>>()?;
     match v.as_slice() {
-        [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => Ok(caustic::bench::metrics::Mask { x0: *x0, y0: *y0, x1: *x1, y1: *y1 }),
+        [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => {
+            Ok(caustic::bench::metrics::Mask { x0: *x0, y0: *y0, x1: *x1, y1: *y1 })
+        }
         _ => Err(format!("'{s}': expected X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1")),
     }
 }
@@ -26,11 +31,17 @@ pub fn run(
     let r = caustic::image_io::read_image(reference)?;
     // The banner: 5 to 10 pixels above and 5 to 113 left of the bottom-right corner.
     let mask = if mitsuba_banner {
-        Some(Mask { x0: r.width.saturating_sub(113), y0: r.height.saturating_sub(10), x1: r.width.saturating_sub(5), y1: r.height.saturating_sub(5) })
+        Some(Mask {
+            x0: r.width.saturating_sub(113),
+            y0: r.height.saturating_sub(10),
+            x1: r.width.saturating_sub(5),
+            y1: r.height.saturating_sub(5),
+        })
     } else {
         mask
     };
-    let c = caustic::bench::compare::compare_images(&t, &r, mask).map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
+    let c = caustic::bench::compare::compare_images(&t, &r, mask)
+        .map_err(|m| anyhow::anyhow!("{}: {m}", test.display()))?;
     println!("{c}");
     if let Some(k) = blocks.filter(|&k| k > 1) {
         let same = caustic::bench::size::match_sizes(&t, &r).map_err(|m| anyhow::anyhow!(m))?;

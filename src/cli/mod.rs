@@ -88,7 +88,6 @@ pub enum Command {
     },
 }
 
-
 /// Runs the command; the exit code on success (130 when interrupted).
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
@@ -107,7 +106,8 @@ pub fn run(cli: Cli) -> Result<i32> {
 /// The built-ins, then every plugin in the search folders, then `extra`.
 pub(crate) fn registries(extra: &[PathBuf]) -> Result<Registries> {
     let mut r = Registries::with_builtins();
-    let mut files: Vec<PathBuf> = caustic::plugin::search_paths().iter().flat_map(|d| caustic::plugin::plugin_files(d)).collect();
+    let mut files: Vec<PathBuf> =
+        caustic::plugin::search_paths().iter().flat_map(|d| caustic::plugin::plugin_files(d)).collect();
     for e in extra {
         // A path, or a bare name found in the plugin folders or beside the executable.
         if e.exists() {
@@ -149,7 +149,6 @@ pub(crate) fn output_paths(scene: &Path, out: Option<&Path>) -> (PathBuf, PathBu
     }
 }
 
-
 /// A worker pool of `threads` threads (all cores when `None`).
 pub(crate) fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPoolBuilder> {
     let mut b = rayon::ThreadPoolBuilder::new();
@@ -166,7 +165,8 @@ pub(crate) fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPoolBui
 pub(crate) fn on_ctrl_c() -> Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
-    ctrlc::set_handler(move || f.store(true, std::sync::atomic::Ordering::SeqCst)).context("cannot install the Ctrl-C handler")?;
+    ctrlc::set_handler(move || f.store(true, std::sync::atomic::Ordering::SeqCst))
+        .context("cannot install the Ctrl-C handler")?;
     Ok(flag)
 }
 

@@ -102,7 +102,11 @@ pub(crate) fn overrides(a: &RenderArgs) -> Result<Overrides> {
         spp: a.spp,
         max_depth: a.max_depth,
         seed: a.seed,
-        integrator: a.integrator.clone().map(|kind| NamedDesc { kind, params: Params::new(), origin: Default::default() }),
+        integrator: a.integrator.clone().map(|kind| NamedDesc {
+            kind,
+            params: Params::new(),
+            origin: Default::default(),
+        }),
         set,
     })
 }
@@ -162,10 +166,19 @@ pub fn run(a: RenderArgs) -> Result<i32> {
 
     let img = RgbImage { width: w, height: h, pixels: out.film.image() };
     let integrator = match &desc.integrator {
-        Some(i) => std::iter::once(i.kind.clone()).chain(i.params.values.iter().map(|(k, v)| format!("{k}={v}"))).collect::<Vec<_>>().join(" "),
+        Some(i) => std::iter::once(i.kind.clone())
+            .chain(i.params.values.iter().map(|(k, v)| format!("{k}={v}")))
+            .collect::<Vec<_>>()
+            .join(" "),
         None => "path".to_string(),
     };
-    let rec = RenderRecord { spp: out.spp, target_spp: scene.spp, interrupted: out.cancelled, seed: scene.seed, integrator: &integrator };
+    let rec = RenderRecord {
+        spp: out.spp,
+        target_spp: scene.spp,
+        interrupted: out.cancelled,
+        seed: scene.seed,
+        integrator: &integrator,
+    };
     write_outputs(&png, &exr, &img, a.exposure, &rec)?;
     let secs = out.elapsed.as_secs_f64().max(1e-9);
     println!(

@@ -24,7 +24,13 @@ pub fn run(a: &RenderArgs, overrides: Overrides) -> Result<i32> {
     let mut written = 0u64;
     let write = |snap: &caustic::live::Snapshot| -> Result<()> {
         let img = RgbImage { width: snap.width, height: snap.height, pixels: snap.pixels.to_vec() };
-        let rec = RenderRecord { spp: snap.spp, target_spp: snap.target_spp, interrupted: !snap.done, seed: snap.seed, integrator: &snap.integrator };
+        let rec = RenderRecord {
+            spp: snap.spp,
+            target_spp: snap.target_spp,
+            interrupted: !snap.done,
+            seed: snap.seed,
+            integrator: &snap.integrator,
+        };
         write_outputs(&png, &exr, &img, a.exposure, &rec)
     };
     loop {
@@ -32,7 +38,13 @@ pub fn run(a: &RenderArgs, overrides: Overrides) -> Result<i32> {
             // An interrupted render keeps what it finished.
             if let Some(snap) = session.snapshot().filter(|s| s.generation != written && s.spp > 0 && !s.preview) {
                 write(&snap)?;
-                println!("interrupted at {} of {} spp -> {}, {}", snap.spp, snap.target_spp, png.display(), exr.display());
+                println!(
+                    "interrupted at {} of {} spp -> {}, {}",
+                    snap.spp,
+                    snap.target_spp,
+                    png.display(),
+                    exr.display()
+                );
             }
             return Ok(130);
         }

@@ -10,8 +10,8 @@
 use crate::image_io::{linear_to_srgb, write_exr, write_png, RgbImage};
 use crate::live::{Command, Event, Session, SessionOptions, Snapshot};
 use crate::math::Rgb;
-use crate::registry::{ParamKind, ParamSpec, ParamValue, Params};
 use crate::registries::Registries;
+use crate::registry::{ParamKind, ParamSpec, ParamValue, Params};
 use crate::reload::Overrides;
 use crate::scene::desc::NamedDesc;
 use eframe::egui::{self, Color32, RichText};
@@ -118,9 +118,15 @@ pub struct ViewerApp {
 impl ViewerApp {
     /// Starts a session (watching) on `path`; `ctx` is repainted whenever
     /// the session has news.
-    pub fn new(ctx: &egui::Context, path: Option<PathBuf>, registries: Arc<Registries>, overrides: Overrides) -> crate::Result<ViewerApp> {
+    pub fn new(
+        ctx: &egui::Context,
+        path: Option<PathBuf>,
+        registries: Arc<Registries>,
+        overrides: Overrides,
+    ) -> crate::Result<ViewerApp> {
         let wake_ctx = ctx.clone();
-        let opts = SessionOptions { registries: registries.clone(), overrides: overrides.clone(), watch: true, preview: true };
+        let opts =
+            SessionOptions { registries: registries.clone(), overrides: overrides.clone(), watch: true, preview: true };
         let session = Session::start(path.as_deref(), opts, Arc::new(move || wake_ctx.request_repaint()))?;
         // The dialog starts in datasets/ (where the shipped and course
         // scenes live), else beside the scene.
@@ -134,7 +140,9 @@ impl ViewerApp {
             .initial_directory(start_dir)
             .add_file_filter_extensions("Scenes (.xml, .ron)", vec!["xml", "ron"])
             .default_file_filter("Scenes (.xml, .ron)");
-        let output = path.as_ref().map_or("out/render.png".into(), |p| format!("out/{}.png", p.file_stem().unwrap_or_default().to_string_lossy()));
+        let output = path.as_ref().map_or("out/render.png".into(), |p| {
+            format!("out/{}.png", p.file_stem().unwrap_or_default().to_string_lossy())
+        });
         Ok(ViewerApp {
             session,
             registries,
@@ -191,7 +199,11 @@ impl ViewerApp {
                     self.error = None;
                     self.push_log(
                         Level::Info,
-                        format!("{}: loaded in {:.1} ms (changed: {changed}; rebuilt: {rebuilt})", path.display(), elapsed.as_secs_f64() * 1e3),
+                        format!(
+                            "{}: loaded in {:.1} ms (changed: {changed}; rebuilt: {rebuilt})",
+                            path.display(),
+                            elapsed.as_secs_f64() * 1e3
+                        ),
                     );
                     for w in warnings {
                         self.push_log(Level::Warn, w);
@@ -207,7 +219,9 @@ impl ViewerApp {
                     self.push_log(Level::Error, error.clone());
                     self.error = Some(error);
                 }
-                Event::Finished { spp, elapsed, .. } => self.push_log(Level::Info, format!("finished: {spp} spp in {:.2} s", elapsed.as_secs_f64())),
+                Event::Finished { spp, elapsed, .. } => {
+                    self.push_log(Level::Info, format!("finished: {spp} spp in {:.2} s", elapsed.as_secs_f64()))
+                }
                 Event::Unchanged | Event::Pass { .. } => {}
             }
         }
@@ -218,7 +232,13 @@ impl ViewerApp {
 
     fn upload(&mut self, ctx: &egui::Context) {
         let Some(s) = &self.snapshot else { return };
-        let key = ShownKey { generation: s.generation, spp: s.spp, preview: s.preview, exposure: self.exposure, tone: self.tone };
+        let key = ShownKey {
+            generation: s.generation,
+            spp: s.spp,
+            preview: s.preview,
+            exposure: self.exposure,
+            tone: self.tone,
+        };
         if self.shown == Some(key) {
             return;
         }
@@ -233,7 +253,8 @@ impl ViewerApp {
 
     /// Sends the controls' state to the session (a restart).
     fn apply(&mut self) {
-        self.overrides.integrator = Some(NamedDesc { kind: self.integrator.clone(), params: self.params.clone(), origin: Default::default() });
+        self.overrides.integrator =
+            Some(NamedDesc { kind: self.integrator.clone(), params: self.params.clone(), origin: Default::default() });
         self.overrides.spp = Some(self.spp.max(1));
         self.overrides.max_depth = Some(self.max_depth);
         self.session.send(Command::SetOverrides(self.overrides.clone()));
@@ -248,7 +269,13 @@ impl ViewerApp {
         path.set_extension(if exr { "exr" } else { "png" });
         let img = RgbImage { width: s.width, height: s.height, pixels: s.pixels.to_vec() };
         let r = if exr {
-            let comment = format!("caustic {}: {} spp, seed {}, integrator {}", env!("CARGO_PKG_VERSION"), s.spp, s.seed, s.integrator);
+            let comment = format!(
+                "caustic {}: {} spp, seed {}, integrator {}",
+                env!("CARGO_PKG_VERSION"),
+                s.spp,
+                s.seed,
+                s.integrator
+            );
             write_exr(&path, &img, &comment)
         } else {
             write_png(&path, &img, self.exposure)
@@ -307,7 +334,8 @@ impl ViewerApp {
                 }
             }
         });
-        let specs: Vec<ParamSpec> = self.registries.integrators.get(&self.integrator).map(|e| e.params.clone()).unwrap_or_default();
+        let specs: Vec<ParamSpec> =
+            self.registries.integrators.get(&self.integrator).map(|e| e.params.clone()).unwrap_or_default();
         for spec in &specs {
             changed |= param_widget(ui, spec, &mut self.params);
         }
@@ -395,10 +423,16 @@ impl ViewerApp {
 
     fn image(&mut self, ui: &mut egui::Ui) {
         if let Some(e) = &self.error {
-            ui.label(RichText::new(format!("error (showing the last good image): {e}")).color(Color32::from_rgb(240, 90, 80)).strong());
+            ui.label(
+                RichText::new(format!("error (showing the last good image): {e}"))
+                    .color(Color32::from_rgb(240, 90, 80))
+                    .strong(),
+            );
         }
         let (Some(tex), Some(s)) = (&self.texture, &self.snapshot) else {
-            ui.centered_and_justified(|ui| ui.label(if self.scene_path.is_some() { "loading…" } else { "Import a scene (.xml or .ron)" }));
+            ui.centered_and_justified(|ui| {
+                ui.label(if self.scene_path.is_some() { "loading…" } else { "Import a scene (.xml or .ron)" })
+            });
             return;
         };
         let full = egui::vec2(s.full_width as f32, s.full_height as f32);
@@ -412,7 +446,9 @@ impl ViewerApp {
         let (id, s) = (tex.id(), s.clone());
         let resp = egui::ScrollArea::both()
             .auto_shrink([false, false])
-            .show(ui, |ui| ui.add(egui::Image::new(egui::load::SizedTexture::new(id, size)).sense(egui::Sense::hover())))
+            .show(ui, |ui| {
+                ui.add(egui::Image::new(egui::load::SizedTexture::new(id, size)).sense(egui::Sense::hover()))
+            })
             .inner;
         self.hover = resp.hover_pos().and_then(|pos| {
             let rel = (pos - resp.rect.min) / resp.rect.size();
@@ -434,20 +470,27 @@ fn param_widget(ui: &mut egui::Ui, spec: &ParamSpec, params: &mut Params) -> boo
     ui.horizontal(|ui| {
         let l = ui.label(spec.name).on_hover_text(spec.doc);
         let new = match (spec.kind, current) {
-            (ParamKind::Bool, Some(ParamValue::Bool(mut b))) => ui.checkbox(&mut b, "").labelled_by(l.id).changed().then_some(ParamValue::Bool(b)),
+            (ParamKind::Bool, Some(ParamValue::Bool(mut b))) => {
+                ui.checkbox(&mut b, "").labelled_by(l.id).changed().then_some(ParamValue::Bool(b))
+            }
             (ParamKind::Int, Some(ParamValue::Int(mut i))) => {
                 ui.add(egui::DragValue::new(&mut i)).labelled_by(l.id).changed().then_some(ParamValue::Int(i))
             }
-            (ParamKind::Float | ParamKind::FloatTexture, Some(ParamValue::Float(mut x))) => {
-                ui.add(egui::DragValue::new(&mut x).speed(0.01)).labelled_by(l.id).changed().then_some(ParamValue::Float(x))
-            }
+            (ParamKind::Float | ParamKind::FloatTexture, Some(ParamValue::Float(mut x))) => ui
+                .add(egui::DragValue::new(&mut x).speed(0.01))
+                .labelled_by(l.id)
+                .changed()
+                .then_some(ParamValue::Float(x)),
             (ParamKind::Int, Some(ParamValue::Float(x))) => {
                 let mut i = x as i64;
                 ui.add(egui::DragValue::new(&mut i)).labelled_by(l.id).changed().then_some(ParamValue::Int(i))
             }
             (ParamKind::Float, Some(ParamValue::Int(i))) => {
                 let mut x = i as f64;
-                ui.add(egui::DragValue::new(&mut x).speed(0.01)).labelled_by(l.id).changed().then_some(ParamValue::Float(x))
+                ui.add(egui::DragValue::new(&mut x).speed(0.01))
+                    .labelled_by(l.id)
+                    .changed()
+                    .then_some(ParamValue::Float(x))
             }
             (ParamKind::Rgb | ParamKind::Vector | ParamKind::Spectrum, Some(ParamValue::Rgb(mut c))) => {
                 let mut any = false;

@@ -12,7 +12,15 @@ pub fn icosphere(subdiv: u32, radius: f32, centre: [f32; 3]) -> Vec<[[f32; 3]; 3
 
 /// Writes `o`'s triangles under `usemtl mat`; `smooth` adds per-corner
 /// normals pointing away from `centre` (or toward it when `inward`).
-fn write_mesh(obj: &mut String, tris: &[[[f32; 3]; 3]], mat: &str, centre: [f32; 3], smooth: bool, inward: bool, base: &mut usize) {
+fn write_mesh(
+    obj: &mut String,
+    tris: &[[[f32; 3]; 3]],
+    mat: &str,
+    centre: [f32; 3],
+    smooth: bool,
+    inward: bool,
+    base: &mut usize,
+) {
     writeln!(obj, "usemtl {mat}").unwrap();
     for t in tris {
         let t = if inward { [t[0], t[2], t[1]] } else { *t };
@@ -20,7 +28,8 @@ fn write_mesh(obj: &mut String, tris: &[[[f32; 3]; 3]], mat: &str, centre: [f32;
             writeln!(obj, "v {} {} {}", v[0], v[1], v[2]).unwrap();
             if smooth {
                 let s = if inward { -1.0 } else { 1.0 };
-                writeln!(obj, "vn {} {} {}", s * (v[0] - centre[0]), s * (v[1] - centre[1]), s * (v[2] - centre[2])).unwrap();
+                writeln!(obj, "vn {} {} {}", s * (v[0] - centre[0]), s * (v[1] - centre[1]), s * (v[2] - centre[2]))
+                    .unwrap();
             }
         }
         let i = *base;
@@ -45,7 +54,8 @@ pub fn furnace(name: &str, object_mtl: &str, smooth: bool) -> PathBuf {
     write_mesh(&mut obj, &icosphere(3, 10.0, [0.0; 3]), "Enclosure", [0.0; 3], true, true, &mut base);
     write_mesh(&mut obj, &icosphere(4, 1.0, [0.0; 3]), "Object", [0.0; 3], smooth, false, &mut base);
     std::fs::write(dir.join("furnace.obj"), obj).unwrap();
-    std::fs::write(dir.join("furnace.mtl"), format!("newmtl Enclosure\nKd 0 0 0\n\nnewmtl Object\n{object_mtl}\n")).unwrap();
+    std::fs::write(dir.join("furnace.mtl"), format!("newmtl Enclosure\nKd 0 0 0\n\nnewmtl Object\n{object_mtl}\n"))
+        .unwrap();
     std::fs::write(
         dir.join("furnace.xml"),
         "<?xml version=\"1.0\"?>\n<camera type=\"perspective\" width=\"32\" height=\"32\" fovy=\"30\">\n<eye x=\"0\" y=\"0\" z=\"4\"/>\n<lookat x=\"0\" y=\"0\" z=\"0\"/>\n<up x=\"0\" y=\"1\" z=\"0\"/>\n</camera>\n<light mtlname=\"Enclosure\" radiance=\"1, 1, 1\"/>\n",

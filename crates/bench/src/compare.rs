@@ -59,8 +59,12 @@ mod tests {
         assert!(c.errors.rel_mse < 1e-12 && c.flip == 0.0, "{c}");
         assert!(c.to_string().contains("note: the reference was box-downsampled by 2"));
         // Without the downsampling the same pair is far apart.
-        let direct = compare_images(&RgbImage { width: 16, height: 16, pixels: vec![Rgb::splat(0.5); 256] }, &reference, None).unwrap();
+        let direct =
+            compare_images(&RgbImage { width: 16, height: 16, pixels: vec![Rgb::splat(0.5); 256] }, &reference, None)
+                .unwrap();
         assert!(direct.errors.rel_mse > 0.1 && direct.flip > 0.01 && direct.note.is_none());
-        assert!(compare_images(&test, &RgbImage { width: 12, height: 12, pixels: vec![Rgb::BLACK; 144] }, None).is_err());
+        assert!(
+            compare_images(&test, &RgbImage { width: 12, height: 12, pixels: vec![Rgb::BLACK; 144] }, None).is_err()
+        );
     }
 }

@@ -25,7 +25,8 @@ pub struct EqualTime {
 
 /// relMSE at `t` from (seconds, relMSE) points sorted by time.
 pub fn interpolate_log_log(points: &[(f64, f64)], t: f64) -> Option<f64> {
-    let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite()).copied().collect();
+    let pts: Vec<(f64, f64)> =
+        points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite()).copied().collect();
     let (first, last) = (*pts.first()?, *pts.last()?);
     if t == first.0 || t == last.0 {
         return Some(if t == first.0 { first.1 } else { last.1 });
@@ -62,7 +63,8 @@ pub fn equal_time_table(rows: &[Row], times: Option<&[f64]>) -> Vec<EqualTime> {
     let variants = ordered(rows, |r| &r.variant);
     for scene in ordered(rows, |r| &r.scene) {
         let curve = |v: &str| -> Vec<(f64, f64)> {
-            let mut c: Vec<(f64, f64)> = rows.iter().filter(|r| r.scene == scene && r.variant == v).map(|r| (r.seconds, r.rel_mse)).collect();
+            let mut c: Vec<(f64, f64)> =
+                rows.iter().filter(|r| r.scene == scene && r.variant == v).map(|r| (r.seconds, r.rel_mse)).collect();
             c.sort_by(|a, b| a.0.total_cmp(&b.0));
             c
         };
@@ -71,8 +73,13 @@ pub fn equal_time_table(rows: &[Row], times: Option<&[f64]>) -> Vec<EqualTime> {
             None => variants.first().map(|v| curve(v).iter().map(|p| p.0).collect()).unwrap_or_default(),
         };
         for &t in &ts {
-            let rel_mse: Vec<(String, Option<f64>)> = variants.iter().map(|v| (v.to_string(), interpolate_log_log(&curve(v), t))).collect();
-            let best = rel_mse.iter().filter_map(|(v, e)| e.map(|e| (v, e))).min_by(|a, b| a.1.total_cmp(&b.1)).map(|(v, _)| v.clone());
+            let rel_mse: Vec<(String, Option<f64>)> =
+                variants.iter().map(|v| (v.to_string(), interpolate_log_log(&curve(v), t))).collect();
+            let best = rel_mse
+                .iter()
+                .filter_map(|(v, e)| e.map(|e| (v, e)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(v, _)| v.clone());
             out.push(EqualTime { scene: scene.to_string(), seconds: t, rel_mse, best });
         }
     }
@@ -112,7 +119,8 @@ pub fn table_text(table: &[EqualTime]) -> String {
 /// A markdown table with the lowest relMSE of each row in bold.
 pub fn table_markdown(table: &[EqualTime]) -> String {
     let h = header(table);
-    let mut s = String::from("relMSE at equal time (interpolated in log-log between rungs; - = no rung near that time)\n\n");
+    let mut s =
+        String::from("relMSE at equal time (interpolated in log-log between rungs; - = no rung near that time)\n\n");
     s += &format!("| {} |\n|{}\n", h.join(" | "), "---|".repeat(h.len()));
     for t in table {
         let mut c = cells(t);
@@ -172,13 +180,21 @@ mod tests {
         // At 0.5 s "slow" has no rung near enough; "fast" is the only one.
         assert_eq!(t[0].best.as_deref(), Some("fast"));
         // Flip the speeds: now "fast" wins at 1 s.
-        let rows2: Vec<Row> = rows.iter().map(|r| Row { rel_mse: if r.variant == "fast" { r.rel_mse * 0.1 } else { r.rel_mse }, ..r.clone() }).collect();
+        let rows2: Vec<Row> = rows
+            .iter()
+            .map(|r| Row { rel_mse: if r.variant == "fast" { r.rel_mse * 0.1 } else { r.rel_mse }, ..r.clone() })
+            .collect();
         assert_eq!(equal_time_table(&rows2, Some(&[1.0]))[0].best.as_deref(), Some("fast"));
     }
 
     #[test]
     fn tables_show_every_variant_and_mark_the_best() {
-        let rows = vec![row("box", "a", 1.0, 0.2), row("box", "a", 2.0, 0.1), row("box", "b", 1.0, 0.05), row("box", "b", 2.0, 0.02)];
+        let rows = vec![
+            row("box", "a", 1.0, 0.2),
+            row("box", "a", 2.0, 0.1),
+            row("box", "b", 1.0, 0.05),
+            row("box", "b", 2.0, 0.02),
+        ];
         let t = equal_time_table(&rows, None);
         let md = table_markdown(&t);
         assert!(md.contains("| scene | time (s) | a | b | lowest relMSE |"), "{md}");

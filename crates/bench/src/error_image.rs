@@ -29,7 +29,10 @@ impl std::str::FromStr for ErrorMetric {
         match s {
             "flip" => Ok(ErrorMetric::Flip),
             "relmse" => Ok(ErrorMetric::RelativeSquared),
-            o => Err(format!("unknown error metric '{o}': expected flip or relmse{}", caustic_core::error::suggest(o, ["flip", "relmse"]))),
+            o => Err(format!(
+                "unknown error metric '{o}': expected flip or relmse{}",
+                caustic_core::error::suggest(o, ["flip", "relmse"])
+            )),
         }
     }
 }
@@ -69,14 +72,22 @@ const LOG_REL_MIN: f32 = -4.0;
 
 /// Per-pixel values in [0, 1] of `metric`, at the compared size (see
 /// [`super::size`] for the downsampling of an integer multiple).
-pub fn error_values(test: &RgbImage, reference: &RgbImage, metric: ErrorMetric) -> Result<(u32, u32, Vec<f32>), String> {
+pub fn error_values(
+    test: &RgbImage,
+    reference: &RgbImage,
+    metric: ErrorMetric,
+) -> Result<(u32, u32, Vec<f32>), String> {
     let same = match_sizes(test, reference)?;
     let (w, h) = (same.test.width, same.test.height);
     let values = match metric {
         ErrorMetric::Flip => flip_map(&same.test, &same.reference)?.values,
-        ErrorMetric::RelativeSquared => {
-            same.test.pixels.iter().zip(&same.reference.pixels).map(|(t, r)| relative_squared_display(t.0, r.0)).collect()
-        }
+        ErrorMetric::RelativeSquared => same
+            .test
+            .pixels
+            .iter()
+            .zip(&same.reference.pixels)
+            .map(|(t, r)| relative_squared_display(t.0, r.0))
+            .collect(),
     };
     Ok((w, h, values))
 }
@@ -138,9 +149,18 @@ mod tests {
             assert_eq!(img.dimensions(), (8, 8));
             // The changed pixel is brighter than an unchanged one far away.
             let (hot, cold) = (img.get_pixel(1, 1).0, img.get_pixel(7, 7).0);
-            assert!(hot.iter().map(|&v| v as u32).sum::<u32>() > cold.iter().map(|&v| v as u32).sum::<u32>() + 100, "{m:?}: {hot:?} vs {cold:?}");
+            assert!(
+                hot.iter().map(|&v| v as u32).sum::<u32>() > cold.iter().map(|&v| v as u32).sum::<u32>() + 100,
+                "{m:?}: {hot:?} vs {cold:?}"
+            );
         }
-        assert!(write_error_image(&dir.join("x.png"), &t, &RgbImage { width: 5, height: 5, pixels: vec![Rgb::BLACK; 25] }, ErrorMetric::Flip).is_err());
+        assert!(write_error_image(
+            &dir.join("x.png"),
+            &t,
+            &RgbImage { width: 5, height: 5, pixels: vec![Rgb::BLACK; 25] },
+            ErrorMetric::Flip
+        )
+        .is_err());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

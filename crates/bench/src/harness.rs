@@ -46,10 +46,6 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-
-
-
-
 /// A film that samples are added to pass by pass, numbered on from the
 /// samples already in it: the image after `render_to(k)` then
 /// `render_to(n)` is the image `render` gives at n spp, bit for bit.
@@ -68,7 +64,15 @@ pub struct ProgressiveRender<'a> {
 impl<'a> ProgressiveRender<'a> {
     pub fn new(scene: &'a Scene, integrator: &'a dyn Integrator, seed: u64) -> ProgressiveRender<'a> {
         let film = Film::new(scene.camera.width, scene.camera.height);
-        ProgressiveRender { scene, integrator, seed, film, spp: 0, stats: PassStats::default(), elapsed: Duration::ZERO }
+        ProgressiveRender {
+            scene,
+            integrator,
+            seed,
+            film,
+            spp: 0,
+            stats: PassStats::default(),
+            elapsed: Duration::ZERO,
+        }
     }
 
     /// One pass of `spp` more samples per pixel; false if it was cancelled
@@ -87,7 +91,13 @@ impl<'a> ProgressiveRender<'a> {
     }
 
     /// Passes of at most `pass_spp` until the film holds `target` spp.
-    pub fn render_to(&mut self, target: u32, pass_spp: u32, cancel: &AtomicBool, progress: &(dyn Fn(u64) + Sync)) -> bool {
+    pub fn render_to(
+        &mut self,
+        target: u32,
+        pass_spp: u32,
+        cancel: &AtomicBool,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> bool {
         while self.spp < target {
             if cancel.load(Ordering::Relaxed) || !self.pass(pass_spp.max(1).min(target - self.spp), cancel, progress) {
                 return false;
@@ -98,7 +108,13 @@ impl<'a> ProgressiveRender<'a> {
 
     /// Passes of `pass_spp` until `elapsed` reaches `until`; `on_pass` is
     /// called after each.
-    pub fn render_for(&mut self, until: Duration, pass_spp: u32, cancel: &AtomicBool, mut on_pass: impl FnMut(&Self)) -> bool {
+    pub fn render_for(
+        &mut self,
+        until: Duration,
+        pass_spp: u32,
+        cancel: &AtomicBool,
+        mut on_pass: impl FnMut(&Self),
+    ) -> bool {
         while self.elapsed < until {
             if cancel.load(Ordering::Relaxed) || !self.pass(pass_spp.max(1), cancel, &|_| {}) {
                 return false;
@@ -133,14 +149,19 @@ pub fn run_bench(settings: &BenchSettings, cancel: &AtomicBool, progress: Progre
 
     let mut rows = Vec::new();
     if !cancelled {
-        progress(ProgressEvent::Phase { name: "ladders", total: ladder_work(settings, &ladder, &loaded), unit: ladder_unit(&ladder) });
+        progress(ProgressEvent::Phase {
+            name: "ladders",
+            total: ladder_work(settings, &ladder, &loaded),
+            unit: ladder_unit(&ladder),
+        });
         'scenes: for (l, reference) in loaded.iter().zip(&references) {
             let mut noted = false;
             for v in &settings.variants {
                 progress(ProgressEvent::Step { scene: &l.label, variant: &v.name });
                 let integrator = v.integrator(&l.scene);
                 let mut measure = |r: &ProgressiveRender, rung: usize| -> Result<()> {
-                    let c = compare_images(&r.image(), reference, l.mask).map_err(|m| Error::invalid(format!("{}: {m}", l.label)))?;
+                    let c = compare_images(&r.image(), reference, l.mask)
+                        .map_err(|m| Error::invalid(format!("{}: {m}", l.label)))?;
                     if let (Some(n), false) = (&c.note, noted) {
                         let n = format!("{}: {n}", l.label);
                         progress(ProgressEvent::Note(&n));
@@ -160,7 +181,8 @@ pub fn run_bench(settings: &BenchSettings, cancel: &AtomicBool, progress: Progre
             }
         }
     }
-    let scenes: Vec<(&str, (u32, u32))> = loaded.iter().map(|l| (l.label.as_str(), (l.scene.camera.width, l.scene.camera.height))).collect();
+    let scenes: Vec<(&str, (u32, u32))> =
+        loaded.iter().map(|l| (l.label.as_str(), (l.scene.camera.width, l.scene.camera.height))).collect();
     let paths = loaded.iter().map(|l| l.reference.path().to_path_buf()).collect();
     write_outputs(settings, &ladder, &scenes, rows, paths, notes, cancelled)
 }
@@ -174,9 +196,14 @@ fn references(
     progress: Progress,
     notes: &mut Vec<String>,
 ) -> Result<(Vec<RgbImage>, bool)> {
-    let to_render: u64 = loaded.iter().filter(|l| matches!(l.reference, ReferenceSource::ToRender(_))).map(|l| pixels(&l.scene)).sum();
+    let to_render: u64 =
+        loaded.iter().filter(|l| matches!(l.reference, ReferenceSource::ToRender(_))).map(|l| pixels(&l.scene)).sum();
     if to_render > 0 {
-        progress(ProgressEvent::Phase { name: "references", total: to_render * settings.reference_spp as u64, unit: WorkUnit::Samples });
+        progress(ProgressEvent::Phase {
+            name: "references",
+            total: to_render * settings.reference_spp as u64,
+            unit: WorkUnit::Samples,
+        });
     }
     let mut images = Vec::new();
     for l in loaded {
@@ -324,8 +351,6 @@ fn unique_label(path: &Path, taken: &[String]) -> String {
     label
 }
 
-
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -381,7 +406,10 @@ mod tests {
         // A second run reuses the cached reference.
         let again = run_bench(&settings, &AtomicBool::new(false), &|_| {}).unwrap();
         assert!(again.notes.iter().any(|n| n.contains("reusing the cached reference")));
-        assert_eq!(again.rows.iter().map(|r| r.rel_mse).collect::<Vec<_>>(), r.rows.iter().map(|r| r.rel_mse).collect::<Vec<_>>());
+        assert_eq!(
+            again.rows.iter().map(|r| r.rel_mse).collect::<Vec<_>>(),
+            r.rows.iter().map(|r| r.rel_mse).collect::<Vec<_>>()
+        );
         let _ = std::fs::remove_dir_all(&out);
     }
 
@@ -427,7 +455,9 @@ mod tests {
         assert_eq!(Ladder::doubling(1), Ladder::Spp(vec![1]));
         assert_eq!(Ladder::parse_spp("1, 4,16").unwrap(), Ladder::Spp(vec![1, 4, 16]));
         assert_eq!(Ladder::parse_seconds("0.5,2").unwrap(), Ladder::Seconds(vec![0.5, 2.0]));
-        assert!(Ladder::parse_spp("4,2").is_err() && Ladder::parse_spp("0,1").is_err() && Ladder::parse_spp("").is_err());
+        assert!(
+            Ladder::parse_spp("4,2").is_err() && Ladder::parse_spp("0,1").is_err() && Ladder::parse_spp("").is_err()
+        );
         assert!(Ladder::parse_seconds("1,-2").unwrap_err().contains("'-2' is not a positive number of seconds"));
     }
 
@@ -435,10 +465,18 @@ mod tests {
     fn reference_names_carry_stem_size_and_spp() {
         let desc = read_desc(Path::new(CORNELL)).unwrap();
         let name = reference_file_name(Path::new(CORNELL), &desc, 4096);
-        assert!(name.starts_with("reference-cornell-box-") && name.ends_with(&format!("-{}x{}-4096spp.exr", desc.camera.width, desc.camera.height)), "{name}");
+        assert!(
+            name.starts_with("reference-cornell-box-")
+                && name.ends_with(&format!("-{}x{}-4096spp.exr", desc.camera.width, desc.camera.height)),
+            "{name}"
+        );
         let mut other = desc.clone();
         other.camera.fovy += 1.0;
-        assert_ne!(reference_file_name(Path::new(CORNELL), &other, 4096), name, "an edited scene needs a new reference");
+        assert_ne!(
+            reference_file_name(Path::new(CORNELL), &other, 4096),
+            name,
+            "an edited scene needs a new reference"
+        );
     }
 
     #[test]

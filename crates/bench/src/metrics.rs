@@ -10,8 +10,8 @@
 //! Non-finite test pixels count as an error of 1e6 per channel, so that a
 //! NaN can never look like a match.
 
-use caustic_scene::image_io::RgbImage;
 use caustic_core::math::Rgb;
+use caustic_scene::image_io::RgbImage;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Errors {
@@ -100,7 +100,8 @@ pub fn block_average(img: &RgbImage, k: u32) -> RgbImage {
 
 /// Mean of all pixels and channels.
 pub fn mean(img: &RgbImage) -> f64 {
-    img.pixels.iter().map(|p| p.0.iter().map(|&c| c as f64).sum::<f64>()).sum::<f64>() / (3 * img.pixels.len().max(1)) as f64
+    img.pixels.iter().map(|p| p.0.iter().map(|&c| c as f64).sum::<f64>()).sum::<f64>()
+        / (3 * img.pixels.len().max(1)) as f64
 }
 
 #[cfg(test)]
@@ -126,7 +127,14 @@ mod tests {
 
     #[test]
     fn block_average_averages() {
-        let b = block_average(&RgbImage { width: 2, height: 2, pixels: vec![Rgb::splat(1.0), Rgb::splat(2.0), Rgb::splat(3.0), Rgb::splat(6.0)] }, 2);
+        let b = block_average(
+            &RgbImage {
+                width: 2,
+                height: 2,
+                pixels: vec![Rgb::splat(1.0), Rgb::splat(2.0), Rgb::splat(3.0), Rgb::splat(6.0)],
+            },
+            2,
+        );
         assert_eq!(b.pixels, vec![Rgb::splat(3.0)]);
     }
 }

@@ -63,8 +63,15 @@ pub fn plot_error_vs_time(base: &Path, title: &str, series: &[Series]) -> Result
     let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(), title, series).map_err(|e| fail(&png, e))?;
     write_atomic(&png, |tmp| {
-        image::save_buffer_with_format(tmp, &rgb, SIZE.0, SIZE.1, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
-            .map_err(|e| fail(&png, e.to_string()))
+        image::save_buffer_with_format(
+            tmp,
+            &rgb,
+            SIZE.0,
+            SIZE.1,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| fail(&png, e.to_string()))
     })?;
 
     let mut text = String::new();
@@ -73,7 +80,11 @@ pub fn plot_error_vs_time(base: &Path, title: &str, series: &[Series]) -> Result
     Ok([png, svg])
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, series: &[Series]) -> std::result::Result<(), String> {
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[Series],
+) -> std::result::Result<(), String> {
     let s = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(s)?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(s)?;
@@ -86,7 +97,9 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, series: &
 /// A log range covering the positive finite values, padded by a little;
 /// a decade around 1e-3..1 when there are none.
 fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
-    let (lo, hi) = values.filter(|v| v.is_finite() && *v > 0.0).fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if lo > hi {
         return 1e-3..1.0;
     }
@@ -120,7 +133,12 @@ fn panel<DB: DrawingBackend>(
         .map_err(s)?;
     for (i, ser) in series.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
-        let pts: Vec<(f64, f64)> = ser.points.iter().map(|p| (p.seconds, value(p))).filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.1.is_finite()).collect();
+        let pts: Vec<(f64, f64)> = ser
+            .points
+            .iter()
+            .map(|p| (p.seconds, value(p)))
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.1.is_finite())
+            .collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
             .map_err(s)?
@@ -147,9 +165,17 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("caustic-plot-{}", std::process::id()));
         let line = |name: &str, k: f64| Series {
             name: name.into(),
-            points: (0..5).map(|i| Point { seconds: 0.01 * 2f64.powi(i), rel_mse: k / 2f64.powi(i), flip: 0.3 * k / 1.4f64.powi(i) }).collect(),
+            points: (0..5)
+                .map(|i| Point {
+                    seconds: 0.01 * 2f64.powi(i),
+                    rel_mse: k / 2f64.powi(i),
+                    flip: 0.3 * k / 1.4f64.powi(i),
+                })
+                .collect(),
         };
-        let [png, svg] = plot_error_vs_time(&dir.join("box-error-vs-time"), "box", &[line("path", 1.0), line("path:light", 2.0)]).unwrap();
+        let [png, svg] =
+            plot_error_vs_time(&dir.join("box-error-vs-time"), "box", &[line("path", 1.0), line("path:light", 2.0)])
+                .unwrap();
         let img = image::open(&png).unwrap().into_rgb8();
         assert_eq!(img.dimensions(), SIZE);
         // The first series' colour is on the canvas.

@@ -31,7 +31,8 @@ pub fn reference_file_name(scene_path: &Path, desc: &SceneDesc, spp: u32) -> Str
     let canonical = scene_path.canonicalize().unwrap_or_else(|_| scene_path.to_path_buf());
     let key = format!("{}\n{desc:?}", canonical.display());
     let stem = scene_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let stem: String = stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let stem: String =
+        stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
     format!("reference-{stem}-{:016x}-{}x{}-{spp}spp.exr", fnv1a(key.as_bytes()), desc.camera.width, desc.camera.height)
 }
 
@@ -42,7 +43,13 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 /// Decorrelates the reference from the ladders, which use the scene's seed.
 const REFERENCE_SEED_SALT: u64 = 0x7265_6665_7265_6e63;
 
-pub(crate) fn render_reference(scene: &Scene, spp: u32, path: &Path, cancel: &AtomicBool, progress: Progress) -> Result<Option<RgbImage>> {
+pub(crate) fn render_reference(
+    scene: &Scene,
+    spp: u32,
+    path: &Path,
+    cancel: &AtomicBool,
+    progress: Progress,
+) -> Result<Option<RgbImage>> {
     let integrator = PathIntegrator { max_depth: scene.max_depth, ..Default::default() };
     let seed = caustic_core::math::hash_u64(scene.seed ^ REFERENCE_SEED_SALT);
     let settings = RenderSettings { spp, seed, pass_spp: 1 };
@@ -51,7 +58,8 @@ pub(crate) fn render_reference(scene: &Scene, spp: u32, path: &Path, cancel: &At
         return Ok(None);
     }
     let img = RgbImage { width: scene.camera.width, height: scene.camera.height, pixels: out.film.image() };
-    let comment = format!("caustic bench reference: path tracer (MIS), {spp} spp, seed {seed}, max_depth {}", scene.max_depth);
+    let comment =
+        format!("caustic bench reference: path tracer (MIS), {spp} spp, seed {seed}, max_depth {}", scene.max_depth);
     write_exr(path, &img, &comment)?;
     Ok(Some(img))
 }

@@ -64,5 +64,15 @@ pub(crate) fn write_outputs(
     let md_path = dir.join("equal-time.md");
     let md = format!("# Equal-time relMSE\n\n{}", table_markdown(&equal_time));
     write_atomic(&md_path, |tmp| std::fs::write(tmp, &md).map_err(|e| Error::io(tmp, e)))?;
-    Ok(BenchReport { table_text: table_text(&equal_time), rows, csv, plots, equal_time, table_markdown: md_path, references, notes, cancelled })
+    Ok(BenchReport {
+        table_text: table_text(&equal_time),
+        rows,
+        csv,
+        plots,
+        equal_time,
+        table_markdown: md_path,
+        references,
+        notes,
+        cancelled,
+    })
 }

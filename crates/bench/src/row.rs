@@ -21,7 +21,8 @@ pub struct Row {
     pub flip: f64,
 }
 
-pub(crate) const CSV_HEADER: &str = "scene,variant,rung,spp,seconds,samples_per_second,rays_per_second,nonfinite,rel_mse,rmse,mae,flip";
+pub(crate) const CSV_HEADER: &str =
+    "scene,variant,rung,spp,seconds,samples_per_second,rays_per_second,nonfinite,rel_mse,rmse,mae,flip";
 
 pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {

@@ -19,20 +19,26 @@ impl Ladder {
     /// 1, 2, 4, ... up to `max_spp` (which ends the ladder even when it is
     /// not a power of two).
     pub fn doubling(max_spp: u32) -> Ladder {
-        let mut v: Vec<u32> = std::iter::successors(Some(1u32), |&s| s.checked_mul(2)).take_while(|&s| s < max_spp).collect();
+        let mut v: Vec<u32> =
+            std::iter::successors(Some(1u32), |&s| s.checked_mul(2)).take_while(|&s| s < max_spp).collect();
         v.push(max_spp.max(1));
         Ladder::Spp(v)
     }
 
     /// "1,2,4,8" (spp), increasing and at least 1.
     pub fn parse_spp(list: &str) -> Result<Ladder, String> {
-        let v: Vec<u32> = parse_list(list, |s| s.parse::<u32>().ok().filter(|&n| n >= 1), "a sample count of at least 1")?;
+        let v: Vec<u32> =
+            parse_list(list, |s| s.parse::<u32>().ok().filter(|&n| n >= 1), "a sample count of at least 1")?;
         Ladder::Spp(v).validated()
     }
 
     /// "0.5,1,2" (seconds), increasing and positive.
     pub fn parse_seconds(list: &str) -> Result<Ladder, String> {
-        let v: Vec<f64> = parse_list(list, |s| s.parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0), "a positive number of seconds")?;
+        let v: Vec<f64> = parse_list(
+            list,
+            |s| s.parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0),
+            "a positive number of seconds",
+        )?;
         Ladder::Seconds(v).validated()
     }
 
@@ -50,7 +56,11 @@ impl Ladder {
 }
 
 fn parse_list<T>(list: &str, parse: impl Fn(&str) -> Option<T>, what: &str) -> Result<Vec<T>, String> {
-    list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| parse(s).ok_or_else(|| format!("'{s}' is not {what}"))).collect()
+    list.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| parse(s).ok_or_else(|| format!("'{s}' is not {what}")))
+        .collect()
 }
 
 /// A scene to bench and, optionally, its reference image and a region of
@@ -90,7 +100,17 @@ impl BenchSettings {
     /// seed, references at [`default_reference_spp`], passes of 1 spp.
     pub fn new(scenes: Vec<BenchScene>, variants: Vec<Variant>, ladder: Ladder) -> BenchSettings {
         let reference_spp = default_reference_spp(&ladder);
-        BenchSettings { scenes, variants, ladder, out_dir: PathBuf::from("bench-out"), size: None, max_depth: None, seed: None, reference_spp, pass_spp: 1 }
+        BenchSettings {
+            scenes,
+            variants,
+            ladder,
+            out_dir: PathBuf::from("bench-out"),
+            size: None,
+            max_depth: None,
+            seed: None,
+            reference_spp,
+            pass_spp: 1,
+        }
     }
 }
 

@@ -50,10 +50,18 @@ fn size_error(ts: (u32, u32), rs: (u32, u32)) -> String {
 pub fn match_sizes<'a>(test: &'a RgbImage, reference: &'a RgbImage) -> Result<SameSize<'a>, String> {
     let (ts, rs) = ((test.width, test.height), (reference.width, reference.height));
     if ts == rs {
-        return Ok(SameSize { test: Cow::Borrowed(test), reference: Cow::Borrowed(reference), note: None, reference_scale: 1 });
+        return Ok(SameSize {
+            test: Cow::Borrowed(test),
+            reference: Cow::Borrowed(reference),
+            note: None,
+            reference_scale: 1,
+        });
     }
     let note = |which: &str, k: u32, from: (u32, u32), to: (u32, u32)| {
-        format!("the {which} was box-downsampled by {k} ({}x{} -> {}x{}) to the other image's size", from.0, from.1, to.0, to.1)
+        format!(
+            "the {which} was box-downsampled by {k} ({}x{} -> {}x{}) to the other image's size",
+            from.0, from.1, to.0, to.1
+        )
     };
     if let Some(k) = integer_factor(rs, ts) {
         return Ok(SameSize {

@@ -15,7 +15,10 @@ pub struct Variant {
 }
 
 impl Variant {
-    pub fn new(name: impl Into<String>, make: impl Fn(&Scene) -> Box<dyn Integrator> + Send + Sync + 'static) -> Variant {
+    pub fn new(
+        name: impl Into<String>,
+        make: impl Fn(&Scene) -> Box<dyn Integrator> + Send + Sync + 'static,
+    ) -> Variant {
         Variant { name: name.into(), make: Box::new(make) }
     }
 
@@ -33,7 +36,8 @@ impl Variant {
             "path" => {
                 let strategy: Strategy = option.parse().map_err(|e| format!("integrator '{name}': {e}"))?;
                 Ok(Variant::new(name, move |scene: &Scene| {
-                    Box::new(PathIntegrator { max_depth: scene.max_depth, strategy, ..Default::default() }) as Box<dyn Integrator>
+                    Box::new(PathIntegrator { max_depth: scene.max_depth, strategy, ..Default::default() })
+                        as Box<dyn Integrator>
                 }))
             }
             o => Err(format!(
@@ -46,7 +50,8 @@ impl Variant {
 
     /// A comma-separated list, e.g. "path,path:light,path:bsdf".
     pub fn parse_list(list: &str) -> Result<Vec<Variant>, String> {
-        let v: Vec<Variant> = list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(Variant::parse).collect::<Result<_, _>>()?;
+        let v: Vec<Variant> =
+            list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(Variant::parse).collect::<Result<_, _>>()?;
         if v.is_empty() {
             return Err("no integrator given".into());
         }

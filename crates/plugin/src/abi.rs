@@ -14,7 +14,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 include!(concat!(env!("OUT_DIR"), "/abi_fingerprint.rs"));
 
-
 /// The symbol every plugin library exports.
 pub const ENTRY_SYMBOL: &str = "caustic_plugin_entry";
 pub const PLUGIN_MAGIC: [u8; 8] = *b"caustic\0";

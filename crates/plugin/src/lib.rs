@@ -98,7 +98,7 @@ mod search;
 mod stage;
 
 pub use abi::{
-    check_fingerprint, c_str, guarded_create, CreateFn, PluginHeader, PluginObject, ABI_FINGERPRINT, ABI_FINGERPRINT_C,
+    c_str, check_fingerprint, guarded_create, CreateFn, PluginHeader, PluginObject, ABI_FINGERPRINT, ABI_FINGERPRINT_C,
     ENTRY_SYMBOL, PLUGIN_HEADER_VERSION, PLUGIN_MAGIC,
 };
 pub use load::{add_plugin, load_plugin, LoadedPlugin};

@@ -1,7 +1,9 @@
 //! Loading plugins: linked in ([`add_plugin`]) or from a shared library
 //! ([`load_plugin`]), both through the same staging and guards.
 
-use crate::abi::{check_fingerprint, PluginHeader, PluginObject, ENTRY_SYMBOL, PLUGIN_HEADER_VERSION, PLUGIN_MAGIC, ABI_FINGERPRINT};
+use crate::abi::{
+    check_fingerprint, PluginHeader, PluginObject, ABI_FINGERPRINT, ENTRY_SYMBOL, PLUGIN_HEADER_VERSION, PLUGIN_MAGIC,
+};
 use crate::stage::stage;
 use crate::Plugin;
 use caustic_core::error::{Error, Result};
@@ -10,7 +12,6 @@ use caustic_core::registries::Registries;
 use std::ffi::{c_char, CStr};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-
 
 /// A plugin that was added to registries.
 #[derive(Clone, Debug)]
@@ -145,11 +146,11 @@ mod tests {
     use caustic_core::bxdf::{
         bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, DiffuseBxdf, Material, PluginMaterial, TransportMode,
     };
+    use caustic_core::context::BuildContext;
     use caustic_core::error::Location;
     use caustic_core::guard::{first_plugin_panic, plugin_panics};
     use caustic_core::math::{Rgb, Vec2, Vec3};
     use caustic_core::registry::{param, CheckedParams, ParamKind, ParamValue, Params};
-    use caustic_core::context::BuildContext;
 
     #[test]
     fn library_names_give_the_package() {

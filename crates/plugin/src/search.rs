@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-
 /// The folders whose libraries are all plugins to load at start-up, in
 /// order (see the module docs). Folders that do not exist are included;
 /// [`plugin_files`] of them is empty.

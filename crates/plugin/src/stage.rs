@@ -8,8 +8,8 @@ use caustic_core::error::{Error, Result};
 use caustic_core::film::Film;
 use caustic_core::guard::catch_panic;
 use caustic_core::integrator::{Integrator, PassContext, PassStats};
-use caustic_core::registry::{CheckedParams, Registry};
 use caustic_core::registries::Registries;
+use caustic_core::registry::{CheckedParams, Registry};
 use caustic_core::scene::Scene;
 use std::sync::Arc;
 

@@ -125,7 +125,10 @@ pub struct ItemDesc {
 pub enum TransformOp {
     Translate([f32; 3]),
     /// Degrees about an axis through the origin (right-handed).
-    Rotate { axis: [f32; 3], degrees: f32 },
+    Rotate {
+        axis: [f32; 3],
+        degrees: f32,
+    },
     Scale([f32; 3]),
     /// Row-major 4x4.
     Matrix([[f32; 4]; 4]),
@@ -236,7 +239,10 @@ impl FileDesc {
 
     pub fn into_scene(self, file: &std::path::Path) -> caustic_core::Result<SceneDesc> {
         let camera = self.camera.ok_or_else(|| {
-            caustic_core::Error::at(caustic_core::error::Location::file(file), "no camera: a scene needs one (in this file or an included one)")
+            caustic_core::Error::at(
+                caustic_core::error::Location::file(file),
+                "no camera: a scene needs one (in this file or an included one)",
+            )
         })?;
         Ok(SceneDesc {
             camera,

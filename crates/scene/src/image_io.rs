@@ -52,10 +52,7 @@ pub fn write_exr(path: &Path, img: &RgbImage, comment: &str) -> Result<()> {
         attrs.comments = Some(Text::from(comment));
         attrs.software_name = Some(Text::from("caustic"));
         let layer = Layer::new((img.width as usize, img.height as usize), attrs, Encoding::SMALL_LOSSLESS, channels);
-        Image::from_layer(layer)
-            .write()
-            .to_file(tmp)
-            .map_err(|e| caustic_core::Error::image(path, e.to_string()))
+        Image::from_layer(layer).write().to_file(tmp).map_err(|e| caustic_core::Error::image(path, e.to_string()))
     })
 }
 
@@ -74,10 +71,7 @@ pub fn read_exr(path: &Path) -> Result<RgbImage> {
 /// Display transform: exposure in stops, clamp to [0, 1], sRGB encode.
 pub fn to_srgb8(img: &RgbImage, exposure: f32) -> Vec<u8> {
     let k = 2f32.powf(exposure);
-    img.pixels
-        .iter()
-        .flat_map(|c| c.0.map(|v| (linear_to_srgb((v * k).clamp(0.0, 1.0)) * 255.0 + 0.5) as u8))
-        .collect()
+    img.pixels.iter().flat_map(|c| c.0.map(|v| (linear_to_srgb((v * k).clamp(0.0, 1.0)) * 255.0 + 0.5) as u8)).collect()
 }
 
 pub fn linear_to_srgb(c: f32) -> f32 {
@@ -91,8 +85,15 @@ pub fn linear_to_srgb(c: f32) -> f32 {
 pub fn write_png(path: &Path, img: &RgbImage, exposure: f32) -> Result<()> {
     let bytes = to_srgb8(img, exposure);
     write_atomic(path, |tmp| {
-        image::save_buffer_with_format(tmp, &bytes, img.width, img.height, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
-            .map_err(|e| caustic_core::Error::image(path, e.to_string()))
+        image::save_buffer_with_format(
+            tmp,
+            &bytes,
+            img.width,
+            img.height,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| caustic_core::Error::image(path, e.to_string()))
     })
 }
 
@@ -106,7 +107,10 @@ pub fn read_image(path: &Path) -> Result<RgbImage> {
             let pixels = (0..t.height)
                 .flat_map(|y| (0..t.width).map(move |x| (x, y)))
                 .map(|(x, y)| {
-                    t.lookup(caustic_core::math::Vec2::new((x as f32 + 0.5) / t.width as f32, 1.0 - (y as f32 + 0.5) / t.height as f32))
+                    t.lookup(caustic_core::math::Vec2::new(
+                        (x as f32 + 0.5) / t.width as f32,
+                        1.0 - (y as f32 + 0.5) / t.height as f32,
+                    ))
                 })
                 .collect();
             Ok(RgbImage { width: t.width, height: t.height, pixels })
@@ -139,7 +143,13 @@ pub fn read_pfm(path: &Path) -> Result<RgbImage> {
     let scale: f32 = fields[3].parse().map_err(|_| bad("bad scale"))?;
     let n = (w * h * 3) as usize;
     let body = data.get(pos..pos + n * 4).ok_or_else(|| bad("file is shorter than its header says"))?;
-    let rd = |b: &[u8]| if scale < 0.0 { f32::from_le_bytes([b[0], b[1], b[2], b[3]]) } else { f32::from_be_bytes([b[0], b[1], b[2], b[3]]) };
+    let rd = |b: &[u8]| {
+        if scale < 0.0 {
+            f32::from_le_bytes([b[0], b[1], b[2], b[3]])
+        } else {
+            f32::from_be_bytes([b[0], b[1], b[2], b[3]])
+        }
+    };
     let mut pixels = vec![Rgb::BLACK; (w * h) as usize];
     for y in 0..h {
         for x in 0..w {
@@ -180,7 +190,11 @@ mod tests {
         write_pfm(&dir.join("a.pfm"), &img).unwrap();
         assert_eq!(read_pfm(&dir.join("a.pfm")).unwrap().pixels, img.pixels);
         // No temporary files left behind.
-        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .collect();
         assert!(left.is_empty());
     }
 

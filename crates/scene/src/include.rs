@@ -33,9 +33,9 @@ pub fn expand(mut desc: FileDesc, path: &Path, stack: &mut Vec<PathBuf>) -> Resu
     let mut seen = Vec::new();
     stack.push(me);
     for inc in includes {
-        let canon = inc
-            .canonicalize()
-            .map_err(|e| Error::new(ErrorKind::Io, format!("cannot include {}: {e}", inc.display())).or_at(Location::file(path)))?;
+        let canon = inc.canonicalize().map_err(|e| {
+            Error::new(ErrorKind::Io, format!("cannot include {}: {e}", inc.display())).or_at(Location::file(path))
+        })?;
         if let Some(i) = stack.iter().position(|p| *p == canon) {
             let cycle: Vec<String> = stack[i..].iter().chain([&canon]).map(|p| p.display().to_string()).collect();
             stack.pop();

@@ -25,6 +25,6 @@ pub mod stamp;
 pub mod xml;
 
 pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc, BuildCounters, SceneCache};
-pub use stamp::Stamp;
 pub use caustic_core::scene::{Prim, Scene, SceneStats, SurfaceHit, NONE};
 pub use desc::SceneDesc;
+pub use stamp::Stamp;

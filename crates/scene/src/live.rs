@@ -12,13 +12,13 @@
 //! job can be a preview at a fraction of the resolution, so an edit shows
 //! within moments even on a large image.
 
+use crate::desc::NamedDesc;
+use crate::reload::{Changed, FileWatcher, Loaded, Overrides, Reloader};
+use crate::{BuildCounters, Scene};
 use caustic_core::film::Film;
 use caustic_core::integrator::{Integrator, PassContext};
 use caustic_core::math::Rgb;
 use caustic_core::registries::Registries;
-use crate::reload::{Changed, FileWatcher, Loaded, Overrides, Reloader};
-use crate::desc::NamedDesc;
-use crate::{BuildCounters, Scene};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
@@ -41,7 +41,10 @@ pub struct SessionOptions {
 
 pub enum Command {
     /// Load a scene file (the viewer's Import) with these overrides.
-    Open { path: PathBuf, overrides: Overrides },
+    Open {
+        path: PathBuf,
+        overrides: Overrides,
+    },
     /// New overrides (the viewer's controls): applied without re-reading.
     SetOverrides(Overrides),
     /// Re-read the scene now (as a file change would).
@@ -102,7 +105,19 @@ pub struct Snapshot {
 impl std::fmt::Debug for Snapshot {
     /// Without the pixels.
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        write!(f, "Snapshot {{ generation: {}, {}x{} of {}x{}, {} / {} spp, preview: {}, done: {} }}", self.generation, self.width, self.height, self.full_width, self.full_height, self.spp, self.target_spp, self.preview, self.done)
+        write!(
+            f,
+            "Snapshot {{ generation: {}, {}x{} of {}x{}, {} / {} spp, preview: {}, done: {} }}",
+            self.generation,
+            self.width,
+            self.height,
+            self.full_width,
+            self.full_height,
+            self.spp,
+            self.target_spp,
+            self.preview,
+            self.done
+        )
     }
 }
 
@@ -143,14 +158,28 @@ pub struct Session {
 impl Session {
     /// Starts the threads, and loads `path` if given. `wake` is called
     /// after every event and pass (a UI's repaint request).
-    pub fn start(path: Option<&Path>, opts: SessionOptions, wake: Arc<dyn Fn() + Send + Sync>) -> caustic_core::Result<Session> {
+    pub fn start(
+        path: Option<&Path>,
+        opts: SessionOptions,
+        wake: Arc<dyn Fn() + Send + Sync>,
+    ) -> caustic_core::Result<Session> {
         let (tx, rx) = channel::<Msg>();
         let (etx, erx) = channel::<Event>();
         let snapshot: Arc<Mutex<Option<Snapshot>>> = Arc::default();
         let cancel = Arc::new(AtomicBool::new(false));
         let (jtx, jrx) = channel::<RenderMsg>();
-        let render = RenderThread { jobs: jrx, cancel: cancel.clone(), snapshot: snapshot.clone(), events: etx.clone(), wake: wake.clone(), preview: opts.preview };
-        std::thread::Builder::new().name("caustic-render".into()).spawn(move || render.run()).map_err(|e| caustic_core::Error::invalid(format!("cannot start the render thread: {e}")))?;
+        let render = RenderThread {
+            jobs: jrx,
+            cancel: cancel.clone(),
+            snapshot: snapshot.clone(),
+            events: etx.clone(),
+            wake: wake.clone(),
+            preview: opts.preview,
+        };
+        std::thread::Builder::new()
+            .name("caustic-render".into())
+            .spawn(move || render.run())
+            .map_err(|e| caustic_core::Error::invalid(format!("cannot start the render thread: {e}")))?;
         let watcher = if opts.watch {
             let tx = tx.clone();
             Some(FileWatcher::new(move |files| {
@@ -160,7 +189,16 @@ impl Session {
             None
         };
         let overrides = opts.overrides.clone();
-        let control = Control { opts, reloader: None, watcher, jobs: jtx, cancel, events: etx, wake, generation: Arc::new(AtomicU64::new(0)) };
+        let control = Control {
+            opts,
+            reloader: None,
+            watcher,
+            jobs: jtx,
+            cancel,
+            events: etx,
+            wake,
+            generation: Arc::new(AtomicU64::new(0)),
+        };
         // The first load runs on the control thread too: the caller (a
         // UI) does not wait for it.
         if let Some(p) = path {
@@ -205,7 +243,11 @@ impl Drop for Session {
 /// load; the session goes on with the last good scene.
 fn guard<T>(f: impl FnOnce() -> caustic_core::Result<T>) -> caustic_core::Result<T> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
-        let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
         Err(caustic_core::Error::invalid(format!("internal error while loading (please report it): {msg}")))
     })
 }
@@ -304,14 +346,39 @@ impl Control {
             log::warn!("{w}");
         }
         let path = self.reloader.as_ref().map(|r| r.path().to_path_buf()).unwrap_or_default();
-        log::info!("{}: loaded in {:.1} ms (changed: {}; rebuilt: {})", path.display(), l.elapsed.as_secs_f64() * 1e3, l.changed, l.rebuilt);
+        log::info!(
+            "{}: loaded in {:.1} ms (changed: {}; rebuilt: {})",
+            path.display(),
+            l.elapsed.as_secs_f64() * 1e3,
+            l.changed,
+            l.rebuilt
+        );
         // Stop the pass in flight; the render thread clears the flag when
         // it starts the new job.
         self.cancel.store(true, Ordering::SeqCst);
-        let integrator = l.desc.integrator.clone().unwrap_or(NamedDesc { kind: "path".into(), params: Default::default(), origin: Default::default() });
+        let integrator = l.desc.integrator.clone().unwrap_or(NamedDesc {
+            kind: "path".into(),
+            params: Default::default(),
+            origin: Default::default(),
+        });
         let (spp, max_depth) = (l.scene.spp, l.scene.max_depth);
-        let _ = self.jobs.send(RenderMsg::Job(Job { generation, scene: l.scene, integrator: l.integrator, integrator_name: integrator.kind.clone() }));
-        self.emit(Event::Loaded { generation, path, changed: l.changed, rebuilt: l.rebuilt, warnings: l.warnings, elapsed: l.elapsed, integrator, spp, max_depth });
+        let _ = self.jobs.send(RenderMsg::Job(Job {
+            generation,
+            scene: l.scene,
+            integrator: l.integrator,
+            integrator_name: integrator.kind.clone(),
+        }));
+        self.emit(Event::Loaded {
+            generation,
+            path,
+            changed: l.changed,
+            rebuilt: l.rebuilt,
+            warnings: l.warnings,
+            elapsed: l.elapsed,
+            integrator,
+            spp,
+            max_depth,
+        });
     }
 
     fn emit(&self, e: Event) {
@@ -394,25 +461,26 @@ impl RenderThread {
         let target = scene.spp.max(1);
         let start = Instant::now();
         let noop = |_: u64| {};
-        let publish = |pixels: Vec<Rgb>, pw: u32, ph: u32, spp: u32, preview: bool, samples: u64, nonfinite: u64, done: bool| {
-            *self.snapshot.lock().unwrap() = Some(Snapshot {
-                generation: job.generation,
-                width: pw,
-                height: ph,
-                full_width: w,
-                full_height: h,
-                pixels: Arc::new(pixels),
-                spp,
-                target_spp: target,
-                preview,
-                elapsed: start.elapsed(),
-                samples,
-                nonfinite,
-                done,
-                integrator: job.integrator_name.clone(),
-                seed: scene.seed,
-            });
-        };
+        let publish =
+            |pixels: Vec<Rgb>, pw: u32, ph: u32, spp: u32, preview: bool, samples: u64, nonfinite: u64, done: bool| {
+                *self.snapshot.lock().unwrap() = Some(Snapshot {
+                    generation: job.generation,
+                    width: pw,
+                    height: ph,
+                    full_width: w,
+                    full_height: h,
+                    pixels: Arc::new(pixels),
+                    spp,
+                    target_spp: target,
+                    preview,
+                    elapsed: start.elapsed(),
+                    samples,
+                    nonfinite,
+                    done,
+                    integrator: job.integrator_name.clone(),
+                    seed: scene.seed,
+                });
+            };
         if self.preview {
             let f = ((w as f64 * h as f64 / PREVIEW_PIXELS as f64).sqrt().ceil() as u32).max(1);
             if f > 1 {
@@ -420,7 +488,8 @@ impl RenderThread {
                 small.camera.width = w.div_ceil(f);
                 small.camera.height = h.div_ceil(f);
                 let mut film = Film::new(small.camera.width, small.camera.height);
-                let ctx = PassContext { first_sample: 0, spp: 1, seed: scene.seed, cancel: &self.cancel, progress: &noop };
+                let ctx =
+                    PassContext { first_sample: 0, spp: 1, seed: scene.seed, cancel: &self.cancel, progress: &noop };
                 let s = job.integrator.render_pass(&small, &mut film, &ctx);
                 if s.cancelled {
                     if let Some(n) = self.after_cancel() {
@@ -444,7 +513,8 @@ impl RenderThread {
                 None => {}
             }
             let n = pass.min(target - spp);
-            let ctx = PassContext { first_sample: spp, spp: n, seed: scene.seed, cancel: &self.cancel, progress: &noop };
+            let ctx =
+                PassContext { first_sample: spp, spp: n, seed: scene.seed, cancel: &self.cancel, progress: &noop };
             let s = job.integrator.render_pass(scene, &mut film, &ctx);
             if s.cancelled {
                 // Paused for a reload: the partial pass is dropped.
@@ -465,7 +535,12 @@ impl RenderThread {
         // The last pass published the finished image.
         let last = self.snapshot.lock().unwrap().clone();
         if let Some(image) = last {
-            self.event(Event::Finished { generation: job.generation, spp, elapsed: start.elapsed(), image: Box::new(image) });
+            self.event(Event::Finished {
+                generation: job.generation,
+                spp,
+                elapsed: start.elapsed(),
+                image: Box::new(image),
+            });
         }
         Next::Idle
     }

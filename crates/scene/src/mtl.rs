@@ -78,7 +78,10 @@ pub fn convert(
     };
     let has_ks = !ks_tex.max_value().is_black();
     let kd_black = kd_tex.max_value().is_black();
-    let emission = m.emissive.map(Rgb).filter(|e| e.is_finite() && e.0.iter().all(|&c| (0.0..=1e20).contains(&c)) && !e.is_black());
+    let emission = m
+        .emissive
+        .map(Rgb)
+        .filter(|e| e.is_finite() && e.0.iter().all(|&c| (0.0..=1e20).contains(&c)) && !e.is_black());
 
     let glass = |eta: f32, tint: Option<Rgb>, warn: &mut dyn FnMut(String)| {
         let clamped = eta.clamp(NI_RANGE.0, NI_RANGE.1);
@@ -94,7 +97,9 @@ pub fn convert(
         ("dielectric", vec![("eta", ParamValue::Float(clamped as f64)), ("tint", ParamValue::Rgb(tint.0))])
     };
     let mirror = || ("mirror", vec![("reflectance", ks_value.clone())]);
-    let phong = || ("phong", vec![("kd", kd_value.clone()), ("ks", ks_value.clone()), ("exponent", ParamValue::Float(ns as f64))]);
+    let phong = || {
+        ("phong", vec![("kd", kd_value.clone()), ("ks", ks_value.clone()), ("exponent", ParamValue::Float(ns as f64))])
+    };
     let diffuse = || ("diffuse", vec![("reflectance", kd_value.clone())]);
     // The course's rules where no illum decides.
     let by_convention = |warn: &mut dyn FnMut(String)| {
@@ -134,7 +139,8 @@ pub fn convert(
     }
     let params = values.into_iter().fold(Params::new(), |p, (n, v)| p.with(n, v));
     // Only the textures the chosen model names.
-    textures.retain(|(t, _)| params.values.values().any(|v| matches!(v, ParamValue::Texture { texture } if texture == t)));
+    textures
+        .retain(|(t, _)| params.values.values().any(|v| matches!(v, ParamValue::Texture { texture } if texture == t)));
     Ok(Converted { kind, params, textures, emission })
 }
 

@@ -5,8 +5,8 @@
 //! zero or non-finite length fall back to the geometric normal; others are
 //! normalised (some files carry unnormalised `vn`).
 
-use caustic_core::error::{Error, Location, Result};
 use crate::stamp::Stamp;
+use caustic_core::error::{Error, Location, Result};
 use caustic_core::math::{Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -231,9 +231,7 @@ fn locate_obj_error(path: &Path, e: tobj::LoadError) -> Error {
         L::FaceParseError | L::FaceVertexOutOfBounds | L::FaceTexCoordOutOfBounds | L::FaceNormalOutOfBounds => {
             (&["f"], "a face: 3 or more v, v/vt, v//vn or v/vt/vn indices of existing vertices")
         }
-        L::OpenFileFailed | L::ReadError => {
-            return Error::io(path, std::io::Error::other(format!("{e}")))
-        }
+        L::OpenFileFailed | L::ReadError => return Error::io(path, std::io::Error::other(format!("{e}"))),
         _ => return Error::at(Location::file(path), format!("cannot read OBJ: {e}")),
     };
     let text = std::fs::read_to_string(path).unwrap_or_default();
@@ -272,7 +270,10 @@ fn locate_obj_error(path: &Path, e: tobj::LoadError) -> Error {
             _ => false,
         };
         if bad && keys.contains(&k) {
-            return Error::at(Location::new(path, ln as u32 + 1, col as u32), format!("expected {what}, found '{}'", line.trim()));
+            return Error::at(
+                Location::new(path, ln as u32 + 1, col as u32),
+                format!("expected {what}, found '{}'", line.trim()),
+            );
         }
     }
     Error::at(Location::file(path), format!("cannot read OBJ: {e} (expected {what})"))
@@ -292,10 +293,7 @@ mod tests {
 
     #[test]
     fn drops_degenerate_triangles_and_fixes_normals() {
-        let p = write(
-            "a.obj",
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nvn 0 0 2\nvn 0 0 0\nf 1//1 2//1 3//2\nf 1 2 4\n",
-        );
+        let p = write("a.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nvn 0 0 2\nvn 0 0 0\nf 1//1 2//1 3//2\nf 1 2 4\n");
         let (m, lib) = load_obj(&p).unwrap();
         assert_eq!(m.tris.len(), 1);
         assert_eq!(m.dropped_degenerate, 1);

@@ -11,12 +11,12 @@
 //! unchanged; a save that changes nothing (same description, same files)
 //! is not a reload at all.
 
-use caustic_core::error::{Error, Result};
-use caustic_core::integrator::Integrator;
-use caustic_core::registry::{ParamValue, Params};
-use caustic_core::registries::Registries;
 use crate::desc::NamedDesc;
 use crate::{build_integrator, read_desc, BuildCounters, Scene, SceneCache, SceneDesc, Stamp};
+use caustic_core::error::{Error, Result};
+use caustic_core::integrator::Integrator;
+use caustic_core::registries::Registries;
+use caustic_core::registry::{ParamValue, Params};
 use notify::event::{AccessKind, AccessMode, EventKind};
 use notify::Watcher as _;
 use std::collections::{BTreeSet, HashSet};
@@ -163,7 +163,11 @@ impl Overrides {
         }
         let mut integ = match &self.integrator {
             Some(i) => i.clone(),
-            None => desc.integrator.clone().unwrap_or(NamedDesc { kind: "path".into(), params: Params::new(), origin: Default::default() }),
+            None => desc.integrator.clone().unwrap_or(NamedDesc {
+                kind: "path".into(),
+                params: Params::new(),
+                origin: Default::default(),
+            }),
         };
         for (k, v) in &self.set {
             integ.params.set(k, v.clone(), None);
@@ -192,7 +196,16 @@ pub struct Changed {
 impl Changed {
     fn between(old: Option<&SceneDesc>, new: &SceneDesc, files: bool) -> Changed {
         let Some(old) = old else {
-            return Changed { camera: true, render: true, integrator: true, textures: true, materials: true, shapes: true, lights: true, files: true };
+            return Changed {
+                camera: true,
+                render: true,
+                integrator: true,
+                textures: true,
+                materials: true,
+                shapes: true,
+                lights: true,
+                files: true,
+            };
         };
         Changed {
             camera: old.camera != new.camera,
@@ -232,7 +245,12 @@ impl std::fmt::Display for Changed {
 /// material) say which scene they come from.
 fn in_file(e: Error, path: &Path) -> Error {
     let msg = e.to_string();
-    if msg.contains(".xml:") || msg.contains(".ron:") || msg.contains(".obj") || msg.contains(".mtl") || msg.starts_with('/') {
+    if msg.contains(".xml:")
+        || msg.contains(".ron:")
+        || msg.contains(".obj")
+        || msg.contains(".mtl")
+        || msg.starts_with('/')
+    {
         e
     } else {
         Error::invalid(format!("{}: {msg}", path.display()))
@@ -281,7 +299,14 @@ pub const VANISHED_GRACE: Duration = Duration::from_millis(1000);
 
 impl Reloader {
     pub fn new(path: &Path, registries: Arc<Registries>) -> Reloader {
-        Reloader { path: absolute(path), registries, cache: SceneCache::new(), good: None, includes: Vec::new(), failed: false }
+        Reloader {
+            path: absolute(path),
+            registries,
+            cache: SceneCache::new(),
+            good: None,
+            includes: Vec::new(),
+            failed: false,
+        }
     }
 
     pub fn path(&self) -> &Path {
@@ -330,15 +355,20 @@ impl Reloader {
                 }
             }
         }
-        let scene_files_before: Vec<(PathBuf, Option<Stamp>)> =
-            std::iter::once(self.path.clone()).chain(self.includes.iter().cloned()).map(|p| (p.clone(), Stamp::of(&p))).collect();
+        let scene_files_before: Vec<(PathBuf, Option<Stamp>)> = std::iter::once(self.path.clone())
+            .chain(self.includes.iter().cloned())
+            .map(|p| (p.clone(), Stamp::of(&p)))
+            .collect();
         let read = read_desc(&self.path)?;
         self.includes = read.include.iter().map(|p| absolute(p)).collect();
         let mut applied = read.clone();
         overrides.apply(&mut applied);
         // Dependencies other than the scene file and its includes.
         let deps_changed = self.good.as_ref().is_some_and(|g| {
-            g.stamps.iter().filter(|(p, _)| !scene_files_before.iter().any(|(q, _)| q == p)).any(|(p, s)| Stamp::of(p) != *s)
+            g.stamps
+                .iter()
+                .filter(|(p, _)| !scene_files_before.iter().any(|(q, _)| q == p))
+                .any(|(p, s)| Stamp::of(p) != *s)
         });
         let old = self.good.as_ref().map(|g| &g.applied);
         if !force && !deps_changed && old == Some(&applied) {
@@ -387,6 +417,14 @@ impl Reloader {
         let g = self.good.as_mut().unwrap();
         g.applied = applied.clone();
         g.scene = scene.clone();
-        Ok(Some(Loaded { scene, integrator, desc: applied, changed, rebuilt, warnings: Vec::new(), elapsed: start.elapsed() }))
+        Ok(Some(Loaded {
+            scene,
+            integrator,
+            desc: applied,
+            changed,
+            rebuilt,
+            warnings: Vec::new(),
+            elapsed: start.elapsed(),
+        }))
     }
 }

@@ -20,7 +20,9 @@ pub fn read_ron_file(path: &Path) -> Result<FileDesc> {
 /// [`crate::include`]).
 pub fn parse_ron(text: &str, path: &Path) -> Result<FileDesc> {
     let mut desc: FileDesc = ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_NEWTYPES)
+        .with_default_extension(
+            ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_NEWTYPES,
+        )
         .from_str(text)
         .map_err(|e| {
             Error::at(Location::new(path, e.position.line as u32, e.position.col as u32), format!("{}", e.code))

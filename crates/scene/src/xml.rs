@@ -63,11 +63,7 @@ pub fn add_homework_obj(desc: &mut FileDesc, path: &Path) -> Result<()> {
 
 fn wrap(text: &str) -> (usize, String) {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let decl_end = if text.trim_start().starts_with("<?xml") {
-        text.find("?>").map(|i| i + 2).unwrap_or(0)
-    } else {
-        0
-    };
+    let decl_end = if text.trim_start().starts_with("<?xml") { text.find("?>").map(|i| i + 2).unwrap_or(0) } else { 0 };
     let mut s = String::with_capacity(text.len() + 32);
     s.push_str(&text[..decl_end]);
     s.push_str(ROOT_OPEN);
@@ -120,7 +116,11 @@ impl<'a, 'i> Reader<'a, 'i> {
                 "render" => d.render = self.render(el)?,
                 "integrator" => {
                     self.check_attrs(el, &["type"])?;
-                    d.integrator = Some(NamedDesc { kind: self.req_attr(el, "type")?.to_string(), params: self.params(el)?, origin: Origin::at(self.loc(el)) })
+                    d.integrator = Some(NamedDesc {
+                        kind: self.req_attr(el, "type")?.to_string(),
+                        params: self.params(el)?,
+                        origin: Origin::at(self.loc(el)),
+                    })
                 }
                 "texture" | "material" => {
                     self.check_attrs(el, &["name", "type"])?;
@@ -130,7 +130,11 @@ impl<'a, 'i> Reader<'a, 'i> {
                         params: self.params(el)?,
                         origin: Origin::at(self.loc(el)),
                     };
-                    if el.tag_name().name() == "texture" { d.textures.push(item) } else { d.materials.push(item) }
+                    if el.tag_name().name() == "texture" {
+                        d.textures.push(item)
+                    } else {
+                        d.materials.push(item)
+                    }
                 }
                 "shape" => d.shapes.push(self.shape(el)?),
                 "include" => {
@@ -140,7 +144,11 @@ impl<'a, 'i> Reader<'a, 'i> {
                 other => {
                     return Err(self.err(
                         el,
-                        format!("unexpected element <{other}>: expected one of {}{}", TOP_LEVEL.join(", "), suggest(other, TOP_LEVEL)),
+                        format!(
+                            "unexpected element <{other}>: expected one of {}{}",
+                            TOP_LEVEL.join(", "),
+                            suggest(other, TOP_LEVEL)
+                        ),
                     ))
                 }
             }
@@ -171,12 +179,24 @@ impl<'a, 'i> Reader<'a, 'i> {
             if tag == "ref" {
                 self.check_attrs(c, &["name", "texture"])?;
                 let name = self.req_attr(c, "name")?;
-                p.set(name, ParamValue::Texture { texture: self.req_attr(c, "texture")?.to_string() }, Some(self.loc(c)));
+                p.set(
+                    name,
+                    ParamValue::Texture { texture: self.req_attr(c, "texture")?.to_string() },
+                    Some(self.loc(c)),
+                );
                 continue;
             }
             const KINDS: [&str; 7] = ["float", "integer", "boolean", "rgb", "vector", "string", "ref"];
             if !KINDS[..6].contains(&tag) {
-                return Err(self.err(c, format!("unexpected element <{tag}> in <{}>: expected a parameter ({}){}", el.tag_name().name(), KINDS.join(", "), suggest(tag, KINDS))));
+                return Err(self.err(
+                    c,
+                    format!(
+                        "unexpected element <{tag}> in <{}>: expected a parameter ({}){}",
+                        el.tag_name().name(),
+                        KINDS.join(", "),
+                        suggest(tag, KINDS)
+                    ),
+                ));
             }
             self.check_attrs(c, &["name", "value"])?;
             let name = self.req_attr(c, "name")?;
@@ -186,7 +206,11 @@ impl<'a, 'i> Reader<'a, 'i> {
             let v = match tag {
                 "float" => ParamValue::Float(text.trim().parse().map_err(|_| bad("a number"))?),
                 "integer" => ParamValue::Int(text.trim().parse().map_err(|_| bad("an integer"))?),
-                "boolean" => ParamValue::Bool(match text.trim() { "true" => true, "false" => false, _ => return Err(bad("true or false")) }),
+                "boolean" => ParamValue::Bool(match text.trim() {
+                    "true" => true,
+                    "false" => false,
+                    _ => return Err(bad("true or false")),
+                }),
                 "rgb" | "vector" => {
                     let v = parse_list(text, &loc)?;
                     match v.as_slice() {
@@ -222,7 +246,8 @@ impl<'a, 'i> Reader<'a, 'i> {
                     if a.len() != 3 {
                         return Err(Error::at(loc, "axis: expected 3 numbers"));
                     }
-                    let degrees = self.opt_num(c, "degrees")?.ok_or_else(|| self.err(c, "<rotate> has no degrees attribute"))?;
+                    let degrees =
+                        self.opt_num(c, "degrees")?.ok_or_else(|| self.err(c, "<rotate> has no degrees attribute"))?;
                     transform.push(TransformOp::Rotate { axis: [a[0], a[1], a[2]], degrees });
                 }
                 "matrix" => transform.push(TransformOp::Matrix(self.matrix(c)?)),
@@ -230,7 +255,15 @@ impl<'a, 'i> Reader<'a, 'i> {
                     self.check_attrs(c, &["mtl", "material"])?;
                     materials.insert(self.req_attr(c, "mtl")?.to_string(), self.req_attr(c, "material")?.to_string());
                 }
-                other => return Err(self.err(c, format!("unexpected element <{other}> in <shape>: expected translate, rotate, scale, matrix{}", if kind == "obj" { " or override" } else { "" }))),
+                other => {
+                    return Err(self.err(
+                        c,
+                        format!(
+                            "unexpected element <{other}> in <shape>: expected translate, rotate, scale, matrix{}",
+                            if kind == "obj" { " or override" } else { "" }
+                        ),
+                    ))
+                }
             }
         }
         Ok(match kind {
@@ -246,13 +279,27 @@ impl<'a, 'i> Reader<'a, 'i> {
                     return Err(Error::at(loc, "center: expected 3 numbers"));
                 }
                 let radius = self.opt_num(el, "radius")?.unwrap_or(1.0);
-                ShapeDesc::Sphere { center: [c[0], c[1], c[2]], radius, material: self.req_attr(el, "material")?.to_string(), transform }
+                ShapeDesc::Sphere {
+                    center: [c[0], c[1], c[2]],
+                    radius,
+                    material: self.req_attr(el, "material")?.to_string(),
+                    transform,
+                }
             }
             "quad" => {
                 self.check_attrs(el, &["type", "material"])?;
                 ShapeDesc::Quad { material: self.req_attr(el, "material")?.to_string(), transform }
             }
-            other => return Err(Error::at(self.attr_loc(el, "type"), format!("unknown shape type '{other}': expected one of {}{}", TYPES.join(", "), suggest(other, TYPES)))),
+            other => {
+                return Err(Error::at(
+                    self.attr_loc(el, "type"),
+                    format!(
+                        "unknown shape type '{other}': expected one of {}{}",
+                        TYPES.join(", "),
+                        suggest(other, TYPES)
+                    ),
+                ))
+            }
         })
     }
 
@@ -263,13 +310,21 @@ impl<'a, 'i> Reader<'a, 'i> {
         if v.len() != 16 {
             return Err(Error::at(loc, format!("matrix has {} numbers: expected 16 (row-major 4x4)", v.len())));
         }
-        Ok([[v[0], v[1], v[2], v[3]], [v[4], v[5], v[6], v[7]], [v[8], v[9], v[10], v[11]], [v[12], v[13], v[14], v[15]]])
+        Ok([
+            [v[0], v[1], v[2], v[3]],
+            [v[4], v[5], v[6], v[7]],
+            [v[8], v[9], v[10], v[11]],
+            [v[12], v[13], v[14], v[15]],
+        ])
     }
 
     fn camera(&self, el: Node) -> Result<CameraDesc> {
         if let Some(t) = el.attribute("type") {
             if t != "perspective" {
-                return Err(Error::at(self.attr_loc(el, "type"), format!("camera type '{t}' is not supported: expected 'perspective'")));
+                return Err(Error::at(
+                    self.attr_loc(el, "type"),
+                    format!("camera type '{t}' is not supported: expected 'perspective'"),
+                ));
             }
         }
         self.check_attrs(el, &["type", "width", "height", "fovy", "aperture", "focus_distance"])?;
@@ -304,7 +359,11 @@ impl<'a, 'i> Reader<'a, 'i> {
         let with_matrix = matrix.is_some();
         let cam = CameraDesc {
             eye: if with_matrix { eye.unwrap_or_default() } else { eye.ok_or_else(|| need("<eye>"))? },
-            look_at: if with_matrix { look_at.unwrap_or([0.0, 0.0, -1.0]) } else { look_at.ok_or_else(|| need("<lookat>"))? },
+            look_at: if with_matrix {
+                look_at.unwrap_or([0.0, 0.0, -1.0])
+            } else {
+                look_at.ok_or_else(|| need("<lookat>"))?
+            },
             up: if with_matrix { up.unwrap_or([0.0, 1.0, 0.0]) } else { up.ok_or_else(|| need("<up>"))? },
             matrix,
             fovy: fovy.ok_or_else(|| need("fovy"))?,
@@ -330,7 +389,11 @@ impl<'a, 'i> Reader<'a, 'i> {
     fn light(&self, el: Node) -> Result<LightDesc> {
         if let Some(kind) = el.attribute("type") {
             self.check_attrs(el, &["type"])?;
-            return Ok(LightDesc::Named(NamedDesc { kind: kind.to_string(), params: self.params(el)?, origin: Origin::at(self.loc(el)) }));
+            return Ok(LightDesc::Named(NamedDesc {
+                kind: kind.to_string(),
+                params: self.params(el)?,
+                origin: Origin::at(self.loc(el)),
+            }));
         }
         self.check_attrs(el, &["mtlname", "radiance", "two_sided"])?;
         let material = el
@@ -338,7 +401,9 @@ impl<'a, 'i> Reader<'a, 'i> {
             .ok_or_else(|| self.err(el, "<light> has no mtlname attribute: expected the MTL material that emits"))?
             .trim()
             .to_string();
-        let rad_text = el.attribute("radiance").ok_or_else(|| self.err(el, "<light> has no radiance attribute: expected \"r, g, b\""))?;
+        let rad_text = el
+            .attribute("radiance")
+            .ok_or_else(|| self.err(el, "<light> has no radiance attribute: expected \"r, g, b\""))?;
         let loc = self.attr_loc(el, "radiance");
         let v = parse_list(rad_text, &loc)?;
         let radiance = match v.as_slice() {
@@ -353,7 +418,12 @@ impl<'a, 'i> Reader<'a, 'i> {
             None => false,
             Some("true") | Some("1") => true,
             Some("false") | Some("0") => false,
-            Some(o) => return Err(Error::at(self.attr_loc(el, "two_sided"), format!("two_sided='{o}': expected true or false"))),
+            Some(o) => {
+                return Err(Error::at(
+                    self.attr_loc(el, "two_sided"),
+                    format!("two_sided='{o}': expected true or false"),
+                ))
+            }
         };
         Ok(LightDesc::Area { material, radiance, two_sided, origin: Origin::at(self.loc(el)) })
     }
@@ -432,7 +502,9 @@ fn type_word<T>() -> &'static str {
 fn parse_list(s: &str, loc: &Location) -> Result<Vec<f32>> {
     s.split(|c: char| c == ',' || c.is_whitespace())
         .filter(|t| !t.is_empty())
-        .map(|t| t.parse::<f32>().map_err(|_| Error::at(loc.clone(), format!("'{t}' is not a number (in \"{}\")", s.trim()))))
+        .map(|t| {
+            t.parse::<f32>().map_err(|_| Error::at(loc.clone(), format!("'{t}' is not a number (in \"{}\")", s.trim())))
+        })
         .collect()
 }
 

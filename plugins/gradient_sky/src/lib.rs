@@ -70,14 +70,23 @@ impl GradientSky {
 impl PluginLight for GradientSky {
     fn sample_li(&self, _: Vec3, u: [f32; 2], _: &SceneSphere) -> Option<LightSample> {
         // u[0] picks the hemisphere and is then reused, rescaled, for z.
-        let (up, z) = if u[0] < self.p_up { (true, u[0] / self.p_up) } else { (false, (u[0] - self.p_up) / (1.0 - self.p_up)) };
+        let (up, z) =
+            if u[0] < self.p_up { (true, u[0] / self.p_up) } else { (false, (u[0] - self.p_up) / (1.0 - self.p_up)) };
         let z = z.min(1.0);
         let r = (1.0 - z * z).max(0.0).sqrt();
         let phi = 2.0 * PI * u[1];
         let local = Vec3::new(r * phi.cos(), r * phi.sin(), if up { z } else { -z });
         let wi = self.frame.to_world(local).normalize();
         let pdf = self.pdf_dir(wi);
-        Some(LightSample { p: Vec3::ZERO, wi, dist: f32::INFINITY, n: -wi, radiance: self.radiance_from(wi), pdf, infinite: true })
+        Some(LightSample {
+            p: Vec3::ZERO,
+            wi,
+            dist: f32::INFINITY,
+            n: -wi,
+            radiance: self.radiance_from(wi),
+            pdf,
+            infinite: true,
+        })
     }
 
     fn pdf_li(&self, _: Vec3, at: &LightHit) -> f32 {
@@ -123,13 +132,18 @@ impl Plugin for GradientSkyPlugin {
     fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
         let params = vec![
             param("zenith", ParamKind::Rgb, ParamValue::Rgb([0.3, 0.5, 1.0]), "radiance straight up").range(0.0, 1e6),
-            param("horizon", ParamKind::Rgb, ParamValue::Rgb([1.0, 0.9, 0.8]), "radiance at the horizon").range(0.0, 1e6),
+            param("horizon", ParamKind::Rgb, ParamValue::Rgb([1.0, 0.9, 0.8]), "radiance at the horizon")
+                .range(0.0, 1e6),
             param("ground", ParamKind::Rgb, ParamValue::Float(0.1), "radiance from below the horizon").range(0.0, 1e6),
             param("up", ParamKind::Vector, ParamValue::Rgb([0.0, 1.0, 0.0]), "the zenith direction"),
-            param("exponent", ParamKind::Float, ParamValue::Float(1.0), "how fast the zenith colour takes over").range(0.1, 32.0),
+            param("exponent", ParamKind::Float, ParamValue::Float(1.0), "how fast the zenith colour takes over")
+                .range(0.1, 32.0),
         ];
         let mut cases = Case::standard(&params);
-        cases.push(Case::with("tilted, dark ground", &[("up", ParamValue::Rgb([0.3, 1.0, -0.2])), ("ground", ParamValue::Float(0.0))]));
+        cases.push(Case::with(
+            "tilted, dark ground",
+            &[("up", ParamValue::Rgb([0.3, 1.0, -0.2])), ("ground", ParamValue::Float(0.0))],
+        ));
         let entry = light_entry("sky at infinity, from the horizon colour to the zenith colour", params, |p, _| {
             let up = p.vector("up").normalize_or_zero();
             if up == Vec3::ZERO {

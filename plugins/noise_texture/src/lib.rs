@@ -88,12 +88,16 @@ impl Plugin for NoiseTexturePlugin {
         let params = vec![
             param("color0", ParamKind::Rgb, ParamValue::Float(0.1), "colour at noise 0").range(0.0, 1e6),
             param("color1", ParamKind::Rgb, ParamValue::Float(0.9), "colour at noise 1").range(0.0, 1e6),
-            param("scale", ParamKind::Float, ParamValue::Float(8.0), "noise cells per unit of u and v").range(1e-3, 1e3),
+            param("scale", ParamKind::Float, ParamValue::Float(8.0), "noise cells per unit of u and v")
+                .range(1e-3, 1e3),
             param("octaves", ParamKind::Int, ParamValue::Int(4), "octaves summed").range(1.0, 8.0),
             param("seed", ParamKind::Int, ParamValue::Int(0), "which noise").range(0.0, 1e6),
         ];
         let mut cases = Case::standard(&params);
-        cases.push(Case::with("coloured, fine", &[("color1", ParamValue::Rgb([1.0, 0.3, 0.05])), ("scale", ParamValue::Float(100.0))]));
+        cases.push(Case::with(
+            "coloured, fine",
+            &[("color1", ParamValue::Rgb([1.0, 0.3, 0.05])), ("scale", ParamValue::Float(100.0))],
+        ));
         let entry = texture_entry("fractal value noise blending two colours", params, |p, _| {
             Ok(Noise {
                 a: p.rgb("color0"),

@@ -26,9 +26,9 @@
 
 use caustic_plugin::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, BxdfModel, TexturedModel, TransportMode};
 use caustic_plugin::math::{warp, Rgb, Vec3, INV_PI};
-use caustic_plugin::Plugin;
-use caustic_plugin::registry::{param, Case, ParamKind, ParamValue};
 use caustic_plugin::registries::Registries;
+use caustic_plugin::registry::{param, Case, ParamKind, ParamValue};
+use caustic_plugin::Plugin;
 
 /// The Oren–Nayar BxDF with its constants for one σ.
 #[derive(Clone, Copy, Debug)]
@@ -98,13 +98,17 @@ impl Plugin for OrenNayarPlugin {
     fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
         let params = vec![
             param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo of the facets").range(0.0, 1.0),
-            param("sigma", ParamKind::Float, ParamValue::Float(20.0), "facet slope standard deviation, degrees").range(0.0, 90.0),
+            param("sigma", ParamKind::Float, ParamValue::Float(20.0), "facet slope standard deviation, degrees")
+                .range(0.0, 90.0),
         ];
         // The conformance suite runs these: the defaults, the ends of each
         // range, and two settings of our own.
         let mut cases = Case::standard(&params);
         cases.push(Case::with("grey, sigma 20", &[("reflectance", ParamValue::Float(0.8))]));
-        cases.push(Case::with("coloured, sigma 45", &[("reflectance", ParamValue::Rgb([0.9, 0.5, 0.2])), ("sigma", ParamValue::Float(45.0))]));
+        cases.push(Case::with(
+            "coloured, sigma 45",
+            &[("reflectance", ParamValue::Rgb([0.9, 0.5, 0.2])), ("sigma", ParamValue::Float(45.0))],
+        ));
         let doc = "Oren-Nayar rough diffuse reflection (qualitative model); sigma = 0 is Lambertian";
         let entry = bxdf_entry(doc, params, |p, ctx| {
             let refl = ctx.tex_param(p, "reflectance")?;

@@ -5,8 +5,8 @@
 
 use caustic_plugin::bxdf::{bxdf_entry, BsdfSample, BxdfFlags, PluginMaterial, TransportMode};
 use caustic_plugin::math::{Rgb, Vec2, Vec3};
-use caustic_plugin::Plugin;
 use caustic_plugin::registries::Registries;
+use caustic_plugin::Plugin;
 
 struct PanicsWhenSampled;
 

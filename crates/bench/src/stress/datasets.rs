@@ -21,7 +21,11 @@ pub fn dataset_scenes(dir: &Path) -> Result<Vec<PathBuf>, String> {
             continue;
         }
         let files = std::fs::read_dir(&d).map_err(|e| format!("{}: {e}", d.display()))?;
-        v.extend(files.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("xml"))));
+        v.extend(
+            files
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("xml"))),
+        );
     }
     v.sort();
     Ok(v)
@@ -29,13 +33,20 @@ pub fn dataset_scenes(dir: &Path) -> Result<Vec<PathBuf>, String> {
 
 /// The row label of a dataset scene: its folder's name.
 fn label(xml: &Path) -> String {
-    xml.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| xml.display().to_string())
+    xml.parent()
+        .and_then(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| xml.display().to_string())
 }
 
 /// The scenes, or the one row that says why there are none.
 fn scenes_or_row(check: Check, dir: Option<&Path>) -> Result<Vec<PathBuf>, Row> {
     let Some(dir) = dir else {
-        return Err(Row::skip(check, "(datasets)", "no datasets folder given (../shared/datasets in the tests): skipped"));
+        return Err(Row::skip(
+            check,
+            "(datasets)",
+            "no datasets folder given (../shared/datasets in the tests): skipped",
+        ));
     };
     match dataset_scenes(dir) {
         Ok(v) if v.is_empty() => Err(Row::error(check, dir.display().to_string(), "no scene folder with an .xml")),
@@ -61,11 +72,19 @@ pub fn run_nan(s: &Settings, dir: Option<&Path>, sink: &mut dyn FnMut(Row)) {
             let (scene, _) = load(&xml, film_size(&xml, s.nan_size)?)?;
             let r = render_scene(&scene, &path_tracer(&scene), s.nan_spp, 1);
             let bad = bad_pixels(&r.image);
-            let mut msg = format!("{}x{}, {} spp, {} samples", scene.camera.width, scene.camera.height, s.nan_spp, r.samples);
+            let mut msg =
+                format!("{}x{}, {} spp, {} samples", scene.camera.width, scene.camera.height, s.nan_spp, r.samples);
             if bad > 0 {
                 msg += &format!("; {bad} bad pixels");
             }
-            Ok(Row::new(Check::DatasetNan, label(&xml), r.nonfinite == 0 && bad == 0, format!("{} NaN/Inf", r.nonfinite), "== 0", msg))
+            Ok(Row::new(
+                Check::DatasetNan,
+                label(&xml),
+                r.nonfinite == 0 && bad == 0,
+                format!("{} NaN/Inf", r.nonfinite),
+                "== 0",
+                msg,
+            ))
         });
         sink(r.and_then(|r| r).unwrap_or_else(|e| Row::error(Check::DatasetNan, label(&xml), e)));
     }
@@ -104,12 +123,19 @@ pub fn strategies_on(xml: &Path, s: &Settings) -> Vec<Row> {
         .into_iter()
         .map(|(which, side)| {
             let input = format!("{name}: {which} vs mis");
-            let g = match agreement([&side[0].image, &side[1].image], [&mis[0].image, &mis[1].image], s.strategy_block) {
+            let g = match agreement([&side[0].image, &side[1].image], [&mis[0].image, &mis[1].image], s.strategy_block)
+            {
                 Ok(g) => g,
                 Err(e) => return Row::error(Check::Strategies, input, e),
             };
             let nonfinite: u64 = side.iter().chain(mis.iter()).map(|r| r.nonfinite).sum();
-            let mut msg = format!("{}x{}, {} spp x 2 seeds each: {}", mis[0].image.width, mis[0].image.height, s.strategy_spp, g.message());
+            let mut msg = format!(
+                "{}x{}, {} spp x 2 seeds each: {}",
+                mis[0].image.width,
+                mis[0].image.height,
+                s.strategy_spp,
+                g.message()
+            );
             if nonfinite > 0 {
                 msg += &format!("; FAIL: {nonfinite} NaN/Inf samples");
             }

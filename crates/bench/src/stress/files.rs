@@ -195,7 +195,8 @@ impl ObjWriter {
             self.v(p);
         }
         // Each face counter-clockwise seen from outside.
-        const FACES: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
+        const FACES: [[usize; 4]; 6] =
+            [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
         for (_, f) in FACES.iter().enumerate().filter(|(k, _)| Some(*k) != skip) {
             let f = f.map(|i| base + i + 1);
             let (a, b, c, d) = if inward { (f[0], f[3], f[2], f[1]) } else { (f[0], f[1], f[2], f[3]) };
@@ -224,7 +225,13 @@ impl ObjWriter {
 
 /// The corners of an axis-aligned box in [`ObjWriter::hexahedron`] order.
 pub fn box_corners(lo: P3, hi: P3) -> [P3; 8] {
-    std::array::from_fn(|i| [if i & 1 == 0 { lo[0] } else { hi[0] }, if i & 2 == 0 { lo[1] } else { hi[1] }, if i & 4 == 0 { lo[2] } else { hi[2] }])
+    std::array::from_fn(|i| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    })
 }
 
 /// Icosphere triangles (a subdivided icosahedron), wound outward.
@@ -235,15 +242,42 @@ pub fn icosphere(subdiv: u32, radius: f64, centre: P3) -> Vec<[P3; 3]> {
         [v[0] / l, v[1] / l, v[2] / l]
     };
     let mut verts: Vec<P3> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .map(norm)
     .to_vec();
     let mut faces: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..subdiv {
         let mut cache = std::collections::HashMap::new();
@@ -262,7 +296,14 @@ pub fn icosphere(subdiv: u32, radius: f64, centre: P3) -> Vec<[P3; 3]> {
             })
             .collect();
     }
-    faces.iter().map(|f| f.map(|i| [verts[i][0] * radius + centre[0], verts[i][1] * radius + centre[1], verts[i][2] * radius + centre[2]])).collect()
+    faces
+        .iter()
+        .map(|f| {
+            f.map(|i| {
+                [verts[i][0] * radius + centre[0], verts[i][1] * radius + centre[1], verts[i][2] * radius + centre[2]]
+            })
+        })
+        .collect()
 }
 
 /// Reverses each triangle's winding (an outward icosphere becomes inward).
@@ -272,7 +313,13 @@ pub fn flipped(tris: Vec<[P3; 3]>) -> Vec<[P3; 3]> {
 
 /// A PNG of `w` x `h` texels, a two-colour checkerboard of 8 x 8 cells.
 pub fn checker_png(w: u32, h: u32) -> Vec<u8> {
-    let img = image::RgbImage::from_fn(w, h, |x, y| if ((x / 8) + (y / 8)) % 2 == 0 { image::Rgb([200, 180, 40]) } else { image::Rgb([30, 60, 160]) });
+    let img = image::RgbImage::from_fn(w, h, |x, y| {
+        if ((x / 8) + (y / 8)) % 2 == 0 {
+            image::Rgb([200, 180, 40])
+        } else {
+            image::Rgb([30, 60, 160])
+        }
+    });
     let mut out = std::io::Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png).expect("encoding a PNG in memory cannot fail");
     out.into_inner()

@@ -24,13 +24,31 @@ const EPSILON: f64 = 2e-3;
 
 pub fn furnaces() -> Vec<Furnace> {
     vec![
-        Furnace { label: "diffuse Kd 0.5", mtl: "Kd 0.5 0.5 0.5\nKs 0 0 0\nNs 1\nNi 1", smooth: true, max_depth: 5, expected: 0.5 },
-        Furnace { label: "mirror Ks 0.9", mtl: "Kd 0 0 0\nKs 0.9 0.9 0.9\nNs 10000\nNi 1", smooth: true, max_depth: 5, expected: 0.9 },
+        Furnace {
+            label: "diffuse Kd 0.5",
+            mtl: "Kd 0.5 0.5 0.5\nKs 0 0 0\nNs 1\nNi 1",
+            smooth: true,
+            max_depth: 5,
+            expected: 0.5,
+        },
+        Furnace {
+            label: "mirror Ks 0.9",
+            mtl: "Kd 0 0 0\nKs 0.9 0.9 0.9\nNs 10000\nNi 1",
+            smooth: true,
+            max_depth: 5,
+            expected: 0.9,
+        },
         // Flat facets: faceted glass is as lossless as smooth glass, and its
         // shading normal is the geometric one, so no path is cut short.
         // Paths bounce inside the sphere: a deep max_depth keeps the
         // truncation loss below the epsilon.
-        Furnace { label: "glass Ni 1.5 (max_depth 64)", mtl: "Kd 0 0 0\nKs 0 0 0\nTr 1 1 1\nNs 1\nNi 1.5", smooth: false, max_depth: 64, expected: 1.0 },
+        Furnace {
+            label: "glass Ni 1.5 (max_depth 64)",
+            mtl: "Kd 0 0 0\nKs 0 0 0\nTr 1 1 1\nNs 1\nNi 1.5",
+            smooth: false,
+            max_depth: 64,
+            expected: 1.0,
+        },
     ]
 }
 
@@ -48,8 +66,21 @@ pub fn files(f: &Furnace, size: u32) -> SceneFiles {
     } else {
         o.tris(&sphere);
     }
-    let cam = CameraSpec { eye: [0.0, 0.0, 4.0], look_at: [0.0; 3], up: [0.0, 1.0, 0.0], fovy: 30.0, width: size, height: size };
-    SceneFiles::new("furnace", &cam, &[("Enclosure", "1, 1, 1")], &o, &format!("newmtl Enclosure\nKd 0 0 0\n\nnewmtl Object\n{}\n", f.mtl))
+    let cam = CameraSpec {
+        eye: [0.0, 0.0, 4.0],
+        look_at: [0.0; 3],
+        up: [0.0, 1.0, 0.0],
+        fovy: 30.0,
+        width: size,
+        height: size,
+    };
+    SceneFiles::new(
+        "furnace",
+        &cam,
+        &[("Enclosure", "1, 1, 1")],
+        &o,
+        &format!("newmtl Enclosure\nKd 0 0 0\n\nnewmtl Object\n{}\n", f.mtl),
+    )
 }
 
 pub fn check(f: &Furnace, size: u32, spp: u32) -> Row {
@@ -62,7 +93,10 @@ pub fn check(f: &Furnace, size: u32, spp: u32) -> Row {
             // The centre square, 3/8 of the side: well inside the sphere's
             // image (radius ~0.48 of the side).
             let (a, b) = (size * 5 / 16, size * 11 / 16);
-            let v: Vec<f64> = (a..b).flat_map(|y| (a..b).map(move |x| (x, y))).map(|(x, y)| img.image.get(x, y).average() as f64).collect();
+            let v: Vec<f64> = (a..b)
+                .flat_map(|y| (a..b).map(move |x| (x, y)))
+                .map(|(x, y)| img.image.get(x, y).average() as f64)
+                .collect();
             let n = v.len() as f64;
             let mean = v.iter().sum::<f64>() / n;
             let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
@@ -73,7 +107,14 @@ pub fn check(f: &Furnace, size: u32, spp: u32) -> Row {
             if img.nonfinite > 0 {
                 msg += &format!("; {} NaN/Inf samples", img.nonfinite);
             }
-            Ok(Row::new(Check::Furnace, f.label, pass, format!("{mean:.5}"), format!("{} +- {tol:.4}", f.expected), msg))
+            Ok(Row::new(
+                Check::Furnace,
+                f.label,
+                pass,
+                format!("{mean:.5}"),
+                format!("{} +- {tol:.4}", f.expected),
+                msg,
+            ))
         })?
     })();
     r.unwrap_or_else(|e| Row::error(Check::Furnace, f.label, e))

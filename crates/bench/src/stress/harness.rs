@@ -3,9 +3,9 @@
 //! panic is an error message, not an aborted suite.
 
 use super::files::{SceneFiles, TempDir};
-use caustic_scene::image_io::RgbImage;
 use caustic_core::integrator::PathIntegrator;
 use caustic_core::render::{render, RenderSettings};
+use caustic_scene::image_io::RgbImage;
 use caustic_scene::{build_scene, read_desc, Scene};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -14,7 +14,11 @@ use std::sync::atomic::AtomicBool;
 /// Runs `f`, turning a panic into an error with the panic's message.
 pub fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
-        let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "(no message)".into());
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "(no message)".into());
         format!("panicked: {msg}")
     })
 }
@@ -56,7 +60,12 @@ pub fn render_scene(scene: &Scene, integrator: &PathIntegrator, spp: u32, seed: 
 
 /// Writes `files` into a temporary folder and renders the scene once per
 /// seed (at `film` size, else the XML's), under `catch_unwind`.
-pub fn render_files<const N: usize>(files: &SceneFiles, film: Option<(u32, u32)>, spp: u32, seeds: [u64; N]) -> Result<[Rendered; N], String> {
+pub fn render_files<const N: usize>(
+    files: &SceneFiles,
+    film: Option<(u32, u32)>,
+    spp: u32,
+    seeds: [u64; N],
+) -> Result<[Rendered; N], String> {
     let dir = TempDir::new(&files.name).map_err(|e| e.to_string())?;
     let xml = files.write(dir.path()).map_err(|e| e.to_string())?;
     guarded(|| {

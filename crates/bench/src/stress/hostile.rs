@@ -34,7 +34,14 @@ const NAME: &str = "hostile";
 const MTL: &str = "newmtl Floor\nKd 0.5 0.5 0.5\n\nnewmtl Box\nKd 0.6 0.3 0.2\n\nnewmtl Light\nKd 0 0 0\n";
 
 fn camera(size: u32) -> CameraSpec {
-    CameraSpec { eye: [0.0, 1.5, 4.0], look_at: [0.0, 0.5, 0.0], up: [0.0, 1.0, 0.0], fovy: 45.0, width: size, height: size }
+    CameraSpec {
+        eye: [0.0, 1.5, 4.0],
+        look_at: [0.0, 0.5, 0.0],
+        up: [0.0, 1.0, 0.0],
+        fovy: 45.0,
+        width: size,
+        height: size,
+    }
 }
 
 /// The valid scene every case starts from: a floor with UVs, a box on it,
@@ -84,7 +91,9 @@ fn faces(verts: &[&str]) -> String {
 /// The box's faces again, with every corner given the normal `vn`.
 fn box_with_normal(vn: &str) -> String {
     let mut s = format!("vn {vn}\n");
-    for [a, b, c] in [[[-0.4, 1.0, -0.4], [0.4, 1.0, -0.4], [0.4, 1.0, 0.4]], [[-0.4, 1.0, -0.4], [0.4, 1.0, 0.4], [-0.4, 1.0, 0.4]]] {
+    for [a, b, c] in
+        [[[-0.4, 1.0, -0.4], [0.4, 1.0, -0.4], [0.4, 1.0, 0.4]], [[-0.4, 1.0, -0.4], [0.4, 1.0, 0.4], [-0.4, 1.0, 0.4]]]
+    {
         for p in [a, b, c] {
             s += &format!("v {} {} {}\n", p[0], p[1] + 0.2, p[2]);
         }
@@ -118,7 +127,9 @@ pub fn cases() -> Vec<Case> {
         f.xml = text;
         case(label, Xml, f)
     };
-    let cam = |label: &str, eye: &str, attrs: &str| xml(label, xml_camera(eye, "x=\"0\" y=\"0.5\" z=\"0\"", "x=\"0\" y=\"1\" z=\"0\"", attrs));
+    let cam = |label: &str, eye: &str, attrs: &str| {
+        xml(label, xml_camera(eye, "x=\"0\" y=\"0.5\" z=\"0\"", "x=\"0\" y=\"1\" z=\"0\"", attrs))
+    };
     let size = "width=\"16\" height=\"16\" fovy=\"45\"";
     let eye = "x=\"0\" y=\"1.5\" z=\"4\"";
     let tex = |label: &str, file: &str, bytes: Vec<u8>, uv_lines: &str| {
@@ -295,7 +306,10 @@ pub fn check(c: &Case, size: u32, spp: u32) -> Row {
             let mut m = if warnings.is_empty() { "no warning".to_string() } else { short(&warnings.join("; "), 140) };
             if !pass {
                 let neg = r.image.pixels.iter().filter(|p| p.0.iter().any(|&x| x < 0.0)).count();
-                m = format!("FAIL: {} of {} samples NaN/Inf, {bad} bad pixels ({neg} negative); warnings: {m}", r.nonfinite, r.samples);
+                m = format!(
+                    "FAIL: {} of {} samples NaN/Inf, {bad} bad pixels ({neg} negative); warnings: {m}",
+                    r.nonfinite, r.samples
+                );
             }
             Row::new(Check::Hostile, c.label.clone(), pass, format!("rendered, {} NaN", r.nonfinite), bound, m)
         }

@@ -61,7 +61,14 @@ impl LeakScene {
             o.tris(&icosphere(2, 0.25, t([0.0; 3])));
             "false"
         };
-        let cam = CameraSpec { eye: t([2.8, 2.2, 5.5]), look_at: t([0.0, -0.3, -1.0]), up: [0.0, 1.0, 0.0], fovy: 50.0, width: size, height: size };
+        let cam = CameraSpec {
+            eye: t([2.8, 2.2, 5.5]),
+            look_at: t([0.0, -0.3, -1.0]),
+            up: [0.0, 1.0, 0.0],
+            fovy: 50.0,
+            width: size,
+            height: size,
+        };
         let mut f = SceneFiles::new(
             "leak",
             &cam,
@@ -80,7 +87,10 @@ pub fn scenes() -> Vec<LeakScene> {
         LeakScene::new("one wall", 1, 0.0),
         LeakScene::new("two walls 1e-4 apart", 2, 1e-4),
         LeakScene { offset: 1e3, ..LeakScene::new("two walls 1e-4 apart, 1e3 from the origin", 2, 1e-4) },
-        LeakScene { flush_light: true, ..LeakScene::new("two walls 1e-4 apart, two-sided light 1e-4 under the ceiling", 2, 1e-4) },
+        LeakScene {
+            flush_light: true,
+            ..LeakScene::new("two walls 1e-4 apart, two-sided light 1e-4 under the ceiling", 2, 1e-4)
+        },
     ]
 }
 

@@ -49,7 +49,8 @@ pub enum Check {
 }
 
 impl Check {
-    pub const ALL: [Check; 6] = [Check::Scale, Check::Leak, Check::Furnace, Check::Hostile, Check::DatasetNan, Check::Strategies];
+    pub const ALL: [Check; 6] =
+        [Check::Scale, Check::Leak, Check::Furnace, Check::Hostile, Check::DatasetNan, Check::Strategies];
 
     /// The name in the report's first column (and on the command line).
     pub fn name(self) -> &'static str {
@@ -69,7 +70,11 @@ impl std::str::FromStr for Check {
     fn from_str(s: &str) -> Result<Check, String> {
         Check::ALL.into_iter().find(|c| c.name() == s).ok_or_else(|| {
             let names: Vec<&str> = Check::ALL.iter().map(|c| c.name()).collect();
-            format!("unknown check '{s}': expected one of {}{}", names.join(", "), caustic_core::error::suggest(s, names.iter().copied()))
+            format!(
+                "unknown check '{s}': expected one of {}{}",
+                names.join(", "),
+                caustic_core::error::suggest(s, names.iter().copied())
+            )
         })
     }
 }

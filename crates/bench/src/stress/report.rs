@@ -37,7 +37,14 @@ pub struct Row {
 }
 
 impl Row {
-    pub fn new(check: Check, input: impl Into<String>, pass: bool, measured: impl Into<String>, bound: impl Into<String>, message: impl Into<String>) -> Row {
+    pub fn new(
+        check: Check,
+        input: impl Into<String>,
+        pass: bool,
+        measured: impl Into<String>,
+        bound: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Row {
         Row {
             check,
             input: input.into(),
@@ -105,7 +112,16 @@ impl fmt::Display for StressReport {
         let cells: Vec<[String; 6]> = self
             .rows
             .iter()
-            .map(|r| [r.check.name().to_string(), r.input.clone(), r.measured.clone(), r.bound.clone(), r.status.to_string(), format!("{:.1}s", r.elapsed.as_secs_f64())])
+            .map(|r| {
+                [
+                    r.check.name().to_string(),
+                    r.input.clone(),
+                    r.measured.clone(),
+                    r.bound.clone(),
+                    r.status.to_string(),
+                    format!("{:.1}s", r.elapsed.as_secs_f64()),
+                ]
+            })
             .collect();
         let mut w = head.map(str::len);
         for c in &cells {

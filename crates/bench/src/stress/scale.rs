@@ -68,14 +68,25 @@ pub fn box_scene(at: Placement, size: u32) -> SceneFiles {
     // A cube of side 0.7 rotated 30 degrees about y, on the floor.
     let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
     let corners: [P3; 8] = std::array::from_fn(|i| {
-        let (x, y, z) = (if i & 1 == 0 { -0.35 } else { 0.35 }, if i & 2 == 0 { 0.0 } else { 0.7 }, if i & 4 == 0 { -0.35 } else { 0.35 });
+        let (x, y, z) = (
+            if i & 1 == 0 { -0.35 } else { 0.35 },
+            if i & 2 == 0 { 0.0 } else { 0.7 },
+            if i & 4 == 0 { -0.35 } else { 0.35 },
+        );
         p(0.45 + c * x + s * z, y, 0.3 - s * x + c * z)
     });
     o.hexahedron(corners, false);
     // The light faces down (its winding's normal is -y).
     o.usemtl("Light");
     o.quad(p(-h, 2.0, -h), p(h, 2.0, -h), p(h, 2.0, h), p(-h, 2.0, h));
-    let cam = CameraSpec { eye: p(0.0, 1.0, 3.6), look_at: p(0.0, 1.0, 0.0), up: [0.0, 1.0, 0.0], fovy: 40.0, width: size, height: size };
+    let cam = CameraSpec {
+        eye: p(0.0, 1.0, 3.6),
+        look_at: p(0.0, 1.0, 0.0),
+        up: [0.0, 1.0, 0.0],
+        fovy: 40.0,
+        width: size,
+        height: size,
+    };
     SceneFiles::new("box", &cam, &[("Light", "12, 12, 12")], &o, MTL)
 }
 
@@ -113,7 +124,11 @@ fn compare_to(reference: &[Rendered; 2], at: Placement, s: &Settings) -> Row {
         Ok(r) => r,
         Err(e) => return Row::error(Check::Scale, at.label(), e),
     };
-    let g = match agreement([&reference[0].image, &reference[1].image], [&other[0].image, &other[1].image], s.scale_block) {
+    let g = match agreement(
+        [&reference[0].image, &reference[1].image],
+        [&other[0].image, &other[1].image],
+        s.scale_block,
+    ) {
         Ok(g) => g,
         Err(e) => return Row::error(Check::Scale, at.label(), e),
     };

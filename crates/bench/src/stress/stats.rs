@@ -55,7 +55,9 @@ const SENSITIVITY_MARGIN: f64 = 2.0;
 pub fn t_quantile(z: f64, nu: f64) -> f64 {
     let nu = nu.max(1.0);
     let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
-    z + (z3 + z) / (4.0 * nu) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu * nu) + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * nu.powi(3))
+    z + (z3 + z) / (4.0 * nu)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu * nu)
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * nu.powi(3))
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -111,7 +113,10 @@ impl Agreement {
             m += &format!("; FAIL: brightness differs by {:.1} standard errors", self.mean_diff / self.mean_sigma);
         }
         if !self.sensitive_enough() {
-            m += &format!("; FAIL: underpowered (needs <= {:.0}%): more samples or pixels", 100.0 * REQUIRED_SENSITIVITY);
+            m += &format!(
+                "; FAIL: underpowered (needs <= {:.0}%): more samples or pixels",
+                100.0 * REQUIRED_SENSITIVITY
+            );
         }
         if !self.passes() && self.effective_blocks < 0.1 * self.blocks as f64 {
             m += "; the noise sits in a few blocks: a heavy-tailed estimator looks dark and quiet until its rare samples are drawn";
@@ -131,7 +136,8 @@ pub fn agreement(a: [&RgbImage; 2], b: [&RgbImage; 2], block: u32) -> Result<Agr
     if size.0 < block || size.1 < block {
         return Err(format!("images of {}x{} are smaller than one {block}x{block} block", size.0, size.1));
     }
-    let grey = |img: &RgbImage| -> Vec<f64> { block_average(img, block).pixels.iter().map(|p| p.average() as f64).collect() };
+    let grey =
+        |img: &RgbImage| -> Vec<f64> { block_average(img, block).pixels.iter().map(|p| p.average() as f64).collect() };
     let [a1, a2, b1, b2] = [grey(a[0]), grey(a[1]), grey(b[0]), grey(b[1])];
     let n = a1.len();
     let (mut sum_e, mut sum_e2, mut sum_n, mut sum_n2, mut sum_s) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -152,11 +158,16 @@ pub fn agreement(a: [&RgbImage; 2], b: [&RgbImage; 2], block: u32) -> Result<Agr
     let nf = n as f64;
     // Identical images (a deterministic scene, e.g. a delta-only furnace):
     // no noise and no difference; agreement is exact.
-    let (ratio, eff) = if sum_n > 0.0 { (sum_e2 / sum_n, sum_n * sum_n / sum_n2) } else { (if sum_e2 > 0.0 { f64::INFINITY } else { 0.0 }, nf) };
+    let (ratio, eff) = if sum_n > 0.0 {
+        (sum_e2 / sum_n, sum_n * sum_n / sum_n2)
+    } else {
+        (if sum_e2 > 0.0 { f64::INFINITY } else { 0.0 }, nf)
+    };
     let mean_sigma = (sum_n.sqrt() / nf).max(1e-12);
     let mean_t = t_quantile(MEAN_Z, 3.0 * eff);
     let brightness = sum_s / nf;
-    let sensitivity = if brightness > 0.0 { (mean_t + SENSITIVITY_MARGIN) * mean_sigma / brightness } else { f64::INFINITY };
+    let sensitivity =
+        if brightness > 0.0 { (mean_t + SENSITIVITY_MARGIN) * mean_sigma / brightness } else { f64::INFINITY };
     Ok(Agreement {
         ratio,
         ratio_bound: 1.0 + 10.0 / eff.max(1.0).sqrt(),
@@ -177,7 +188,11 @@ mod tests {
     /// A w x h image of `level` plus uniform noise of half-width `amp`.
     fn noisy(w: u32, h: u32, level: f32, amp: f32, seed: u64) -> RgbImage {
         let mut rng = Pcg32::new(seed, 0);
-        RgbImage { width: w, height: h, pixels: (0..w * h).map(|_| Rgb::splat(level + amp * (2.0 * rng.next_f32() - 1.0))).collect() }
+        RgbImage {
+            width: w,
+            height: h,
+            pixels: (0..w * h).map(|_| Rgb::splat(level + amp * (2.0 * rng.next_f32() - 1.0))).collect(),
+        }
     }
 
     #[test]

@@ -7,8 +7,8 @@
 //! and conformance cases the file declares.
 
 use super::BxdfModel;
-use crate::math::Vec2;
 use crate::context::BuildContext;
+use crate::math::Vec2;
 use crate::registry::{Case, CheckedParams, ParamSpec};
 use crate::Result;
 

@@ -35,9 +35,9 @@
 //! the image shows a black spot rather than the render aborting.
 
 use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
-use crate::math::{Rgb, Vec2, Vec3};
-use crate::guard::{catch_panic, record_panic, PluginPanic};
 use crate::context::BuildContext;
+use crate::guard::{catch_panic, record_panic, PluginPanic};
+use crate::math::{Rgb, Vec2, Vec3};
 use crate::registry::{CheckedParams, Entry, ParamSpec};
 use std::fmt;
 use std::marker::PhantomData;

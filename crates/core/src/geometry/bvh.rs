@@ -75,11 +75,7 @@ impl Bvh {
             .collect();
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
         let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
-        let nodes = if tris.is_empty() {
-            Vec::new()
-        } else {
-            build_subtree(&prims, &mut order, 0, 0)
-        };
+        let nodes = if tris.is_empty() { Vec::new() } else { build_subtree(&prims, &mut order, 0, 0) };
         let tris_sorted = order.iter().map(|&i| tris[i as usize].map(Vec3A::from)).collect();
         Bvh { nodes, tris: tris_sorted, prim_ids: order, bounds }
     }
@@ -334,14 +330,17 @@ fn build_subtree(prims: &[BuildPrim], order: &mut [u32], base: usize, depth: usi
             || build_subtree(prims, right_order, base + mid, depth + 1),
         )
     } else {
-        (
-            build_subtree(prims, left_order, base, depth + 1),
-            build_subtree(prims, right_order, base + mid, depth + 1),
-        )
+        (build_subtree(prims, left_order, base, depth + 1), build_subtree(prims, right_order, base + mid, depth + 1))
     };
     let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
     let right_start = 1 + left.len();
-    nodes.push(Node { min: bounds.min.into(), max: bounds.max.into(), offset: right_start as u32, count: 0, axis: axis as u16 });
+    nodes.push(Node {
+        min: bounds.min.into(),
+        max: bounds.max.into(),
+        offset: right_start as u32,
+        count: 0,
+        axis: axis as u16,
+    });
     relocate(&mut nodes, left, 1);
     relocate(&mut nodes, right, right_start);
     nodes
@@ -475,8 +474,11 @@ mod tests {
         let tris = random_soup(3000, 5);
         let bvh = Bvh::build(&tris);
         // Move every third triangle, some far: the boxes must follow.
-        let moved: Vec<[Vec3; 3]> =
-            tris.iter().enumerate().map(|(i, t)| if i % 3 == 0 { t.map(|p| p + Vec3::new(0.3, -0.2, (i % 7) as f32)) } else { *t }).collect();
+        let moved: Vec<[Vec3; 3]> = tris
+            .iter()
+            .enumerate()
+            .map(|(i, t)| if i % 3 == 0 { t.map(|p| p + Vec3::new(0.3, -0.2, (i % 7) as f32)) } else { *t })
+            .collect();
         let refit = bvh.refit(&moved);
         let mut r = Pcg32::new(9, 0);
         for _ in 0..2000 {

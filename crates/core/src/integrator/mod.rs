@@ -75,7 +75,12 @@ const TILE: u32 = 16;
 /// Renders a pass of a per-pixel integrator over tiles in parallel. Each
 /// sample's random stream depends only on (seed, pixel, sample index), so the
 /// image is the same bit for bit whatever the thread count.
-pub fn render_pixel_pass<I: PixelIntegrator>(integrator: &I, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
+pub fn render_pixel_pass<I: PixelIntegrator>(
+    integrator: &I,
+    scene: &Scene,
+    film: &mut Film,
+    ctx: &PassContext,
+) -> PassStats {
     let tiles = film.tiles(TILE);
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);

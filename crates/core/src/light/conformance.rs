@@ -67,7 +67,10 @@ pub fn area_cases() -> Vec<LightCase> {
     let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
     [("one-sided", false), ("two-sided", true)]
         .into_iter()
-        .map(|(label, two)| LightCase { name: format!("area [{label}]"), light: Light::Area(AreaLight::new(tri, n, Rgb::new(4.0, 2.0, 1.0), two)) })
+        .map(|(label, two)| LightCase {
+            name: format!("area [{label}]"),
+            light: Light::Area(AreaLight::new(tri, n, Rgb::new(4.0, 2.0, 1.0), two)),
+        })
         .collect()
 }
 
@@ -115,7 +118,10 @@ fn viewpoints(light: &Light) -> Vec<(String, Vec3)> {
         None => vec![("centre".into(), Vec3::ZERO), ("off centre".into(), Vec3::new(0.3, -0.2, 0.5))],
         Some(b) => {
             let (c, s) = (b.center(), (0.5 * b.diagonal()).max(0.25));
-            let mut v = vec![("above".to_string(), c + Vec3::new(0.1, 1.0, 0.2) * s * 1.5), ("below".into(), c - Vec3::new(0.2, 1.0, -0.1) * s * 1.5)];
+            let mut v = vec![
+                ("above".to_string(), c + Vec3::new(0.1, 1.0, 0.2) * s * 1.5),
+                ("below".into(), c - Vec3::new(0.2, 1.0, -0.1) * s * 1.5),
+            ];
             if let Light::Area(a) = light {
                 v.push(("in front, close".into(), c + a.n * (0.3 * s)));
             }
@@ -164,11 +170,16 @@ fn consistency(light: &Light, p: Vec3, rng: &mut Pcg32) -> Result<(), String> {
     }
     for _ in 0..2000 {
         let Some(s) = light.sample_li(p, rng.next_2d(), &SPHERE) else { continue };
-        let Some(at) = light.intersect(p, s.wi) else { return Err(format!("sample {s:?} but intersect finds no light along it")) };
+        let Some(at) = light.intersect(p, s.wi) else {
+            return Err(format!("sample {s:?} but intersect finds no light along it"));
+        };
         let (pdf, l) = (light.pdf_li(p, &at), light.radiance(&at, -s.wi));
         let close = |a: f32, b: f32| (a - b).abs() <= 1e-3 * a.abs().max(b.abs()) + 1e-12;
         if !close(pdf, s.pdf) || !(0..3).all(|c| close(l.0[c], s.radiance.0[c])) {
-            return Err(format!("sample pdf {} radiance {:?}, but pdf_li {pdf} radiance {:?} there", s.pdf, s.radiance.0, l.0));
+            return Err(format!(
+                "sample pdf {} radiance {:?}, but pdf_li {pdf} radiance {:?} there",
+                s.pdf, s.radiance.0, l.0
+            ));
         }
     }
     Ok(())
@@ -230,7 +241,11 @@ fn finite(light: &Light, rng: &mut Pcg32) -> Result<(), String> {
     for p in points {
         for _ in 0..256 {
             let Some(s) = light.sample_li(p, rng.next_2d(), &SPHERE) else { continue };
-            let ok = s.pdf.is_finite() && s.pdf > 0.0 && s.radiance.is_finite() && s.radiance.0.iter().all(|&c| c >= 0.0) && s.wi.is_finite();
+            let ok = s.pdf.is_finite()
+                && s.pdf > 0.0
+                && s.radiance.is_finite()
+                && s.radiance.0.iter().all(|&c| c >= 0.0)
+                && s.wi.is_finite();
             if !ok {
                 return Err(format!("at {p}: {s:?}"));
             }
@@ -260,24 +275,42 @@ mod tests {
 
     #[test]
     fn the_suite_catches_a_wrong_power_and_a_caseless_entry() {
-        use crate::light::{light_entry, EnvironmentLight, LightRegistry, PluginLight, LightFlags, LightSample};
         use crate::geometry::Aabb;
+        use crate::light::{light_entry, EnvironmentLight, LightFlags, LightRegistry, LightSample, PluginLight};
         /// A constant environment whose `power` is off by 10%.
         struct Off(EnvironmentLight);
         impl PluginLight for Off {
-            fn sample_li(&self, p: Vec3, u: [f32; 2], s: &SceneSphere) -> Option<LightSample> { self.0.sample_li(p, u, s) }
-            fn pdf_li(&self, p: Vec3, at: &LightHit) -> f32 { self.0.pdf_li(p, at) }
-            fn radiance(&self, at: &LightHit, w: Vec3) -> Rgb { self.0.radiance(at, w) }
-            fn intersect(&self, p: Vec3, w: Vec3) -> Option<LightHit> { self.0.intersect(p, w) }
-            fn power(&self, s: &SceneSphere) -> f32 { 1.1 * self.0.power(s) }
-            fn bounds(&self) -> Option<Aabb> { None }
-            fn flags(&self) -> LightFlags { self.0.flags() }
+            fn sample_li(&self, p: Vec3, u: [f32; 2], s: &SceneSphere) -> Option<LightSample> {
+                self.0.sample_li(p, u, s)
+            }
+            fn pdf_li(&self, p: Vec3, at: &LightHit) -> f32 {
+                self.0.pdf_li(p, at)
+            }
+            fn radiance(&self, at: &LightHit, w: Vec3) -> Rgb {
+                self.0.radiance(at, w)
+            }
+            fn intersect(&self, p: Vec3, w: Vec3) -> Option<LightHit> {
+                self.0.intersect(p, w)
+            }
+            fn power(&self, s: &SceneSphere) -> f32 {
+                1.1 * self.0.power(s)
+            }
+            fn bounds(&self) -> Option<Aabb> {
+                None
+            }
+            fn flags(&self) -> LightFlags {
+                self.0.flags()
+            }
         }
         let off = Light::Plugin(std::sync::Arc::new(Off(EnvironmentLight { radiance: Rgb::WHITE })));
         let failures = check(&LightCase { name: "off".into(), light: off });
         assert!(failures.len() == 1 && failures[0].starts_with("power | off @ sphere"), "{failures:?}");
         let mut r = LightRegistry::new("light");
-        r.register("caseless", light_entry("", vec![], |_, _| Ok(Off(EnvironmentLight { radiance: Rgb::WHITE })))).unwrap();
-        assert_eq!(check_entry(&r, "caseless"), ["light 'caseless' declares no conformance case: give its entry `with_cases`"]);
+        r.register("caseless", light_entry("", vec![], |_, _| Ok(Off(EnvironmentLight { radiance: Rgb::WHITE }))))
+            .unwrap();
+        assert_eq!(
+            check_entry(&r, "caseless"),
+            ["light 'caseless' declares no conformance case: give its entry `with_cases`"]
+        );
     }
 }

@@ -30,7 +30,12 @@ pub trait PluginLight: Send + Sync {
     // What the host calls; never override these.
     #[doc(hidden)]
     #[inline]
-    fn guarded_sample_li(&self, p_ref: Vec3, u: [f32; 2], sphere: &SceneSphere) -> Result<Option<LightSample>, PluginPanic> {
+    fn guarded_sample_li(
+        &self,
+        p_ref: Vec3,
+        u: [f32; 2],
+        sphere: &SceneSphere,
+    ) -> Result<Option<LightSample>, PluginPanic> {
         catch_panic(|| self.sample_li(p_ref, u, sphere))
     }
     #[doc(hidden)]

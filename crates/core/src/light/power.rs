@@ -60,12 +60,18 @@ mod tests {
     use crate::math::{Rgb, Vec3};
 
     fn quad_light(radiance: f32, size: f32) -> AreaLight {
-        AreaLight::new([Vec3::ZERO, Vec3::new(size, 0.0, 0.0), Vec3::new(0.0, 0.0, size)], -Vec3::Y, Rgb::splat(radiance), false)
+        AreaLight::new(
+            [Vec3::ZERO, Vec3::new(size, 0.0, 0.0), Vec3::new(0.0, 0.0, size)],
+            -Vec3::Y,
+            Rgb::splat(radiance),
+            false,
+        )
     }
 
     #[test]
     fn selection_is_proportional_to_power() {
-        let lights = [quad_light(1.0, 1.0), quad_light(3.0, 1.0), quad_light(0.0, 1.0), quad_light(1.0, 2.0)].map(Light::Area);
+        let lights =
+            [quad_light(1.0, 1.0), quad_light(3.0, 1.0), quad_light(0.0, 1.0), quad_light(1.0, 2.0)].map(Light::Area);
         let s = PowerLightSampler::new(&lights, &SceneSphere { center: Vec3::ZERO, radius: 1.0 });
         // Powers 1 : 3 : 0 : 4.
         assert!((s.pmf(0) - 0.125).abs() < 1e-6 && (s.pmf(1) - 0.375).abs() < 1e-6);

@@ -11,11 +11,7 @@ pub fn concentric_disk(u: f32, v: f32) -> Vec2 {
     if a == 0.0 && b == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if a.abs() > b.abs() {
-        (a, (PI / 4.0) * (b / a))
-    } else {
-        (b, PI / 2.0 - (PI / 4.0) * (a / b))
-    };
+    let (r, theta) = if a.abs() > b.abs() { (a, (PI / 4.0) * (b / a)) } else { (b, PI / 2.0 - (PI / 4.0) * (a / b)) };
     Vec2::new(r * theta.cos(), r * theta.sin())
 }
 

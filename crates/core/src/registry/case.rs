@@ -55,7 +55,10 @@ impl Case {
                 }
             }
             for c in s.choices {
-                cases.push(Case::new(format!("{}={c}", s.name), Params::new().with(s.name, ParamValue::String(c.to_string()))));
+                cases.push(Case::new(
+                    format!("{}={c}", s.name),
+                    Params::new().with(s.name, ParamValue::String(c.to_string())),
+                ));
             }
         }
         cases

@@ -44,7 +44,13 @@ impl<T, Ctx> Entry<T, Ctx> {
         params: Vec<ParamSpec>,
         factory: impl Fn(&CheckedParams, &Ctx) -> Result<T> + Send + Sync + 'static,
     ) -> Entry<T, Ctx> {
-        Entry { doc, params, factory: Arc::new(factory), origin: "built-in".into(), conformance: Conformance::default() }
+        Entry {
+            doc,
+            params,
+            factory: Arc::new(factory),
+            origin: "built-in".into(),
+            conformance: Conformance::default(),
+        }
     }
 
     /// The conformance cases (see [`Case::standard`] for the usual ones).
@@ -121,7 +127,12 @@ impl<T, Ctx> Registry<T, Ctx> {
     pub fn create(&self, name: &str, params: &Params, ctx: &Ctx, at: &Location) -> Result<T> {
         let entry = self.entries.get(name).ok_or_else(|| {
             let names: Vec<&str> = self.names().collect();
-            let msg = format!("unknown {} '{name}'{}; registered: {}", self.kind, suggest(name, names.iter().copied()), names.join(", "));
+            let msg = format!(
+                "unknown {} '{name}'{}; registered: {}",
+                self.kind,
+                suggest(name, names.iter().copied()),
+                names.join(", ")
+            );
             Error::new(ErrorKind::UnknownName, msg).or_at(at.clone())
         })?;
         let what = format!("{} '{name}'", self.kind);
@@ -159,9 +170,11 @@ mod tests {
         let params = vec![
             param("roughness", ParamKind::Float, ParamValue::Float(0.5), "r").range(0.0, 1.0),
             param("base_color", ParamKind::Spectrum, ParamValue::Rgb([0.8; 3]), "c").range(0.0, 1.0),
-            param("distribution", ParamKind::String, ParamValue::String("ggx".into()), "d").choices(&["ggx", "beckmann"]),
+            param("distribution", ParamKind::String, ParamValue::String("ggx".into()), "d")
+                .choices(&["ggx", "beckmann"]),
         ];
-        r.register("principled", Entry::new("test", params, |p: &CheckedParams, _: &()| Ok(p.float("roughness")))).unwrap();
+        r.register("principled", Entry::new("test", params, |p: &CheckedParams, _: &()| Ok(p.float("roughness"))))
+            .unwrap();
         r
     }
 
@@ -179,7 +192,10 @@ mod tests {
         let mut p = Params::new();
         p.set("roughnes", ParamValue::Float(0.1), Some(Location::new("s.ron", 4, 9)));
         let e = r.create("principled", &p, &(), &Location::new("s.ron", 3, 1)).unwrap_err();
-        assert_eq!(e.to_string(), "s.ron:4:9: unknown parameter 'roughnes' for bxdf 'principled'; did you mean 'roughness'?");
+        assert_eq!(
+            e.to_string(),
+            "s.ron:4:9: unknown parameter 'roughnes' for bxdf 'principled'; did you mean 'roughness'?"
+        );
         assert_eq!(e.kind(), ErrorKind::UnknownParameter);
         let e = r.create("princippled", &Params::new(), &(), &Location::new("s.ron", 3, 1)).unwrap_err();
         assert!(e.to_string().starts_with("s.ron:3:1: unknown bxdf 'princippled'; did you mean 'principled'?"), "{e}");
@@ -203,8 +219,20 @@ mod tests {
         let e = r.create("principled", &p, &(), &at).unwrap_err().to_string();
         assert!(e.ends_with("\"gxx\" is not one of ggx, beckmann; did you mean 'ggx'?"), "{e}");
         // The standard cases: defaults, both ends of each range, each choice.
-        let labels: Vec<String> = Case::standard(&r.get("principled").unwrap().params).into_iter().map(|c| c.label).collect();
-        assert_eq!(labels, ["defaults", "roughness=0", "roughness=1", "base_color=0", "base_color=1", "distribution=ggx", "distribution=beckmann"]);
+        let labels: Vec<String> =
+            Case::standard(&r.get("principled").unwrap().params).into_iter().map(|c| c.label).collect();
+        assert_eq!(
+            labels,
+            [
+                "defaults",
+                "roughness=0",
+                "roughness=1",
+                "base_color=0",
+                "base_color=1",
+                "distribution=ggx",
+                "distribution=beckmann"
+            ]
+        );
     }
 
     #[test]

@@ -19,7 +19,9 @@ pub enum ParamValue {
     Rgb([f32; 3]),
     /// A reference to a named texture: `(texture: "wood")` in RON,
     /// `<ref name=.. id=..>` in XML.
-    Texture { texture: String },
+    Texture {
+        texture: String,
+    },
     String(String),
 }
 
@@ -138,7 +140,9 @@ impl ParamSpec {
             let numbers: Vec<(f64, String)> = match v {
                 ParamValue::Int(i) => vec![(*i as f64, i.to_string())],
                 ParamValue::Float(x) => vec![(*x, x.to_string())],
-                ParamValue::Rgb(c) if self.kind != ParamKind::Vector => c.iter().map(|&x| (x as f64, x.to_string())).collect(),
+                ParamValue::Rgb(c) if self.kind != ParamKind::Vector => {
+                    c.iter().map(|&x| (x as f64, x.to_string())).collect()
+                }
                 _ => Vec::new(),
             };
             if let Some((_, x)) = numbers.iter().find(|(x, _)| !(lo..=hi).contains(x)) {
@@ -214,7 +218,12 @@ pub struct CheckedParams<'a> {
 impl<'a> CheckedParams<'a> {
     /// Validates names, types, ranges and choices; `what` is e.g.
     /// "bxdf 'principled'".
-    pub fn check(params: &'a Params, specs: &'a [ParamSpec], what: &str, owner: &Location) -> Result<CheckedParams<'a>> {
+    pub fn check(
+        params: &'a Params,
+        specs: &'a [ParamSpec],
+        what: &str,
+        owner: &Location,
+    ) -> Result<CheckedParams<'a>> {
         for (name, v) in &params.values {
             let at = params.location_of(name, owner);
             let Some(spec) = specs.iter().find(|s| s.name == name) else {
@@ -222,14 +231,21 @@ impl<'a> CheckedParams<'a> {
                     "; it takes no parameters".to_string()
                 } else {
                     match suggest(name, specs.iter().map(|s| s.name)) {
-                        s if s.is_empty() => format!("; expected one of {}", specs.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")),
+                        s if s.is_empty() => {
+                            format!("; expected one of {}", specs.iter().map(|s| s.name).collect::<Vec<_>>().join(", "))
+                        }
                         s => s,
                     }
                 };
-                return Err(Error::new(ErrorKind::UnknownParameter, format!("unknown parameter '{name}' for {what}{hint}")).or_at(at));
+                return Err(Error::new(
+                    ErrorKind::UnknownParameter,
+                    format!("unknown parameter '{name}' for {what}{hint}"),
+                )
+                .or_at(at));
             };
             if !spec.kind.accepts(v) {
-                let msg = format!("parameter '{name}' of {what} is {} {v}: expected {}", v.type_name(), spec.kind.name());
+                let msg =
+                    format!("parameter '{name}' of {what} is {} {v}: expected {}", v.type_name(), spec.kind.name());
                 return Err(Error::new(ErrorKind::BadValue, msg).or_at(at));
             }
             if let Some(why) = spec.value_error(v) {

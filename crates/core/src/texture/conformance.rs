@@ -22,7 +22,8 @@ struct ConformanceImages;
 
 impl ImageLoader for ConformanceImages {
     fn load(&self, path: &Path) -> Result<Arc<ImageTexture>> {
-        let texels = (0..64).map(|i| if (i / 8 + i % 8) % 2 == 0 { Rgb::new(0.9, 0.5, 0.1) } else { Rgb::new(0.05, 0.2, 1.0) });
+        let texels =
+            (0..64).map(|i| if (i / 8 + i % 8) % 2 == 0 { Rgb::new(0.9, 0.5, 0.1) } else { Rgb::new(0.05, 0.2, 1.0) });
         Ok(Arc::new(ImageTexture::from_texels(8, 8, texels.collect(), path.to_path_buf())))
     }
 }
@@ -98,9 +99,13 @@ mod tests {
     fn a_texture_without_cases_fails_and_a_wrong_one_is_caught() {
         use crate::registry::{Entry, ParamSpec};
         let mut r = TextureRegistry::new("texture");
-        let caseless: Entry<TexParam, TextureContext> = Entry::new("", Vec::<ParamSpec>::new(), |_, _| Ok(TexParam::constant(Rgb::WHITE)));
+        let caseless: Entry<TexParam, TextureContext> =
+            Entry::new("", Vec::<ParamSpec>::new(), |_, _| Ok(TexParam::constant(Rgb::WHITE)));
         r.register("caseless", caseless).unwrap();
-        assert_eq!(check_entry(&r, "caseless"), ["texture 'caseless' declares no conformance case: give its entry `with_cases`"]);
+        assert_eq!(
+            check_entry(&r, "caseless"),
+            ["texture 'caseless' declares no conformance case: give its entry `with_cases`"]
+        );
         // A negative constant breaks `finite`.
         assert!(check(&TexParam::constant(Rgb::new(0.5, -0.1, 0.0))).iter().any(|f| f.contains("finite")));
     }

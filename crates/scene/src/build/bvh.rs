@@ -26,7 +26,12 @@ pub(crate) struct BvhStage {
 impl BvhStage {
     /// The BVH over the geometry with the lights' moves: reused when both
     /// are unchanged, refitted when only the moves changed.
-    pub fn run(&mut self, geo: &RawGeometry, moved: Vec<(u32, [Vec3; 3])>, counters: &mut BuildCounters) -> (Arc<[[Vec3; 3]]>, Arc<Bvh>) {
+    pub fn run(
+        &mut self,
+        geo: &RawGeometry,
+        moved: Vec<(u32, [Vec3; 3])>,
+        counters: &mut BuildCounters,
+    ) -> (Arc<[[Vec3; 3]]>, Arc<Bvh>) {
         if let Some(c) = &self.last {
             if c.geometry_id == geo.id && c.moved == moved {
                 return (c.tris.clone(), c.bvh.clone());

@@ -52,7 +52,9 @@ impl ShapeKey {
                 let o = &objs[path];
                 ShapeKey::Obj { mesh_id: o.mesh_id, slots: o.mesh.material_names.len(), transform: transform.clone() }
             }
-            ShapeDesc::Sphere { center, radius, transform, .. } => ShapeKey::Sphere { center: *center, radius: *radius, transform: transform.clone() },
+            ShapeDesc::Sphere { center, radius, transform, .. } => {
+                ShapeKey::Sphere { center: *center, radius: *radius, transform: transform.clone() }
+            }
             ShapeDesc::Quad { transform, .. } => ShapeKey::Quad { transform: transform.clone() },
         }
     }
@@ -65,7 +67,14 @@ pub(crate) struct GeometryStage {
 
 impl GeometryStage {
     /// World-space triangles of every shape, with material slots.
-    pub fn run(&mut self, desc: &SceneDesc, objs: &ObjStage, ids: &mut Ids, counters: &mut BuildCounters, fresh_warnings: &mut Vec<String>) -> Arc<RawGeometry> {
+    pub fn run(
+        &mut self,
+        desc: &SceneDesc,
+        objs: &ObjStage,
+        ids: &mut Ids,
+        counters: &mut BuildCounters,
+        fresh_warnings: &mut Vec<String>,
+    ) -> Arc<RawGeometry> {
         let key: Vec<ShapeKey> = desc.shapes.iter().map(|s| ShapeKey::new(s, &objs.objs)).collect();
         if let Some((k, g)) = &self.last {
             if *k == key {
@@ -88,7 +97,8 @@ impl GeometryStage {
                     let xf = Xform::new(transform);
                     for i in 0..mesh.tris.len() {
                         let slot = nslots + if mesh.material_ids[i] == NONE { none_slot } else { mesh.material_ids[i] };
-                        let n = (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
+                        let n =
+                            (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
                         let uv = (mesh.uv_ids[i] != NONE).then(|| mesh.uvs[mesh.uv_ids[i] as usize]);
                         geo.push(xf.points(mesh.tris[i]), n, uv, slot);
                     }

@@ -36,10 +36,14 @@ pub(crate) fn area_lights<'d>(
         match l {
             LightDesc::Area { material, radiance, two_sided, origin } => {
                 if !radiance.is_finite() || radiance.0.iter().any(|&c| !(0.0..=MAX_RADIANCE).contains(&c)) {
-                    let msg = format!("light '{material}': radiance {:?} must be finite, non-negative and at most {MAX_RADIANCE:e}", radiance.0);
+                    let msg = format!(
+                        "light '{material}': radiance {:?} must be finite, non-negative and at most {MAX_RADIANCE:e}",
+                        radiance.0
+                    );
                     return Err(Error::new(ErrorKind::BadValue, msg).or_at(origin.location()));
                 }
-                let ids: Vec<u32> = mats.names.iter().enumerate().filter(|(_, n)| *n == material).map(|(i, _)| i as u32).collect();
+                let ids: Vec<u32> =
+                    mats.names.iter().enumerate().filter(|(_, n)| *n == material).map(|(i, _)| i as u32).collect();
                 if ids.is_empty() {
                     warnings.push(format!(
                         "{}light names material '{material}', which no OBJ or scene defines{}",
@@ -98,7 +102,12 @@ fn ulp(x: f32) -> f32 {
 
 /// The lights the description names from the registry, appended to
 /// `lights`; returns the indices of those at infinity.
-pub(crate) fn named_lights(named: &[&NamedDesc], registries: &Registries, ctx: &BuildContext, lights: &mut Vec<Light>) -> Result<Vec<u32>> {
+pub(crate) fn named_lights(
+    named: &[&NamedDesc],
+    registries: &Registries,
+    ctx: &BuildContext,
+    lights: &mut Vec<Light>,
+) -> Result<Vec<u32>> {
     let mut infinite = Vec::new();
     for n in named {
         let l = registries

@@ -82,8 +82,12 @@ impl MaterialStage {
                 .shapes
                 .iter()
                 .map(|s| match s {
-                    ShapeDesc::Obj { path, materials, .. } => ShapeMaterials::Obj { lib_id: objs.objs[path].lib_id, overrides: materials.clone() },
-                    ShapeDesc::Sphere { material, .. } | ShapeDesc::Quad { material, .. } => ShapeMaterials::Named(material.clone()),
+                    ShapeDesc::Obj { path, materials, .. } => {
+                        ShapeMaterials::Obj { lib_id: objs.objs[path].lib_id, overrides: materials.clone() }
+                    }
+                    ShapeDesc::Sphere { material, .. } | ShapeDesc::Quad { material, .. } => {
+                        ShapeMaterials::Named(material.clone())
+                    }
                 })
                 .collect(),
             geometry_id: geo.id,
@@ -106,7 +110,9 @@ impl MaterialStage {
                 .bxdfs
                 .create(&m.kind, &m.params, &ctx, &m.origin.location())
                 .map_err(|e| e.context(format!("material '{}'", m.name)))?;
-            warnings.extend(ctx.take_warnings().into_iter().map(|w| format!("{}material '{}': {w}", m.origin.prefix(), m.name)));
+            warnings.extend(
+                ctx.take_warnings().into_iter().map(|w| format!("{}material '{}': {w}", m.origin.prefix(), m.name)),
+            );
             let id = mats.add(&m.name, made);
             mats.scene_defined.insert(m.name.clone(), id);
         }
@@ -120,7 +126,10 @@ impl MaterialStage {
                     let obj = &objs.objs[path];
                     let lib = &obj.lib;
                     if let Some(e) = &lib.error {
-                        warnings.push(format!("{}: cannot read its MTL ({e}); every triangle is grey diffuse", path.display()));
+                        warnings.push(format!(
+                            "{}: cannot read its MTL ({e}); every triangle is grey diffuse",
+                            path.display()
+                        ));
                     }
                     for mtl_name in overrides.keys() {
                         if !lib.materials.iter().any(|m| &m.name == mtl_name) {
@@ -147,8 +156,10 @@ impl MaterialStage {
                     }
                     let none_slot = base + obj.mesh.material_names.len();
                     if geo.slot_used[none_slot] {
-                        let grey = || Material::Diffuse(DiffuseMaterial { reflectance: TexParam::constant(Rgb::splat(0.5)) });
-                        slot_material[none_slot] = *default_material.get_or_insert_with(|| mats.add("(default)", grey()));
+                        let grey =
+                            || Material::Diffuse(DiffuseMaterial { reflectance: TexParam::constant(Rgb::splat(0.5)) });
+                        slot_material[none_slot] =
+                            *default_material.get_or_insert_with(|| mats.add("(default)", grey()));
                     }
                 }
                 ShapeDesc::Sphere { material, .. } => slot_material[base] = mats.scene_material(material, "sphere")?,
@@ -209,18 +220,27 @@ fn mtl_material(
 ) -> Result<(Material, Option<Rgb>)> {
     let at = Location::file(obj);
     let mut image = |file: &Path, scale: Rgb| {
-        let p = Params::new().with("filename", ParamValue::String(file.to_string_lossy().into_owned())).with("scale", ParamValue::Rgb(scale.0));
+        let p = Params::new()
+            .with("filename", ParamValue::String(file.to_string_lossy().into_owned()))
+            .with("scale", ParamValue::Rgb(scale.0));
         registries.textures.create("image", &p, tctx, &at)
     };
     let c = mtl::convert(m, lib, &mut image, warnings)?;
     let mut ctx = scene.clone();
     ctx.textures.extend(c.textures);
-    let made = registries.bxdfs.create(c.kind, &c.params, &ctx, &at).map_err(|e| e.context(format!("MTL material '{}'", m.name)))?;
+    let made = registries
+        .bxdfs
+        .create(c.kind, &c.params, &ctx, &at)
+        .map_err(|e| e.context(format!("MTL material '{}'", m.name)))?;
     warnings.extend(ctx.take_warnings().into_iter().map(|w| format!("material '{}': {w}", m.name)));
     Ok((made, c.emission))
 }
 
-fn build_textures(items: &[ItemDesc], registries: &Registries, tctx: &TextureContext) -> Result<BTreeMap<String, TexParam>> {
+fn build_textures(
+    items: &[ItemDesc],
+    registries: &Registries,
+    tctx: &TextureContext,
+) -> Result<BTreeMap<String, TexParam>> {
     let mut out = BTreeMap::new();
     for t in items {
         let tex = registries

@@ -134,7 +134,8 @@ impl SceneCache {
         if r.is_err() {
             // Files that failed to load (absent, or saved half-written) are
             // watched too, so that fixing them is seen.
-            self.failed_files = self.objs.tried(desc).chain(self.textures.take_used().into_iter().map(|(p, _)| p)).collect();
+            self.failed_files =
+                self.objs.tried(desc).chain(self.textures.take_used().into_iter().map(|(p, _)| p)).collect();
         }
         r
     }
@@ -143,12 +144,25 @@ impl SceneCache {
         let mut fresh_warnings = Vec::new();
         self.objs.read(desc, &mut self.ids, &mut self.counters)?;
         let geo = self.geometry.run(desc, &self.objs, &mut self.ids, &mut self.counters, &mut fresh_warnings);
-        let mats = self.materials.run(desc, registries, &geo, &self.objs, &self.textures, &mut self.counters, &mut fresh_warnings)?;
+        let mats = self.materials.run(
+            desc,
+            registries,
+            &geo,
+            &self.objs,
+            &self.textures,
+            &mut self.counters,
+            &mut fresh_warnings,
+        )?;
 
         let mut warnings: Vec<String> = geo.warnings.iter().chain(&mats.warnings).cloned().collect();
         let mut light_warnings = Vec::new();
         let mut prims: Vec<Prim> = (0..geo.tris.len())
-            .map(|i| Prim { material: mats.slot_material[geo.prim_slot[i] as usize], light: NONE, normals: geo.prim_normals[i], uvs: geo.prim_uvs[i] })
+            .map(|i| Prim {
+                material: mats.slot_material[geo.prim_slot[i] as usize],
+                light: NONE,
+                normals: geo.prim_normals[i],
+                uvs: geo.prim_uvs[i],
+            })
             .collect();
         let (mut lights, moved, named) = lights::area_lights(desc, &mats, &geo, &mut prims, &mut light_warnings)?;
         let emissive_triangles = lights.len();

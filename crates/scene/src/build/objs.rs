@@ -60,7 +60,10 @@ impl ObjStage {
             counters.obj_reads += 1;
             let mtl_stamps = lib.stamps.clone();
             let (mesh_id, lib_id) = (ids.fresh(), ids.fresh());
-            self.objs.insert(path.clone(), CachedObj { stamp, mesh_id, mesh: Arc::new(mesh), mtl_stamps, lib_id, lib: Arc::new(lib) });
+            self.objs.insert(
+                path.clone(),
+                CachedObj { stamp, mesh_id, mesh: Arc::new(mesh), mtl_stamps, lib_id, lib: Arc::new(lib) },
+            );
         }
         Ok(())
     }
@@ -69,14 +72,17 @@ impl ObjStage {
     pub fn files<'a>(&'a self, desc: &'a SceneDesc) -> impl Iterator<Item = (PathBuf, Option<Stamp>)> + 'a {
         obj_paths(desc).flat_map(move |p| {
             let c = &self.objs[p];
-            std::iter::once((p.clone(), c.stamp)).chain(c.mesh.mtllibs.iter().cloned().zip(c.mtl_stamps.iter().copied()))
+            std::iter::once((p.clone(), c.stamp))
+                .chain(c.mesh.mtllibs.iter().cloned().zip(c.mtl_stamps.iter().copied()))
         })
     }
 
     /// The files a failed build tried to read (OBJs, and the MTLs of those
     /// that were read), to watch until they are fixed.
     pub fn tried<'a>(&'a self, desc: &'a SceneDesc) -> impl Iterator<Item = PathBuf> + 'a {
-        obj_paths(desc).flat_map(move |p| std::iter::once(p.clone()).chain(self.objs.get(p).into_iter().flat_map(|c| c.mesh.mtllibs.clone())))
+        obj_paths(desc).flat_map(move |p| {
+            std::iter::once(p.clone()).chain(self.objs.get(p).into_iter().flat_map(|c| c.mesh.mtllibs.clone()))
+        })
     }
 }
 

@@ -20,7 +20,9 @@ impl Xform {
             let t = match op {
                 TransformOp::Translate(v) => Mat4::from_translation(Vec3::from(*v)),
                 TransformOp::Scale(v) => Mat4::from_scale(Vec3::from(*v)),
-                TransformOp::Rotate { axis, degrees } => Mat4::from_axis_angle(Vec3::from(*axis).normalize_or_zero(), degrees.to_radians()),
+                TransformOp::Rotate { axis, degrees } => {
+                    Mat4::from_axis_angle(Vec3::from(*axis).normalize_or_zero(), degrees.to_radians())
+                }
                 TransformOp::Matrix(r) => Mat4::from_cols_array_2d(r).transpose(),
             };
             m = t * m;
@@ -49,7 +51,8 @@ impl Xform {
 /// The square [-1, 1]^2 in the z = 0 plane, normal +z, uv = (x + 1, y + 1) / 2
 /// (Mitsuba's rectangle), as two triangles.
 pub(crate) fn unit_quad() -> [([Vec3; 3], [Vec3; 3], [Vec2; 3]); 2] {
-    let p = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
+    let p =
+        [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
     let t = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
     [([p[0], p[1], p[2]], [Vec3::Z; 3], [t[0], t[1], t[2]]), ([p[0], p[2], p[3]], [Vec3::Z; 3], [t[0], t[2], t[3]])]
 }

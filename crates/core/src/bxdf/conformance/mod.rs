@@ -247,7 +247,6 @@ fn integrate_pdf_over_cell(bxdf: &impl BxdfModel, wo: Vec3, cell: usize, tol: f6
     })
 }
 
-
 fn check_chi2(fit: &Fit, alpha: f64) -> Outcome {
     let zero = fit.samples_where_pdf_is_zero();
     if zero > 0 {
@@ -267,7 +266,6 @@ fn check_chi2(fit: &Fit, alpha: f64) -> Outcome {
     }
     Ok(summary)
 }
-
 
 // ---------------------------------------------------------------------------
 // 2. Normalisation
@@ -298,7 +296,6 @@ fn check_normalisation(fit: &Fit, flags: BxdfFlags) -> Outcome {
     }
     Ok(summary)
 }
-
 
 // ---------------------------------------------------------------------------
 // 3. White furnace
@@ -347,7 +344,6 @@ fn check_albedo(bxdf: &impl BxdfModel, wo: Vec3, lossless: bool, rng: &mut Pcg32
     }
     Ok(summary)
 }
-
 
 // ---------------------------------------------------------------------------
 // 4. Reciprocity
@@ -399,7 +395,6 @@ fn relative_difference(a: Rgb, b: Rgb) -> f32 {
         })
         .fold(0.0, |m, e| if e.is_nan() || m.is_nan() { f32::NAN } else { m.max(e) })
 }
-
 
 // ---------------------------------------------------------------------------
 // 5. No NaN or Inf
@@ -492,7 +487,6 @@ fn check_finite(bxdf: &impl BxdfModel, rng: &mut Pcg32) -> Outcome {
     }
 }
 
-
 // ---------------------------------------------------------------------------
 // 6. Samples agree with evaluation
 
@@ -576,13 +570,20 @@ fn run_in_family<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool, fami
         .flat_map_iter(|&(label, wo)| {
             let at = format!("{name} @ {label}");
             let fit = Fit::new(bxdf, wo, &mut rng_for(&[name, label, "fit"]), CHI2_SAMPLES);
-            let chi2 =
-                if flags.specular_only { Ok("skipped: delta lobes only, no density".into()) } else { check_chi2(&fit, alpha) };
+            let chi2 = if flags.specular_only {
+                Ok("skipped: delta lobes only, no density".into())
+            } else {
+                check_chi2(&fit, alpha)
+            };
             [
                 outcome("chi-square", &at, chi2),
                 outcome("normalisation", &at, check_normalisation(&fit, flags)),
                 outcome("furnace", &at, check_albedo(bxdf, wo, lossless, &mut rng_for(&[name, label, "furnace"]))),
-                outcome("consistency", &at, check_sample_consistency(bxdf, wo, &mut rng_for(&[name, label, "consistency"]))),
+                outcome(
+                    "consistency",
+                    &at,
+                    check_sample_consistency(bxdf, wo, &mut rng_for(&[name, label, "consistency"])),
+                ),
             ]
         })
         .collect();
@@ -671,7 +672,13 @@ pub fn check_entry(registry: &super::BxdfRegistry, name: &str) -> Vec<String> {
 /// wraps a light seen from a point this way), with `samples` samples.
 /// `family` is the number of chi-square tests run together, for the Šidák
 /// correction; `labels` seed the samples.
-pub(crate) fn density_checks(model: &impl BxdfModel, wo: Vec3, labels: &[&str], family: usize, samples: u64) -> [Outcome; 2] {
+pub(crate) fn density_checks(
+    model: &impl BxdfModel,
+    wo: Vec3,
+    labels: &[&str],
+    family: usize,
+    samples: u64,
+) -> [Outcome; 2] {
     let flags = model.flags();
     let mut seed: Vec<&str> = labels.to_vec();
     seed.push("fit");

@@ -55,11 +55,8 @@ fn refine(f: &impl Fn(f64, f64) -> f64, r: Rect, v: &Nodes, whole: f64, tol: f64
     let mut g = [[0.0; 5]; 5];
     for (i, row) in g.iter_mut().enumerate() {
         for (j, value) in row.iter_mut().enumerate() {
-            *value = if i % 2 == 0 && j % 2 == 0 {
-                v[i / 2][j / 2]
-            } else {
-                f(r.x(i as f64 / 4.0), r.y(j as f64 / 4.0))
-            };
+            *value =
+                if i % 2 == 0 && j % 2 == 0 { v[i / 2][j / 2] } else { f(r.x(i as f64 / 4.0), r.y(j as f64 / 4.0)) };
         }
     }
     let quarters: [(Rect, Nodes, f64); 4] = std::array::from_fn(|k| {
@@ -109,8 +106,7 @@ mod tests {
     fn off_grid_gaussian_integrates_to_one() {
         // sigma is half the first node spacing (1/16), the peak off every node.
         let (s, cx, cy) = (0.03, 0.3137, 0.2718);
-        let g =
-            |x: f64, y: f64| (-((x - cx).powi(2) + (y - cy).powi(2)) / (2.0 * s * s)).exp() / (2.0 * PI * s * s);
+        let g = |x: f64, y: f64| (-((x - cx).powi(2) + (y - cy).powi(2)) / (2.0 * s * s)).exp() / (2.0 * PI * s * s);
         let (v, _) = integrate(&g, Rect { x0: 0.0, x1: 1.0, y0: 0.0, y1: 1.0 }, 1e-7);
         assert!((v - 1.0).abs() < 1e-5, "{v}");
     }

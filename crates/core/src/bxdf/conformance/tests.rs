@@ -24,7 +24,9 @@ fn cases() -> &'static [Case] {
             let names: Vec<String> = r.bxdfs.names().map(String::from).collect();
             names.iter().flat_map(|n| entry_cases(&r.bxdfs, n).unwrap_or_else(|e| panic!("{e}"))).collect()
         });
-        made.iter().map(|c| Case { name: c.name.clone(), bxdf: c.material.bxdf(CASE_UV), lossless: c.lossless }).collect()
+        made.iter()
+            .map(|c| Case { name: c.name.clone(), bxdf: c.material.bxdf(CASE_UV), lossless: c.lossless })
+            .collect()
     })
 }
 
@@ -83,7 +85,6 @@ fn chi2_test_count() -> usize {
     incidences(cases()).iter().filter(|(case, _, _)| !case.bxdf.flags().specular_only).count()
 }
 
-
 #[test]
 fn sampling_matches_pdf_chi_square() {
     let alpha = stats::sidak(SIGNIFICANCE, chi2_test_count());
@@ -98,13 +99,11 @@ fn sampling_matches_pdf_chi_square() {
     assert_all_pass("chi-square", outcomes.collect());
 }
 
-
 #[test]
 fn pdf_integrates_to_non_delta_probability() {
     let outcomes = fits().iter().map(|(label, flags, fit)| (label.clone(), check_normalisation(fit, *flags)));
     assert_all_pass("normalisation", outcomes.collect());
 }
-
 
 #[test]
 fn albedo_is_at_most_one() {
@@ -116,7 +115,6 @@ fn albedo_is_at_most_one() {
     );
 }
 
-
 #[test]
 fn reflection_is_reciprocal() {
     assert_all_pass(
@@ -125,12 +123,10 @@ fn reflection_is_reciprocal() {
     );
 }
 
-
 #[test]
 fn no_nan_or_inf_on_degenerate_inputs() {
     assert_all_pass("finite", over_cases(|case| check_finite(&case.bxdf, &mut rng_for(&[&case.name, "finite"]))));
 }
-
 
 #[test]
 fn sampled_f_and_pdf_match_evaluation() {
@@ -141,7 +137,6 @@ fn sampled_f_and_pdf_match_evaluation() {
         }),
     );
 }
-
 
 // ---------------------------------------------------------------------------
 // Every check can fail: broken BxDFs the checks above must reject.
@@ -324,11 +319,20 @@ fn an_entry_without_cases_or_without_the_standard_ones_fails_the_suite() {
     use crate::bxdf::{bxdf_entry, BxdfRegistry, ConstantModel};
     use crate::registry::{param, Case as ParamCase, ParamKind, ParamValue};
     let mut r = BxdfRegistry::new("bxdf");
-    let lambert = |_: &crate::registry::CheckedParams, _: &crate::context::BuildContext| Ok(ConstantModel(DiffuseBxdf { r: Rgb::splat(0.5) }));
+    let lambert = |_: &crate::registry::CheckedParams, _: &crate::context::BuildContext| {
+        Ok(ConstantModel(DiffuseBxdf { r: Rgb::splat(0.5) }))
+    };
     r.register("caseless", bxdf_entry("", vec![], lambert)).unwrap();
-    assert_eq!(check_entry(&r, "caseless"), ["bxdf 'caseless' declares no conformance case: give its entry `with_cases`"]);
+    assert_eq!(
+        check_entry(&r, "caseless"),
+        ["bxdf 'caseless' declares no conformance case: give its entry `with_cases`"]
+    );
     let ranged = vec![param("sigma", ParamKind::Float, ParamValue::Float(0.0), "").range(0.0, 90.0)];
-    let only_defaults = bxdf_entry("", ranged, lambert).with_cases(vec![ParamCase::new("defaults", Default::default())]);
+    let only_defaults =
+        bxdf_entry("", ranged, lambert).with_cases(vec![ParamCase::new("defaults", Default::default())]);
     r.register("partial", only_defaults).unwrap();
-    assert_eq!(check_entry(&r, "partial"), ["bxdf 'partial' lacks the standard cases sigma=0, sigma=90 (see Case::standard)"]);
+    assert_eq!(
+        check_entry(&r, "partial"),
+        ["bxdf 'partial' lacks the standard cases sigma=0, sigma=90 (see Case::standard)"]
+    );
 }
