@@ -104,7 +104,7 @@ fn paths(code: &str) -> Vec<Vec<String>> {
     while i < tokens.len() {
         if tokens[i] == "use" {
             let end = (i..tokens.len()).find(|&j| tokens[j] == ";").unwrap_or(tokens.len());
-            use_tree(&tokens[i + 1..end], &mut Vec::new(), &mut out);
+            use_tree(&tokens[i + 1..end], &[], &mut out);
             i = end;
             continue;
         }
@@ -165,9 +165,9 @@ fn tokenize(code: &str) -> Vec<String> {
 }
 
 /// The leaves of a `use` tree (tokens after `use`, before `;`).
-fn use_tree(t: &[String], prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+fn use_tree(t: &[String], prefix: &[String], out: &mut Vec<Vec<String>>) {
     let mut i = 0;
-    let mut path = prefix.clone();
+    let mut path = prefix.to_vec();
     while i < t.len() {
         match t[i].as_str() {
             "{" => {
@@ -178,12 +178,12 @@ fn use_tree(t: &[String], prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) 
                     match t[j].as_str() {
                         "{" => depth += 1,
                         "}" if depth == 0 => {
-                            use_tree(&t[start..j], &mut path.clone(), out);
+                            use_tree(&t[start..j], &path, out);
                             return;
                         }
                         "}" => depth -= 1,
                         "," if depth == 0 => {
-                            use_tree(&t[start..j], &mut path.clone(), out);
+                            use_tree(&t[start..j], &path, out);
                             start = j + 1;
                         }
                         _ => {}

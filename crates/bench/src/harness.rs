@@ -211,7 +211,7 @@ fn references(
             ReferenceSource::Given(p) => {
                 let img = read_image(p)?;
                 let size = (l.scene.camera.width, l.scene.camera.height);
-                compatible_sizes(size, (img.width, img.height)).map_err(|m| Error::image(&p, m))?;
+                compatible_sizes(size, (img.width, img.height)).map_err(|m| Error::image(p, m))?;
                 img
             }
             ReferenceSource::Cached(p) => {

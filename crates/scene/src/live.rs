@@ -53,6 +53,8 @@ pub enum Command {
 }
 
 /// What the session reports, in order.
+// A few events a second cross the channel; boxing `Loaded` would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Event {
     /// A scene was loaded or reloaded; its passes have `generation`.

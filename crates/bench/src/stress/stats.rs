@@ -216,8 +216,8 @@ mod tests {
         for y in 0..16 {
             for x in 0..16 {
                 let i = (y * 64 + x) as usize;
-                b1.pixels[i] = b1.pixels[i] * 0.5;
-                b2.pixels[i] = b2.pixels[i] * 0.5;
+                b1.pixels[i] *= 0.5;
+                b2.pixels[i] *= 0.5;
             }
         }
         let g = agreement([&a1, &a2], [&b1, &b2], 4).unwrap();

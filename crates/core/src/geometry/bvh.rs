@@ -157,7 +157,7 @@ impl Bvh {
         // the closest hit so far is skipped without touching its node.
         let mut stack = [(0u32, 0.0f32); 64];
         let mut sp = 0usize;
-        let Some(t_root) = slab(&self.nodes[0], o, inv_d, t_max) else { return None };
+        let t_root = slab(&self.nodes[0], o, inv_d, t_max)?;
         let mut cur = (0u32, t_root);
         loop {
             if cur.1 <= t_max {

@@ -131,7 +131,7 @@ fn viewpoints(light: &Light) -> Vec<(String, Vec3)> {
 }
 
 fn rng_for(name: &str, what: &str) -> Pcg32 {
-    let h = name.bytes().chain(what.bytes()).fold(0x6c69_6768_74u64, |h, b| hash_u64(h ^ b as u64));
+    let h = name.bytes().chain(what.bytes()).fold(0x006c_6967_6874_u64, |h, b| hash_u64(h ^ b as u64));
     Pcg32::new(h, hash_u64(h))
 }
 

@@ -65,6 +65,8 @@ pub(crate) struct MaterialStage {
 
 impl MaterialStage {
     /// Scene and MTL materials, and which material each slot uses.
+    // Each input is named, so what the stage's cache key covers is visible.
+    #[allow(clippy::too_many_arguments)]
     pub fn run(
         &mut self,
         desc: &SceneDesc,
