@@ -435,3 +435,35 @@ fn a_file_missing_at_the_first_load_is_watched_and_paths_with_dotdot_match() {
     std::fs::write(f.path("block.obj"), block_obj(0.6)).unwrap();
     expect_one_reload(&s, "an OBJ named through sub/..");
 }
+
+/// `--max-depth` (and the viewer's one depth control) is the render
+/// setting for every integrator: it clears an integrator's own `max_depth`,
+/// and an explicit `--set max_depth=..` still wins over it.
+#[test]
+fn a_max_depth_override_applies_to_every_integrator() {
+    use caustic::registry::{ParamValue, Params};
+    use caustic::scene::desc::NamedDesc;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.ron");
+    for kind in ["path", "direct", "some_plugin_integrator"] {
+        let mut d = read_desc(&path).unwrap();
+        let params = Params::new().with("max_depth", ParamValue::Int(3));
+        d.integrator = Some(NamedDesc { kind: kind.into(), params, origin: Default::default() });
+        let o = Overrides { max_depth: Some(7), ..Default::default() };
+        o.apply(&mut d);
+        assert_eq!(d.render.max_depth, Some(7), "{kind}");
+        assert_eq!(
+            d.integrator.as_ref().unwrap().params.get("max_depth"),
+            None,
+            "{kind}: its own max_depth shadows the override"
+        );
+
+        let o =
+            Overrides { max_depth: Some(7), set: vec![("max_depth".into(), ParamValue::Int(2))], ..Default::default() };
+        o.apply(&mut d);
+        assert_eq!(
+            d.integrator.as_ref().unwrap().params.get("max_depth"),
+            Some(&ParamValue::Int(2)),
+            "{kind}: --set wins"
+        );
+    }
+}

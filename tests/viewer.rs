@@ -102,3 +102,23 @@ fn importing_a_bad_file_shows_its_error_and_keeps_the_image() {
     assert!(h.query_by_label_contains("Import scene").is_some(), "the file dialog should be open");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn one_depth_control_and_choices_as_a_dropdown() {
+    let mut h = harness(Some(cornell()));
+    step_until(&mut h, "the first render", |a| a.snapshot().is_some_and(|s| s.spp > 0));
+    // The path tracer's own max_depth is not a second depth control.
+    assert_eq!(h.query_all_by_label("max_depth").count(), 0, "the integrator's max_depth is shown beside the render's");
+    assert_eq!(h.query_all_by_label("max depth").count(), 1);
+    // `strategy` declares its choices: a dropdown of exactly them.
+    h.get_by_role_and_label(Role::ComboBox, "strategy").click();
+    h.step();
+    for c in ["mis", "light", "bsdf"] {
+        assert!(h.query_by_label(c).is_some(), "the dropdown lacks {c}");
+    }
+    let generation = h.state().snapshot().unwrap().generation;
+    h.get_by_label("bsdf").click();
+    h.step();
+    assert_eq!(h.state().params.get("strategy"), Some(&caustic::registry::ParamValue::String("bsdf".into())));
+    step_until(&mut h, "a restart with strategy=bsdf", |a| a.snapshot().is_some_and(|s| s.generation > generation));
+}

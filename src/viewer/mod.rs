@@ -8,6 +8,7 @@
 //! it headless with egui_kittest; `run` puts it in an eframe window.
 
 use crate::image_io::{linear_to_srgb, write_exr, write_png, RgbImage};
+use crate::integrator::MAX_DEPTH_PARAM;
 use crate::live::{Command, Event, Session, SessionOptions, Snapshot};
 use crate::math::Rgb;
 use crate::registries::Registries;
@@ -336,7 +337,8 @@ impl ViewerApp {
         });
         let specs: Vec<ParamSpec> =
             self.registries.integrators.get(&self.integrator).map(|e| e.params.clone()).unwrap_or_default();
-        for spec in &specs {
+        // Path length is one control, under Render, for every integrator.
+        for spec in specs.iter().filter(|s| s.name != MAX_DEPTH_PARAM) {
             changed |= param_widget(ui, spec, &mut self.params);
         }
         ui.separator();
@@ -470,24 +472,42 @@ fn param_widget(ui: &mut egui::Ui, spec: &ParamSpec, params: &mut Params) -> boo
     ui.horizontal(|ui| {
         let l = ui.label(spec.name).on_hover_text(spec.doc);
         let new = match (spec.kind, current) {
+            (ParamKind::String, Some(ParamValue::String(mut s))) if !spec.choices.is_empty() => {
+                let before = s.clone();
+                egui::ComboBox::from_id_salt(spec.name)
+                    .selected_text(s.clone())
+                    .show_ui(ui, |ui| {
+                        for c in spec.choices {
+                            ui.selectable_value(&mut s, c.to_string(), *c);
+                        }
+                    })
+                    .response
+                    .labelled_by(l.id);
+                (s != before).then_some(ParamValue::String(s))
+            }
             (ParamKind::Bool, Some(ParamValue::Bool(mut b))) => {
                 ui.checkbox(&mut b, "").labelled_by(l.id).changed().then_some(ParamValue::Bool(b))
             }
-            (ParamKind::Int, Some(ParamValue::Int(mut i))) => {
-                ui.add(egui::DragValue::new(&mut i)).labelled_by(l.id).changed().then_some(ParamValue::Int(i))
-            }
+            (ParamKind::Int, Some(ParamValue::Int(mut i))) => ui
+                .add(ranged(egui::DragValue::new(&mut i), spec))
+                .labelled_by(l.id)
+                .changed()
+                .then_some(ParamValue::Int(i)),
             (ParamKind::Float | ParamKind::FloatTexture, Some(ParamValue::Float(mut x))) => ui
-                .add(egui::DragValue::new(&mut x).speed(0.01))
+                .add(ranged(egui::DragValue::new(&mut x).speed(0.01), spec))
                 .labelled_by(l.id)
                 .changed()
                 .then_some(ParamValue::Float(x)),
             (ParamKind::Int, Some(ParamValue::Float(x))) => {
                 let mut i = x as i64;
-                ui.add(egui::DragValue::new(&mut i)).labelled_by(l.id).changed().then_some(ParamValue::Int(i))
+                ui.add(ranged(egui::DragValue::new(&mut i), spec))
+                    .labelled_by(l.id)
+                    .changed()
+                    .then_some(ParamValue::Int(i))
             }
             (ParamKind::Float, Some(ParamValue::Int(i))) => {
                 let mut x = i as f64;
-                ui.add(egui::DragValue::new(&mut x).speed(0.01))
+                ui.add(ranged(egui::DragValue::new(&mut x).speed(0.01), spec))
                     .labelled_by(l.id)
                     .changed()
                     .then_some(ParamValue::Float(x))
@@ -495,7 +515,7 @@ fn param_widget(ui: &mut egui::Ui, spec: &ParamSpec, params: &mut Params) -> boo
             (ParamKind::Rgb | ParamKind::Vector | ParamKind::Spectrum, Some(ParamValue::Rgb(mut c))) => {
                 let mut any = false;
                 for v in &mut c {
-                    any |= ui.add(egui::DragValue::new(v).speed(0.01)).changed();
+                    any |= ui.add(ranged(egui::DragValue::new(v).speed(0.01), spec)).changed();
                 }
                 any.then_some(ParamValue::Rgb(c))
             }
@@ -522,6 +542,15 @@ fn param_widget(ui: &mut egui::Ui, spec: &ParamSpec, params: &mut Params) -> boo
         }
     });
     changed
+}
+
+/// A drag clamped to the spec's declared range (the registry refuses
+/// values outside it).
+fn ranged<'a>(d: egui::DragValue<'a>, spec: &ParamSpec) -> egui::DragValue<'a> {
+    match spec.range {
+        Some((lo, hi)) => d.range(lo..=hi),
+        None => d,
+    }
 }
 
 /// Opens the window; returns when it is closed.

@@ -16,9 +16,10 @@ use crate::desc::NamedDesc;
 use crate::reload::{Changed, FileWatcher, Loaded, Overrides, Reloader};
 use crate::{BuildCounters, Scene};
 use caustic_core::film::Film;
-use caustic_core::integrator::{Integrator, PassContext};
+use caustic_core::integrator::{Integrator, PassContext, MAX_DEPTH_PARAM};
 use caustic_core::math::Rgb;
 use caustic_core::registries::Registries;
+use caustic_core::registry::ParamValue;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
@@ -363,7 +364,12 @@ impl Control {
             params: Default::default(),
             origin: Default::default(),
         });
-        let (spp, max_depth) = (l.scene.spp, l.scene.max_depth);
+        // The depth in force: the integrator's own, when it sets one.
+        let own = match integrator.params.get(MAX_DEPTH_PARAM) {
+            Some(ParamValue::Int(d)) if *d >= 0 => Some(*d as u32),
+            _ => None,
+        };
+        let (spp, max_depth) = (l.scene.spp, own.unwrap_or(l.scene.max_depth));
         let _ = self.jobs.send(RenderMsg::Job(Job {
             generation,
             scene: l.scene,

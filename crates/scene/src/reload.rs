@@ -14,7 +14,7 @@
 use crate::desc::NamedDesc;
 use crate::{build_integrator, read_desc, BuildCounters, Scene, SceneCache, SceneDesc, Stamp};
 use caustic_core::error::{Error, Result};
-use caustic_core::integrator::Integrator;
+use caustic_core::integrator::{Integrator, MAX_DEPTH_PARAM};
 use caustic_core::registries::Registries;
 use caustic_core::registry::{ParamValue, Params};
 use notify::event::{AccessKind, AccessMode, EventKind};
@@ -169,11 +169,14 @@ impl Overrides {
                 origin: Default::default(),
             }),
         };
+        // A max-depth override is the render setting; an integrator's own
+        // `max_depth` would shadow it, whichever integrator it is (an
+        // explicit `--set max_depth=..` still wins).
+        if self.max_depth.is_some() {
+            integ.params.remove(MAX_DEPTH_PARAM);
+        }
         for (k, v) in &self.set {
             integ.params.set(k, v.clone(), None);
-        }
-        if let (Some(d), "path") = (self.max_depth, integ.kind.as_str()) {
-            integ.params.set("max_depth", ParamValue::Int(d as i64), None);
         }
         desc.integrator = Some(integ);
     }

@@ -17,6 +17,11 @@ builtin_integrators! {
     debug: NormalsView, AlbedoView, DepthView;
 }
 
+/// The parameter an integrator's path length goes by. Its default, -1,
+/// means the scene's render setting (`IntegratorContext::max_depth`); the
+/// viewer and `--max-depth` set that one control for every integrator.
+pub const MAX_DEPTH_PARAM: &str = "max_depth";
+
 pub type IntegratorRegistry = Registry<Box<dyn Integrator>, IntegratorContext>;
 
 /// Settings an integrator factory may default to (the scene's render

@@ -196,6 +196,12 @@ impl Params {
         }
     }
 
+    /// Drops `name` (its default applies again).
+    pub fn remove(&mut self, name: &str) -> Option<ParamValue> {
+        self.locations.0.remove(name);
+        self.values.remove(name)
+    }
+
     pub fn get(&self, name: &str) -> Option<&ParamValue> {
         self.values.get(name)
     }
