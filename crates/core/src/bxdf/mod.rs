@@ -34,6 +34,7 @@ builtin_bxdfs! {
     phong::PhongMaterial => Phong,
     mirror::MirrorMaterial => Mirror,
     dielectric::DielectricMaterial => Dielectric,
+    conductor::ConductorMaterial => Conductor,
 }
 
 pub type BxdfRegistry = Registry<Material, crate::context::BuildContext>;

@@ -265,6 +265,11 @@ impl<'a> CheckedParams<'a> {
         Ok(CheckedParams { params, specs })
     }
 
+    /// Whether the scene gave `name` (false: its default applies).
+    pub fn is_given(&self, name: &str) -> bool {
+        self.params.get(name).is_some()
+    }
+
     fn value(&self, name: &str) -> &ParamValue {
         match self.params.get(name) {
             Some(v) => v,
