@@ -60,7 +60,7 @@ fn unknown_names_and_parameters_are_located_and_suggested() {
     assert!(
         e.contains("badtype.ron:3:")
             && e.contains("unknown bxdf 'difuse'; did you mean 'diffuse'?")
-            && e.contains("registered: dielectric, diffuse"),
+            && e.contains("registered: conductor, dielectric, diffuse"),
         "{e}"
     );
 
