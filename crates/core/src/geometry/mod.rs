@@ -7,6 +7,8 @@
 mod aabb;
 mod bvh;
 mod triangle;
+/// The wide SIMD BVH that is to replace [`Bvh`] (see its module doc).
+pub mod wide;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, BvhStats, Hit};
