@@ -44,7 +44,7 @@ fn staircase_quirks_are_handled() {
 fn bvh_closest_hit_equals_brute_force_on_the_datasets_meshes() {
     for path in dataset_scenes() {
         let scene = load(&path, Some((32, 32)));
-        let tris = scene.triangles();
+        let tris: Vec<[Vec3; 3]> = scene.triangles().collect();
         let b = scene.bvh().bounds();
         let mut rng = Pcg32::new(11, 0);
         let n_rays = 300;
@@ -59,7 +59,7 @@ fn bvh_closest_hit_equals_brute_force_on_the_datasets_meshes() {
             };
             let pre = RayPrecomp::new(ray.o, ray.d);
             let mut best = f32::INFINITY;
-            for t in tris {
+            for t in &tris {
                 if let Some(h) = intersect_triangle(&pre, t, best) {
                     best = h.t;
                 }

@@ -2,6 +2,10 @@
 //! their attributes, materials, lights and the camera. The scene layer
 //! (`caustic-scene`) makes it from a description; nothing here knows a
 //! scene format.
+//!
+//! Vertex positions live only in the BVH (its leaf groups): a hit's
+//! triangle is read back from there ([`Bvh::triangle`]), in the order the
+//! triangles were built in, which is the order of `prims`.
 
 use crate::bxdf::Material;
 use crate::camera::Camera;
@@ -47,7 +51,7 @@ pub struct SceneStats {
     pub emissive_triangles: usize,
 }
 
-/// A built scene. The heavy parts (BVH, triangles, attributes) are shared:
+/// A built scene. The heavy parts (BVH with the positions, attributes) are shared:
 /// a clone is cheap, and a reload that keeps the geometry shares them with
 /// the scene it replaces.
 #[derive(Clone)]
@@ -56,8 +60,8 @@ pub struct Scene {
     pub max_depth: u32,
     pub spp: u32,
     pub seed: u64,
+    /// Triangle i of the BVH is `prims[i]`.
     pub bvh: Arc<Bvh>,
-    pub tris: Arc<[[Vec3; 3]]>,
     pub prims: Vec<Prim>,
     pub normals: Arc<[[Vec3; 3]]>,
     pub uvs: Arc<[[Vec2; 3]]>,
@@ -79,8 +83,10 @@ impl Scene {
         &self.bvh
     }
 
-    pub fn triangles(&self) -> &[[Vec3; 3]] {
-        &self.tris
+    /// Every triangle's vertices (light triangles as moved off their
+    /// surface), by primitive index; read from the BVH.
+    pub fn triangles(&self) -> impl ExactSizeIterator<Item = [Vec3; 3]> + '_ {
+        self.bvh.triangles()
     }
 
     pub fn has_lights(&self) -> bool {
@@ -91,7 +97,7 @@ impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.bvh.intersect(ray)?;
         let prim = self.prims[h.prim as usize];
-        let v = &self.tris[h.prim as usize];
+        let v = self.bvh.triangle(h.prim);
         let b0 = 1.0 - h.b1 - h.b2;
         // Interpolating the vertices is more accurate than o + t d far away.
         let p = v[0] * b0 + v[1] * h.b1 + v[2] * h.b2;

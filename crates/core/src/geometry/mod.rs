@@ -1,15 +1,22 @@
 //! Triangles, bounding boxes and the BVH over them.
 //!
-//! The BVH knows nothing about materials: it stores positions in leaf order
-//! and answers closest-hit and any-hit queries with a primitive index and
-//! barycentrics. The scene owns everything else about a triangle.
+//! The BVH knows nothing about materials: it answers closest-hit and
+//! any-hit queries with a primitive index and barycentrics, and holds the
+//! only copy of the scene's vertex positions ([`Bvh::triangle`]). The
+//! scene owns everything else about a triangle.
+//!
+//! | type | what | used by |
+//! |---|---|---|
+//! | [`Bvh`] | the wide SIMD tree ([`wide::WideBvhN`] with 8-wide nodes and 4-triangle leaf groups) | the scene, every integrator |
+//! | [`BinaryBvh`] | the previous binary tree, unchanged | benches and tests that compare against it |
+//! | [`Aabb`], [`intersect_triangle`] | boxes and the watertight triangle test both trees share | |
 
 mod aabb;
-mod bvh;
+pub mod binary;
 mod triangle;
-/// The wide SIMD BVH that is to replace [`Bvh`] (see its module doc).
 pub mod wide;
 
 pub use aabb::Aabb;
-pub use bvh::{Bvh, BvhStats, Hit};
-pub use triangle::{intersect_triangle, RayPrecomp, TriHit};
+pub use binary::Bvh as BinaryBvh;
+pub use triangle::{intersect_triangle, intersect_triangle_a, RayPrecomp, TriHit};
+pub use wide::{Hit, Isa, WideBvh as Bvh, WideBvhN, WideStats as BvhStats};

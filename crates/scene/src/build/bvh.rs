@@ -8,13 +8,13 @@ use caustic_core::geometry::Bvh;
 use caustic_core::math::Vec3;
 use std::sync::Arc;
 
-/// The triangles the BVH was built over (area lights moved off their
-/// surface) and the tree.
+/// The tree over the raw geometry with area lights moved off their
+/// surface; it holds the moved triangles (the raw ones stay in
+/// `RawGeometry` for a refit or rebuild).
 pub(crate) struct CachedBvh {
     pub geometry_id: u64,
     /// The triangles moved from the raw geometry, with where to.
     pub moved: Vec<(u32, [Vec3; 3])>,
-    pub tris: Arc<[[Vec3; 3]]>,
     pub bvh: Arc<Bvh>,
 }
 
@@ -25,16 +25,12 @@ pub(crate) struct BvhStage {
 
 impl BvhStage {
     /// The BVH over the geometry with the lights' moves: reused when both
-    /// are unchanged, refitted when only the moves changed.
-    pub fn run(
-        &mut self,
-        geo: &RawGeometry,
-        moved: Vec<(u32, [Vec3; 3])>,
-        counters: &mut BuildCounters,
-    ) -> (Arc<[[Vec3; 3]]>, Arc<Bvh>) {
+    /// are unchanged, refitted when only the moves changed. The moved soup
+    /// lives only for the build: afterwards the BVH holds the only copy.
+    pub fn run(&mut self, geo: &RawGeometry, moved: Vec<(u32, [Vec3; 3])>, counters: &mut BuildCounters) -> Arc<Bvh> {
         if let Some(c) = &self.last {
             if c.geometry_id == geo.id && c.moved == moved {
-                return (c.tris.clone(), c.bvh.clone());
+                return c.bvh.clone();
             }
         }
         let mut tris = geo.tris.clone();
@@ -51,8 +47,8 @@ impl BvhStage {
                 Bvh::build(&tris)
             }
         };
-        let (tris, bvh): (Arc<[[Vec3; 3]]>, _) = (tris.into(), Arc::new(bvh));
-        self.last = Some(CachedBvh { geometry_id: geo.id, moved, tris: tris.clone(), bvh: bvh.clone() });
-        (tris, bvh)
+        let bvh = Arc::new(bvh);
+        self.last = Some(CachedBvh { geometry_id: geo.id, moved, bvh: bvh.clone() });
+        bvh
     }
 }

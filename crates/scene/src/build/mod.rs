@@ -171,10 +171,10 @@ impl SceneCache {
         light_warnings.extend(ctx.take_warnings());
         // Lights' textures are not a material-stage input.
         self.textures.take_used();
-        let (tris, bvh) = self.bvh.run(&geo, moved, &mut self.counters);
+        let bvh = self.bvh.run(&geo, moved, &mut self.counters);
 
         let stats = SceneStats {
-            triangles: tris.len(),
+            triangles: bvh.len(),
             dropped_degenerate: geo.dropped_degenerate,
             dropped_non_finite: geo.dropped_non_finite,
             emissive_triangles,
@@ -204,7 +204,6 @@ impl SceneCache {
             spp: desc.render.spp.unwrap_or(64),
             seed: desc.render.seed.unwrap_or(0),
             bvh,
-            tris,
             prims,
             normals: geo.normals.clone(),
             uvs: geo.uvs.clone(),

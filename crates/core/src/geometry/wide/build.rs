@@ -90,10 +90,7 @@ fn half_area(b: (Vec3A, Vec3A)) -> f64 {
 }
 
 fn to_aabb(b: (Vec3A, Vec3A)) -> Aabb {
-    Aabb {
-        min: b.0.into(),
-        max: b.1.into(),
-    }
+    Aabb { min: b.0.into(), max: b.1.into() }
 }
 
 /// The binary tree: node 0 is the root; `order[i]` is the input index of
@@ -142,36 +139,24 @@ pub(super) fn build_binary(tris: &[[Vec3; 3]], cfg: Config) -> BinaryTree {
         .par_iter()
         .map(|t| {
             let [a, b, c] = t.map(Vec3A::from);
-            PrimRef {
-                lo: a.min(b).min(c),
-                hi: a.max(b).max(c),
-            }
+            PrimRef { lo: a.min(b).min(c), hi: a.max(b).max(c) }
         })
         .collect();
     let mut order: Vec<u32> = (0..n as u32).collect();
     if n == 0 {
-        return BinaryTree {
-            nodes: Vec::new(),
-            order,
-        };
+        return BinaryTree { nodes: Vec::new(), order };
     }
     let info = refs
         .par_iter()
         .fold(
-            || RangeInfo {
-                bounds: EMPTY_BOX,
-                cbounds: EMPTY_BOX,
-            },
+            || RangeInfo { bounds: EMPTY_BOX, cbounds: EMPTY_BOX },
             |acc, p| RangeInfo {
                 bounds: grow(acc.bounds, p.lo, p.hi),
                 cbounds: grow(acc.cbounds, p.centroid2(), p.centroid2()),
             },
         )
         .reduce(
-            || RangeInfo {
-                bounds: EMPTY_BOX,
-                cbounds: EMPTY_BOX,
-            },
+            || RangeInfo { bounds: EMPTY_BOX, cbounds: EMPTY_BOX },
             |a, b| RangeInfo {
                 bounds: grow(a.bounds, b.bounds.0, b.bounds.1),
                 cbounds: grow(a.cbounds, b.cbounds.0, b.cbounds.1),
@@ -179,11 +164,7 @@ pub(super) fn build_binary(tris: &[[Vec3; 3]], cfg: Config) -> BinaryTree {
         );
     let cap = 2 * n - 1;
     let mut nodes: Vec<BinNode> = Vec::with_capacity(cap);
-    let arena = Arena {
-        ptr: nodes.as_mut_ptr(),
-        cap,
-        next: AtomicUsize::new(1),
-    };
+    let arena = Arena { ptr: nodes.as_mut_ptr(), cap, next: AtomicUsize::new(1) };
     let ctx = Ctx { arena: &arena, cfg };
     build_node(&ctx, &mut refs, &mut order, 0, info, 0, 0);
     let used = arena.next.load(Ordering::Relaxed);
@@ -206,11 +187,7 @@ fn build_node(
 ) {
     let n = refs.len();
     let cfg = ctx.cfg;
-    let leaf = |count: usize| BinNode {
-        bounds: to_aabb(info.bounds),
-        first: first as u32,
-        count: count as u32,
-    };
+    let leaf = |count: usize| BinNode { bounds: to_aabb(info.bounds), first: first as u32, count: count as u32 };
     if n == 1 {
         ctx.arena.write(index, leaf(1));
         return;
@@ -240,14 +217,7 @@ fn build_node(
         }
     };
     let children = ctx.arena.claim(2);
-    ctx.arena.write(
-        index,
-        BinNode {
-            bounds: to_aabb(info.bounds),
-            first: children as u32,
-            count: 0,
-        },
-    );
+    ctx.arena.write(index, BinNode { bounds: to_aabb(info.bounds), first: children as u32, count: 0 });
     let (lr, rr) = refs.split_at_mut(mid);
     let (lo, ro) = order.split_at_mut(mid);
     if n >= PARALLEL_MIN {
@@ -262,16 +232,10 @@ fn build_node(
 }
 
 fn range_info(refs: &[PrimRef]) -> RangeInfo {
-    refs.iter().fold(
-        RangeInfo {
-            bounds: EMPTY_BOX,
-            cbounds: EMPTY_BOX,
-        },
-        |acc, p| RangeInfo {
-            bounds: grow(acc.bounds, p.lo, p.hi),
-            cbounds: grow(acc.cbounds, p.centroid2(), p.centroid2()),
-        },
-    )
+    refs.iter().fold(RangeInfo { bounds: EMPTY_BOX, cbounds: EMPTY_BOX }, |acc, p| RangeInfo {
+        bounds: grow(acc.bounds, p.lo, p.hi),
+        cbounds: grow(acc.cbounds, p.centroid2(), p.centroid2()),
+    })
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -307,11 +271,7 @@ impl Binner {
                 0.0
             }
         };
-        Binner {
-            lo: cb.0,
-            scale: Vec3A::new(s(ext.x), s(ext.y), s(ext.z)),
-            last: count - 1,
-        }
+        Binner { lo: cb.0, scale: Vec3A::new(s(ext.x), s(ext.y), s(ext.z)), last: count - 1 }
     }
 
     #[inline(always)]
@@ -367,18 +327,10 @@ fn find_split<const NB: usize>(refs: &[PrimRef], info: &RangeInfo, cfg: Config) 
                 continue;
             }
             let cost = cfg.traversal_cost
-                + ((half_area(acc) * groups(cnt)
-                    + half_area(right_box[b + 1]) * groups(right_cnt[b + 1]))
-                    / node_area) as f32;
+                + ((half_area(acc) * groups(cnt) + half_area(right_box[b + 1]) * groups(right_cnt[b + 1])) / node_area)
+                    as f32;
             if best.is_none_or(|s| cost < s.cost) {
-                best = Some(Split {
-                    binner,
-                    axis: a,
-                    bin: b,
-                    cost,
-                    left: acc,
-                    right: right_box[b + 1],
-                });
+                best = Some(Split { binner, axis: a, bin: b, cost, left: acc, right: right_box[b + 1] });
             }
         }
     }
@@ -409,15 +361,5 @@ fn partition(refs: &mut [PrimRef], order: &mut [u32], s: Split) -> (usize, Range
         refs.swap(i, j - 1);
         order.swap(i, j - 1);
     }
-    (
-        i,
-        RangeInfo {
-            bounds: s.left,
-            cbounds: lc,
-        },
-        RangeInfo {
-            bounds: s.right,
-            cbounds: rc,
-        },
-    )
+    (i, RangeInfo { bounds: s.left, cbounds: lc }, RangeInfo { bounds: s.right, cbounds: rc })
 }

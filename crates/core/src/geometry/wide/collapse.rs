@@ -20,16 +20,9 @@ pub(super) struct Packed<const W: usize, const M: usize> {
     pub slot_of: Vec<u32>,
 }
 
-pub(super) fn collapse<const W: usize, const M: usize>(
-    tree: &BinaryTree,
-    tris: &[[Vec3; 3]],
-) -> Packed<W, M> {
+pub(super) fn collapse<const W: usize, const M: usize>(tree: &BinaryTree, tris: &[[Vec3; 3]]) -> Packed<W, M> {
     use rayon::prelude::*;
-    let mut c = Collapser::<W, M> {
-        bin: &tree.nodes,
-        nodes: Vec::new(),
-        group_src: Vec::new(),
-    };
+    let mut c = Collapser::<W, M> { bin: &tree.nodes, nodes: Vec::new(), group_src: Vec::new() };
     if let Some(root) = tree.nodes.first() {
         if root.count > 0 {
             let mut n = Node::empty();
@@ -39,9 +32,7 @@ pub(super) fn collapse<const W: usize, const M: usize>(
             c.emit(0);
         }
     }
-    let Collapser {
-        nodes, group_src, ..
-    } = c;
+    let Collapser { nodes, group_src, .. } = c;
     let order = &tree.order;
     let groups: Vec<TriGroup<M>> = group_src
         .par_iter()
@@ -60,11 +51,7 @@ pub(super) fn collapse<const W: usize, const M: usize>(
             slot_of[order[first as usize + lane] as usize] = (gi * M + lane) as u32;
         }
     }
-    Packed {
-        nodes,
-        groups,
-        slot_of,
-    }
+    Packed { nodes, groups, slot_of }
 }
 
 struct Collapser<'a, const W: usize, const M: usize> {
@@ -81,8 +68,7 @@ impl<const W: usize, const M: usize> Collapser<'_, W, M> {
         let groups = count.div_ceil(M);
         for g in 0..groups {
             let start = g * M;
-            self.group_src
-                .push((b.first + start as u32, (count - start).min(M) as u32));
+            self.group_src.push((b.first + start as u32, (count - start).min(M) as u32));
         }
         ChildRef::leaf(first_group, groups)
     }
@@ -97,12 +83,7 @@ impl<const W: usize, const M: usize> Collapser<'_, W, M> {
         while k < W {
             let widest = (0..k)
                 .filter(|&i| self.bin[kids[i]].count == 0)
-                .max_by(|&i, &j| {
-                    self.bin[kids[i]]
-                        .bounds
-                        .half_area()
-                        .total_cmp(&self.bin[kids[j]].bounds.half_area())
-                });
+                .max_by(|&i, &j| self.bin[kids[i]].bounds.half_area().total_cmp(&self.bin[kids[j]].bounds.half_area()));
             let Some(i) = widest else { break };
             let c = self.bin[kids[i]].first as usize;
             kids[i] = c;
@@ -113,11 +94,7 @@ impl<const W: usize, const M: usize> Collapser<'_, W, M> {
         self.nodes.push(Node::empty());
         for (slot, &kid) in kids[..k].iter().enumerate() {
             let node = self.bin[kid];
-            let r = if node.count > 0 {
-                self.leaf(&node)
-            } else {
-                ChildRef::node(self.emit(kid))
-            };
+            let r = if node.count > 0 { self.leaf(&node) } else { ChildRef::node(self.emit(kid)) };
             self.nodes[index].set(slot, node.bounds, r);
         }
         index

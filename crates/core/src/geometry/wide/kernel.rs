@@ -20,16 +20,9 @@ use super::node::{boxes_portable, BoxRay, Node};
 pub(super) trait Kernel: Copy {
     /// Bit i set when the ray overlaps child i within [0, t_max]; `dist[i]`
     /// is its entry distance (meaningful where the bit is set).
-    fn boxes<const W: usize>(self, n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W])
-        -> u32;
+    fn boxes<const W: usize>(self, n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32;
     /// Bit i set when triangle i is hit with t in (0, t_max).
-    fn tris<const M: usize>(
-        self,
-        g: &TriGroup<M>,
-        r: &TriRay,
-        t_max: f32,
-        out: &mut LaneHits<M>,
-    ) -> u32;
+    fn tris<const M: usize>(self, g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,23 +79,11 @@ pub(super) struct Portable;
 
 impl Kernel for Portable {
     #[inline(always)]
-    fn boxes<const W: usize>(
-        self,
-        n: &Node<W>,
-        r: &BoxRay,
-        t_max: f32,
-        dist: &mut [f32; W],
-    ) -> u32 {
+    fn boxes<const W: usize>(self, n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32 {
         boxes_portable(n, r, t_max, dist)
     }
     #[inline(always)]
-    fn tris<const M: usize>(
-        self,
-        g: &TriGroup<M>,
-        r: &TriRay,
-        t_max: f32,
-        out: &mut LaneHits<M>,
-    ) -> u32 {
+    fn tris<const M: usize>(self, g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32 {
         tris_portable(g, r, t_max, out)
     }
 }
@@ -123,13 +104,7 @@ mod x86 {
 
     impl Kernel for Sse2 {
         #[inline(always)]
-        fn boxes<const W: usize>(
-            self,
-            n: &Node<W>,
-            r: &BoxRay,
-            t_max: f32,
-            dist: &mut [f32; W],
-        ) -> u32 {
+        fn boxes<const W: usize>(self, n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32 {
             if W.is_multiple_of(4) {
                 boxes_sse(n, r, t_max, dist)
             } else {
@@ -137,13 +112,7 @@ mod x86 {
             }
         }
         #[inline(always)]
-        fn tris<const M: usize>(
-            self,
-            g: &TriGroup<M>,
-            r: &TriRay,
-            t_max: f32,
-            out: &mut LaneHits<M>,
-        ) -> u32 {
+        fn tris<const M: usize>(self, g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32 {
             if M.is_multiple_of(4) {
                 tris_sse(g, r, t_max, out)
             } else {
@@ -168,13 +137,7 @@ mod x86 {
 
     impl Kernel for Avx2 {
         #[inline(always)]
-        fn boxes<const W: usize>(
-            self,
-            n: &Node<W>,
-            r: &BoxRay,
-            t_max: f32,
-            dist: &mut [f32; W],
-        ) -> u32 {
+        fn boxes<const W: usize>(self, n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32 {
             if W.is_multiple_of(8) {
                 // SAFETY: an Avx2 token exists only on CPUs with AVX2.
                 unsafe { boxes_avx(n, r, t_max, dist) }
@@ -185,13 +148,7 @@ mod x86 {
             }
         }
         #[inline(always)]
-        fn tris<const M: usize>(
-            self,
-            g: &TriGroup<M>,
-            r: &TriRay,
-            t_max: f32,
-            out: &mut LaneHits<M>,
-        ) -> u32 {
+        fn tris<const M: usize>(self, g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32 {
             if M.is_multiple_of(8) {
                 // SAFETY: as above.
                 unsafe { tris_avx(g, r, t_max, out) }

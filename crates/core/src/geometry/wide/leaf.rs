@@ -36,10 +36,7 @@ pub(super) struct TriGroup<const M: usize> {
 
 impl<const M: usize> TriGroup<M> {
     pub fn empty() -> TriGroup<M> {
-        TriGroup {
-            v: [[[f32::NAN; M]; 3]; 3],
-            prim: [NO_PRIM; M],
-        }
+        TriGroup { v: [[[f32::NAN; M]; 3]; 3], prim: [NO_PRIM; M] }
     }
 
     pub fn set(&mut self, lane: usize, prim: u32, tri: &[Vec3; 3]) {
@@ -101,14 +98,7 @@ impl TriRay {
         mx[kz] = sx;
         my[ky] = 1.0;
         my[kz] = sy;
-        TriRay {
-            o: o.into(),
-            d: d3,
-            mx,
-            my,
-            kz,
-            sz,
-        }
+        TriRay { o: o.into(), d: d3, mx, my, kz, sz }
     }
 }
 
@@ -123,23 +113,14 @@ pub(super) struct LaneHits<const M: usize> {
 
 impl<const M: usize> LaneHits<M> {
     pub fn new() -> LaneHits<M> {
-        LaneHits {
-            t: [0.0; M],
-            b1: [0.0; M],
-            b2: [0.0; M],
-        }
+        LaneHits { t: [0.0; M], b1: [0.0; M], b2: [0.0; M] }
     }
 }
 
 /// Portable group test: the scalar test of `triangle.rs` on each lane
 /// (the reference the SIMD kernels are tested against).
 #[inline(always)]
-pub(super) fn tris_portable<const M: usize>(
-    g: &TriGroup<M>,
-    r: &TriRay,
-    t_max: f32,
-    out: &mut LaneHits<M>,
-) -> u32 {
+pub(super) fn tris_portable<const M: usize>(g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32 {
     let pre = RayPrecomp::new(Vec3::from(r.o), Vec3::from(r.d));
     let mut mask = 0;
     for i in 0..M {
@@ -162,12 +143,7 @@ pub(super) mod x86 {
     /// SSE group test, four lanes per step: bit i set when lane i is hit
     /// with t in (0, t_max); its t, b1, b2 are written to `out`.
     #[inline(always)]
-    pub fn tris_sse<const M: usize>(
-        g: &TriGroup<M>,
-        r: &TriRay,
-        t_max: f32,
-        out: &mut LaneHits<M>,
-    ) -> u32 {
+    pub fn tris_sse<const M: usize>(g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32 {
         debug_assert!(M.is_multiple_of(4));
         let mut mask = 0;
         for c in 0..M / 4 {
@@ -181,38 +157,20 @@ pub(super) mod x86 {
     /// Vertex k of lanes l..l + 4, sheared: (x, y) as glam's dot products,
     /// z as p[kz] * sz.
     #[inline(always)]
-    unsafe fn shear_sse<const M: usize>(
-        g: &TriGroup<M>,
-        r: &TriRay,
-        l: usize,
-        k: usize,
-    ) -> (__m128, __m128, __m128) {
-        let o = [
-            _mm_set1_ps(r.o[0]),
-            _mm_set1_ps(r.o[1]),
-            _mm_set1_ps(r.o[2]),
-        ];
+    unsafe fn shear_sse<const M: usize>(g: &TriGroup<M>, r: &TriRay, l: usize, k: usize) -> (__m128, __m128, __m128) {
+        let o = [_mm_set1_ps(r.o[0]), _mm_set1_ps(r.o[1]), _mm_set1_ps(r.o[2])];
         let p0 = _mm_sub_ps(_mm_load_ps(g.v[k][0].as_ptr().add(l)), o[0]);
         let p1 = _mm_sub_ps(_mm_load_ps(g.v[k][1].as_ptr().add(l)), o[1]);
         let p2 = _mm_sub_ps(_mm_load_ps(g.v[k][2].as_ptr().add(l)), o[2]);
         let x = _mm_add_ps(
-            _mm_add_ps(
-                _mm_mul_ps(p0, _mm_set1_ps(r.mx[0])),
-                _mm_mul_ps(p1, _mm_set1_ps(r.mx[1])),
-            ),
+            _mm_add_ps(_mm_mul_ps(p0, _mm_set1_ps(r.mx[0])), _mm_mul_ps(p1, _mm_set1_ps(r.mx[1]))),
             _mm_mul_ps(p2, _mm_set1_ps(r.mx[2])),
         );
         let y = _mm_add_ps(
-            _mm_add_ps(
-                _mm_mul_ps(p0, _mm_set1_ps(r.my[0])),
-                _mm_mul_ps(p1, _mm_set1_ps(r.my[1])),
-            ),
+            _mm_add_ps(_mm_mul_ps(p0, _mm_set1_ps(r.my[0])), _mm_mul_ps(p1, _mm_set1_ps(r.my[1]))),
             _mm_mul_ps(p2, _mm_set1_ps(r.my[2])),
         );
-        let z = _mm_mul_ps(
-            _mm_sub_ps(_mm_load_ps(g.v[k][r.kz].as_ptr().add(l)), o[r.kz]),
-            _mm_set1_ps(r.sz),
-        );
+        let z = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(g.v[k][r.kz].as_ptr().add(l)), o[r.kz]), _mm_set1_ps(r.sz));
         (x, y, z)
     }
 
@@ -254,10 +212,7 @@ pub(super) mod x86 {
         let mut u = _mm_sub_ps(_mm_mul_ps(cx, by), _mm_mul_ps(cy, bx));
         let mut v = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
         let mut w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
-        let is_zero = _mm_or_ps(
-            _mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)),
-            _mm_cmpeq_ps(w, zero),
-        );
+        let is_zero = _mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)), _mm_cmpeq_ps(w, zero));
         if _mm_movemask_ps(is_zero) != 0 {
             // Exactly the scalar f64 products, two lanes at a time.
             let (u0, v0, w0) = edges_f64_sse([ax, ay, bx, by, cx, cy]);
@@ -273,37 +228,19 @@ pub(super) mod x86 {
             v = pick(is_zero, v, _mm_movelh_ps(v0, v1));
             w = pick(is_zero, w, _mm_movelh_ps(w0, w1));
         }
-        let any_neg = _mm_or_ps(
-            _mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)),
-            _mm_cmplt_ps(w, zero),
-        );
-        let any_pos = _mm_or_ps(
-            _mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)),
-            _mm_cmpgt_ps(w, zero),
-        );
+        let any_neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)), _mm_cmplt_ps(w, zero));
+        let any_pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)), _mm_cmpgt_ps(w, zero));
         let det = _mm_add_ps(_mm_add_ps(u, v), w);
         let abs_det = _mm_andnot_ps(_mm_set1_ps(-0.0), det);
         // 0 < |det| < inf: rejects det == 0, infinities and NaN.
-        let det_ok = _mm_and_ps(
-            _mm_cmpgt_ps(abs_det, zero),
-            _mm_cmplt_ps(abs_det, _mm_set1_ps(f32::INFINITY)),
-        );
-        let t_scaled = _mm_add_ps(
-            _mm_add_ps(_mm_mul_ps(u, az), _mm_mul_ps(v, bz)),
-            _mm_mul_ps(w, cz),
-        );
+        let det_ok = _mm_and_ps(_mm_cmpgt_ps(abs_det, zero), _mm_cmplt_ps(abs_det, _mm_set1_ps(f32::INFINITY)));
+        let t_scaled = _mm_add_ps(_mm_add_ps(_mm_mul_ps(u, az), _mm_mul_ps(v, bz)), _mm_mul_ps(w, cz));
         let tmax = _mm_set1_ps(t_max);
         let limit = _mm_mul_ps(tmax, det);
         let neg_det = _mm_cmplt_ps(det, zero);
         let pos_det = _mm_cmpgt_ps(det, zero);
-        let rej_neg = _mm_and_ps(
-            neg_det,
-            _mm_or_ps(_mm_cmpge_ps(t_scaled, zero), _mm_cmplt_ps(t_scaled, limit)),
-        );
-        let rej_pos = _mm_and_ps(
-            pos_det,
-            _mm_or_ps(_mm_cmple_ps(t_scaled, zero), _mm_cmpgt_ps(t_scaled, limit)),
-        );
+        let rej_neg = _mm_and_ps(neg_det, _mm_or_ps(_mm_cmpge_ps(t_scaled, zero), _mm_cmplt_ps(t_scaled, limit)));
+        let rej_pos = _mm_and_ps(pos_det, _mm_or_ps(_mm_cmple_ps(t_scaled, zero), _mm_cmpgt_ps(t_scaled, limit)));
         let inv = _mm_div_ps(_mm_set1_ps(1.0), det);
         let t = _mm_mul_ps(t_scaled, inv);
         let t_ok = _mm_and_ps(_mm_cmpgt_ps(t, zero), _mm_cmplt_ps(t, tmax));
@@ -323,12 +260,7 @@ pub(super) mod x86 {
     /// # Safety
     /// The CPU must support AVX.
     #[inline(always)]
-    pub unsafe fn tris_avx<const M: usize>(
-        g: &TriGroup<M>,
-        r: &TriRay,
-        t_max: f32,
-        out: &mut LaneHits<M>,
-    ) -> u32 {
+    pub unsafe fn tris_avx<const M: usize>(g: &TriGroup<M>, r: &TriRay, t_max: f32, out: &mut LaneHits<M>) -> u32 {
         debug_assert!(M.is_multiple_of(8));
         let mut mask = 0;
         for c in 0..M / 8 {
@@ -338,38 +270,21 @@ pub(super) mod x86 {
     }
 
     #[inline(always)]
-    unsafe fn shear_avx<const M: usize>(
-        g: &TriGroup<M>,
-        r: &TriRay,
-        l: usize,
-        k: usize,
-    ) -> (__m256, __m256, __m256) {
-        let o = [
-            _mm256_set1_ps(r.o[0]),
-            _mm256_set1_ps(r.o[1]),
-            _mm256_set1_ps(r.o[2]),
-        ];
+    unsafe fn shear_avx<const M: usize>(g: &TriGroup<M>, r: &TriRay, l: usize, k: usize) -> (__m256, __m256, __m256) {
+        let o = [_mm256_set1_ps(r.o[0]), _mm256_set1_ps(r.o[1]), _mm256_set1_ps(r.o[2])];
         let p0 = _mm256_sub_ps(_mm256_load_ps(g.v[k][0].as_ptr().add(l)), o[0]);
         let p1 = _mm256_sub_ps(_mm256_load_ps(g.v[k][1].as_ptr().add(l)), o[1]);
         let p2 = _mm256_sub_ps(_mm256_load_ps(g.v[k][2].as_ptr().add(l)), o[2]);
         let x = _mm256_add_ps(
-            _mm256_add_ps(
-                _mm256_mul_ps(p0, _mm256_set1_ps(r.mx[0])),
-                _mm256_mul_ps(p1, _mm256_set1_ps(r.mx[1])),
-            ),
+            _mm256_add_ps(_mm256_mul_ps(p0, _mm256_set1_ps(r.mx[0])), _mm256_mul_ps(p1, _mm256_set1_ps(r.mx[1]))),
             _mm256_mul_ps(p2, _mm256_set1_ps(r.mx[2])),
         );
         let y = _mm256_add_ps(
-            _mm256_add_ps(
-                _mm256_mul_ps(p0, _mm256_set1_ps(r.my[0])),
-                _mm256_mul_ps(p1, _mm256_set1_ps(r.my[1])),
-            ),
+            _mm256_add_ps(_mm256_mul_ps(p0, _mm256_set1_ps(r.my[0])), _mm256_mul_ps(p1, _mm256_set1_ps(r.my[1]))),
             _mm256_mul_ps(p2, _mm256_set1_ps(r.my[2])),
         );
-        let z = _mm256_mul_ps(
-            _mm256_sub_ps(_mm256_load_ps(g.v[k][r.kz].as_ptr().add(l)), o[r.kz]),
-            _mm256_set1_ps(r.sz),
-        );
+        let z =
+            _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(g.v[k][r.kz].as_ptr().add(l)), o[r.kz]), _mm256_set1_ps(r.sz));
         (x, y, z)
     }
 
@@ -443,10 +358,7 @@ pub(super) mod x86 {
         let mut v = _mm256_sub_ps(_mm256_mul_ps(ax, cy), _mm256_mul_ps(ay, cx));
         let mut w = _mm256_sub_ps(_mm256_mul_ps(bx, ay), _mm256_mul_ps(by, ax));
         let is_zero = _mm256_or_ps(
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_EQ_OQ>(u, zero),
-                _mm256_cmp_ps::<_CMP_EQ_OQ>(v, zero),
-            ),
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(u, zero), _mm256_cmp_ps::<_CMP_EQ_OQ>(v, zero)),
             _mm256_cmp_ps::<_CMP_EQ_OQ>(w, zero),
         );
         if _mm256_movemask_ps(is_zero) != 0 {
@@ -472,17 +384,11 @@ pub(super) mod x86 {
             w = _mm256_blendv_ps(w, join(w0, w1), is_zero);
         }
         let any_neg = _mm256_or_ps(
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_LT_OQ>(u, zero),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(v, zero),
-            ),
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(u, zero), _mm256_cmp_ps::<_CMP_LT_OQ>(v, zero)),
             _mm256_cmp_ps::<_CMP_LT_OQ>(w, zero),
         );
         let any_pos = _mm256_or_ps(
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(u, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(v, zero),
-            ),
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(u, zero), _mm256_cmp_ps::<_CMP_GT_OQ>(v, zero)),
             _mm256_cmp_ps::<_CMP_GT_OQ>(w, zero),
         );
         let det = _mm256_add_ps(_mm256_add_ps(u, v), w);
@@ -492,42 +398,21 @@ pub(super) mod x86 {
             _mm256_cmp_ps::<_CMP_GT_OQ>(abs_det, zero),
             _mm256_cmp_ps::<_CMP_LT_OQ>(abs_det, _mm256_set1_ps(f32::INFINITY)),
         );
-        let t_scaled = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(u, az), _mm256_mul_ps(v, bz)),
-            _mm256_mul_ps(w, cz),
-        );
+        let t_scaled = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(u, az), _mm256_mul_ps(v, bz)), _mm256_mul_ps(w, cz));
         let limit = _mm256_mul_ps(tmax, det);
         let rej_neg = _mm256_and_ps(
             _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_GE_OQ>(t_scaled, zero),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(t_scaled, limit),
-            ),
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(t_scaled, zero), _mm256_cmp_ps::<_CMP_LT_OQ>(t_scaled, limit)),
         );
         let rej_pos = _mm256_and_ps(
             _mm256_cmp_ps::<_CMP_GT_OQ>(det, zero),
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_LE_OQ>(t_scaled, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(t_scaled, limit),
-            ),
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_scaled, zero), _mm256_cmp_ps::<_CMP_GT_OQ>(t_scaled, limit)),
         );
         let inv = _mm256_div_ps(_mm256_set1_ps(1.0), det);
         let t = _mm256_mul_ps(t_scaled, inv);
-        let t_ok = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax),
-        );
-        let reject = _mm256_or_ps(
-            _mm256_or_ps(_mm256_and_ps(any_neg, any_pos), rej_neg),
-            rej_pos,
-        );
+        let t_ok = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(t, zero), _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax));
+        let reject = _mm256_or_ps(_mm256_or_ps(_mm256_and_ps(any_neg, any_pos), rej_neg), rej_pos);
         let hit = _mm256_andnot_ps(reject, _mm256_and_ps(det_ok, t_ok));
-        LaneHit8 {
-            mask: _mm256_movemask_ps(hit) as u32,
-            hit,
-            t,
-            b1: _mm256_mul_ps(v, inv),
-            b2: _mm256_mul_ps(w, inv),
-        }
+        LaneHit8 { mask: _mm256_movemask_ps(hit) as u32, hit, t, b1: _mm256_mul_ps(v, inv), b2: _mm256_mul_ps(w, inv) }
     }
 }

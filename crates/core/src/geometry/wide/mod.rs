@@ -102,11 +102,7 @@ impl<const W: usize, const M: usize> WideBvhN<W, M> {
         #[allow(clippy::let_unit_value)]
         let _ = Self::CHECK;
         let max_leaf = max_leaf.clamp(1, MAX_LEAF_GROUPS * M);
-        let cfg = Config {
-            group: M,
-            max_leaf,
-            traversal_cost,
-        };
+        let cfg = Config { group: M, max_leaf, traversal_cost };
         let tree = build_binary(tris, cfg);
         let packed = collapse::collapse::<W, M>(&tree, tris);
         WideBvhN {
@@ -122,10 +118,7 @@ impl<const W: usize, const M: usize> WideBvhN<W, M> {
     /// The same tree traced with another instruction set (which the CPU
     /// must run: one of `Isa::available()`).
     pub fn with_isa(mut self, isa: Isa) -> Self {
-        assert!(
-            Isa::available().contains(&isa),
-            "{isa:?} is not available on this CPU"
-        );
+        assert!(Isa::available().contains(&isa), "{isa:?} is not available on this CPU");
         self.isa = isa;
         self
     }
@@ -139,11 +132,7 @@ impl<const W: usize, const M: usize> WideBvhN<W, M> {
     /// is recomputed bottom-up.
     pub fn refit(&self, tris: &[[Vec3; 3]]) -> Self {
         use rayon::prelude::*;
-        assert_eq!(
-            tris.len(),
-            self.slot_of.len(),
-            "refit needs the triangles the tree was built over"
-        );
+        assert_eq!(tris.len(), self.slot_of.len(), "refit needs the triangles the tree was built over");
         let mut groups = self.groups.clone();
         groups.par_iter_mut().for_each(|g| {
             for lane in 0..M {
@@ -213,17 +202,11 @@ impl<const W: usize, const M: usize> WideBvhN<W, M> {
 
     /// Bytes held by the tree (nodes, groups, index map).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * size_of::<Node<W>>()
-            + self.groups.len() * size_of::<TriGroup<M>>()
-            + self.slot_of.len() * 4
+        self.nodes.len() * size_of::<Node<W>>() + self.groups.len() * size_of::<TriGroup<M>>() + self.slot_of.len() * 4
     }
 
     pub fn stats(&self) -> WideStats {
-        let mut s = WideStats {
-            nodes: self.nodes.len(),
-            groups: self.groups.len(),
-            ..Default::default()
-        };
+        let mut s = WideStats { nodes: self.nodes.len(), groups: self.groups.len(), ..Default::default() };
         if self.nodes.is_empty() {
             return s;
         }

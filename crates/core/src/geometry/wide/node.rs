@@ -54,10 +54,7 @@ impl ChildRef {
     }
 
     pub fn leaf(first_group: usize, groups: usize) -> ChildRef {
-        assert!(
-            first_group <= MAX_GROUP_INDEX,
-            "too many triangle groups for the leaf encoding"
-        );
+        assert!(first_group <= MAX_GROUP_INDEX, "too many triangle groups for the leaf encoding");
         debug_assert!((1..=MAX_LEAF_GROUPS).contains(&groups));
         ChildRef(LEAF_BIT | ((groups as u32 - 1) << 28) | first_group as u32)
     }
@@ -70,10 +67,7 @@ impl ChildRef {
     /// (first group, group count) of a leaf.
     #[inline(always)]
     pub fn groups(self) -> (usize, usize) {
-        (
-            (self.0 & MAX_GROUP_INDEX as u32) as usize,
-            ((self.0 >> 28) & 7) as usize + 1,
-        )
+        ((self.0 & MAX_GROUP_INDEX as u32) as usize, ((self.0 >> 28) & 7) as usize + 1)
     }
 }
 
@@ -83,10 +77,7 @@ impl<const W: usize> Node<W> {
         b[3] = [f32::NEG_INFINITY; W];
         b[4] = [f32::NEG_INFINITY; W];
         b[5] = [f32::NEG_INFINITY; W];
-        Node {
-            b,
-            child: [ChildRef::EMPTY.0; W],
-        }
+        Node { b, child: [ChildRef::EMPTY.0; W] }
     }
 
     pub fn set(&mut self, slot: usize, bounds: Aabb, child: ChildRef) {
@@ -115,9 +106,7 @@ impl<const W: usize> Node<W> {
 
     /// Union of all child boxes.
     pub fn union(&self) -> Aabb {
-        (0..W)
-            .filter(|&i| self.child(i) != ChildRef::EMPTY)
-            .fold(Aabb::EMPTY, |b, i| b.union(self.bounds(i)))
+        (0..W).filter(|&i| self.child(i) != ChildRef::EMPTY).fold(Aabb::EMPTY, |b, i| b.union(self.bounds(i)))
     }
 }
 
@@ -143,12 +132,7 @@ impl BoxRay {
             near[a] = a + 3 * neg;
             far[a] = a + 3 * (1 - neg);
         }
-        BoxRay {
-            o: o.into(),
-            inv_d: inv.into(),
-            near,
-            far,
-        }
+        BoxRay { o: o.into(), inv_d: inv.into(), near, far }
     }
 }
 
@@ -156,12 +140,7 @@ impl BoxRay {
 /// child i within [0, t_max]; `dist[i]` is its entry distance.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-pub(super) fn boxes_portable<const W: usize>(
-    n: &Node<W>,
-    r: &BoxRay,
-    t_max: f32,
-    dist: &mut [f32; W],
-) -> u32 {
+pub(super) fn boxes_portable<const W: usize>(n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32 {
     let mut mask = 0;
     for i in 0..W {
         let mut t_near = 0.0f32;
@@ -188,27 +167,14 @@ pub(super) mod x86 {
     /// when either is NaN, so the accumulators sit in the second operand
     /// and a NaN slab leaves them unchanged.
     #[inline(always)]
-    pub fn boxes_sse<const W: usize>(
-        n: &Node<W>,
-        r: &BoxRay,
-        t_max: f32,
-        dist: &mut [f32; W],
-    ) -> u32 {
+    pub fn boxes_sse<const W: usize>(n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32 {
         debug_assert!(W.is_multiple_of(4));
         // SAFETY: SSE2 is part of x86_64; every load reads 4 floats inside
         // a row of W >= 4, W.is_multiple_of(4), at 16-byte aligned offsets (rows of
         // a 64-aligned node are multiples of 16 bytes).
         unsafe {
-            let o = [
-                _mm_set1_ps(r.o[0]),
-                _mm_set1_ps(r.o[1]),
-                _mm_set1_ps(r.o[2]),
-            ];
-            let inv = [
-                _mm_set1_ps(r.inv_d[0]),
-                _mm_set1_ps(r.inv_d[1]),
-                _mm_set1_ps(r.inv_d[2]),
-            ];
+            let o = [_mm_set1_ps(r.o[0]), _mm_set1_ps(r.o[1]), _mm_set1_ps(r.o[2])];
+            let inv = [_mm_set1_ps(r.inv_d[0]), _mm_set1_ps(r.inv_d[1]), _mm_set1_ps(r.inv_d[2])];
             let tmax = _mm_set1_ps(t_max);
             let scale = _mm_set1_ps(FAR_SCALE);
             let mut mask = 0u32;
@@ -234,23 +200,10 @@ pub(super) mod x86 {
     /// # Safety
     /// The CPU must support AVX.
     #[inline(always)]
-    pub unsafe fn boxes_avx<const W: usize>(
-        n: &Node<W>,
-        r: &BoxRay,
-        t_max: f32,
-        dist: &mut [f32; W],
-    ) -> u32 {
+    pub unsafe fn boxes_avx<const W: usize>(n: &Node<W>, r: &BoxRay, t_max: f32, dist: &mut [f32; W]) -> u32 {
         debug_assert!(W.is_multiple_of(8));
-        let o = [
-            _mm256_set1_ps(r.o[0]),
-            _mm256_set1_ps(r.o[1]),
-            _mm256_set1_ps(r.o[2]),
-        ];
-        let inv = [
-            _mm256_set1_ps(r.inv_d[0]),
-            _mm256_set1_ps(r.inv_d[1]),
-            _mm256_set1_ps(r.inv_d[2]),
-        ];
+        let o = [_mm256_set1_ps(r.o[0]), _mm256_set1_ps(r.o[1]), _mm256_set1_ps(r.o[2])];
+        let inv = [_mm256_set1_ps(r.inv_d[0]), _mm256_set1_ps(r.inv_d[1]), _mm256_set1_ps(r.inv_d[2])];
         let tmax = _mm256_set1_ps(t_max);
         let scale = _mm256_set1_ps(FAR_SCALE);
         let mut mask = 0u32;

@@ -60,17 +60,9 @@ impl Rays8 {
         if !rays.iter().all(traceable) {
             return None;
         }
-        let d = [
-            gather(rays, |r| r.d.x),
-            gather(rays, |r| r.d.y),
-            gather(rays, |r| r.d.z),
-        ];
+        let d = [gather(rays, |r| r.d.x), gather(rays, |r| r.d.y), gather(rays, |r| r.d.z)];
         let one = _mm256_set1_ps(1.0);
-        let inv = [
-            _mm256_div_ps(one, d[0]),
-            _mm256_div_ps(one, d[1]),
-            _mm256_div_ps(one, d[2]),
-        ];
+        let inv = [_mm256_div_ps(one, d[0]), _mm256_div_ps(one, d[1]), _mm256_div_ps(one, d[2])];
         let mut near = [0; 3];
         let mut far = [0; 3];
         for a in 0..3 {
@@ -83,11 +75,7 @@ impl Rays8 {
             far[a] = a + 3 * (1 - neg);
         }
         let sign = _mm256_set1_ps(-0.0);
-        let ad = [
-            _mm256_andnot_ps(sign, d[0]),
-            _mm256_andnot_ps(sign, d[1]),
-            _mm256_andnot_ps(sign, d[2]),
-        ];
+        let ad = [_mm256_andnot_ps(sign, d[0]), _mm256_andnot_ps(sign, d[1]), _mm256_andnot_ps(sign, d[2])];
         let gt = _mm256_cmp_ps::<_CMP_GT_OQ>;
         let x_over_y = gt(ad[0], ad[1]);
         // Dominant axis kz (ties as in TriRay::new), one mask per axis.
@@ -99,26 +87,10 @@ impl Rays8 {
         let pos = not(neg);
         // kx = kz + 1, ky = kz + 2 (mod 3), swapped when d[kz] < 0.
         let (and, or) = (_mm256_and_ps, _mm256_or_ps);
-        let kx = [
-            or(and(pos, z2), and(neg, z1)),
-            or(and(pos, z0), and(neg, z2)),
-            or(and(pos, z1), and(neg, z0)),
-        ];
-        let ky = [
-            or(and(pos, z1), and(neg, z2)),
-            or(and(pos, z2), and(neg, z0)),
-            or(and(pos, z0), and(neg, z1)),
-        ];
-        let dx = _mm256_blendv_ps(
-            _mm256_blendv_ps(_mm256_blendv_ps(d[2], d[0], kx[0]), d[1], kx[1]),
-            d[2],
-            kx[2],
-        );
-        let dy = _mm256_blendv_ps(
-            _mm256_blendv_ps(_mm256_blendv_ps(d[2], d[0], ky[0]), d[1], ky[1]),
-            d[2],
-            ky[2],
-        );
+        let kx = [or(and(pos, z2), and(neg, z1)), or(and(pos, z0), and(neg, z2)), or(and(pos, z1), and(neg, z0))];
+        let ky = [or(and(pos, z1), and(neg, z2)), or(and(pos, z2), and(neg, z0)), or(and(pos, z0), and(neg, z1))];
+        let dx = _mm256_blendv_ps(_mm256_blendv_ps(_mm256_blendv_ps(d[2], d[0], kx[0]), d[1], kx[1]), d[2], kx[2]);
+        let dy = _mm256_blendv_ps(_mm256_blendv_ps(_mm256_blendv_ps(d[2], d[0], ky[0]), d[1], ky[1]), d[2], ky[2]);
         let sz = _mm256_div_ps(one, dz);
         let sx = _mm256_mul_ps(_mm256_xor_ps(dx, sign), sz);
         let sy = _mm256_mul_ps(_mm256_xor_ps(dy, sign), sz);
@@ -131,11 +103,7 @@ impl Rays8 {
             m[2][a] = _mm256_and_ps(kz[a], sz);
         }
         Some(Rays8 {
-            o: [
-                gather(rays, |r| r.o.x),
-                gather(rays, |r| r.o.y),
-                gather(rays, |r| r.o.z),
-            ],
+            o: [gather(rays, |r| r.o.x), gather(rays, |r| r.o.y), gather(rays, |r| r.o.z)],
             inv,
             m,
             near,
@@ -152,28 +120,16 @@ impl Rays8 {
         for a in 0..3 {
             let pn = _mm256_broadcast_ss(&n.b[self.near[a]][c]);
             let pf = _mm256_broadcast_ss(&n.b[self.far[a]][c]);
-            t_near = _mm256_max_ps(
-                _mm256_mul_ps(_mm256_sub_ps(pn, self.o[a]), self.inv[a]),
-                t_near,
-            );
-            t_far = _mm256_min_ps(
-                _mm256_mul_ps(_mm256_sub_ps(pf, self.o[a]), self.inv[a]),
-                t_far,
-            );
+            t_near = _mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(pn, self.o[a]), self.inv[a]), t_near);
+            t_far = _mm256_min_ps(_mm256_mul_ps(_mm256_sub_ps(pf, self.o[a]), self.inv[a]), t_far);
         }
-        let hit =
-            _mm256_cmp_ps::<_CMP_LE_OQ>(t_near, _mm256_mul_ps(t_far, _mm256_set1_ps(FAR_SCALE)));
+        let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(t_near, _mm256_mul_ps(t_far, _mm256_set1_ps(FAR_SCALE)));
         (_mm256_movemask_ps(hit) as u32, t_near)
     }
 
     /// Triangle `j` of group `g` against every lane.
     #[inline(always)]
-    unsafe fn triangle<const M: usize>(
-        &self,
-        g: &TriGroup<M>,
-        j: usize,
-        tmax: __m256,
-    ) -> super::leaf::x86::LaneHit8 {
+    unsafe fn triangle<const M: usize>(&self, g: &TriGroup<M>, j: usize, tmax: __m256) -> super::leaf::x86::LaneHit8 {
         let a = self.shear(g, 0, j);
         let b = self.shear(g, 1, j);
         let c = self.shear(g, 2, j);
@@ -183,30 +139,18 @@ impl Rays8 {
     /// Vertex k of triangle j in each lane's sheared frame (no closures:
     /// they would not inherit the caller's AVX2 and stay calls).
     #[inline(always)]
-    unsafe fn shear<const M: usize>(
-        &self,
-        g: &TriGroup<M>,
-        k: usize,
-        j: usize,
-    ) -> (__m256, __m256, __m256) {
+    unsafe fn shear<const M: usize>(&self, g: &TriGroup<M>, k: usize, j: usize) -> (__m256, __m256, __m256) {
         let px = _mm256_sub_ps(_mm256_broadcast_ss(&g.v[k][0][j]), self.o[0]);
         let py = _mm256_sub_ps(_mm256_broadcast_ss(&g.v[k][1][j]), self.o[1]);
         let pz = _mm256_sub_ps(_mm256_broadcast_ss(&g.v[k][2][j]), self.o[2]);
-        (
-            dot(px, py, pz, &self.m[0]),
-            dot(px, py, pz, &self.m[1]),
-            dot(px, py, pz, &self.m[2]),
-        )
+        (dot(px, py, pz, &self.m[0]), dot(px, py, pz, &self.m[1]), dot(px, py, pz, &self.m[2]))
     }
 }
 
 /// glam's `Vec3A::dot` order, lane-wise: (x r.x + y r.y) + z r.z.
 #[inline(always)]
 unsafe fn dot(x: __m256, y: __m256, z: __m256, r: &[__m256; 3]) -> __m256 {
-    _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(x, r[0]), _mm256_mul_ps(y, r[1])),
-        _mm256_mul_ps(z, r[2]),
-    )
+    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, r[0]), _mm256_mul_ps(y, r[1])), _mm256_mul_ps(z, r[2]))
 }
 
 #[inline(always)]
@@ -218,10 +162,7 @@ unsafe fn not(m: __m256) -> __m256 {
 #[inline(always)]
 unsafe fn lanes(mask: u32) -> __m256 {
     let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    _mm256_castsi256_ps(_mm256_cmpeq_epi32(
-        _mm256_and_si256(_mm256_set1_epi32(mask as i32), bits),
-        bits,
-    ))
+    _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask as i32), bits), bits))
 }
 
 /// Smallest lane of `v` among the lanes of `mask` (which is not empty).
@@ -251,13 +192,7 @@ impl Stack {
     #[inline(always)]
     fn new() -> Stack {
         // SAFETY: arrays of MaybeUninit need no initialisation.
-        unsafe {
-            Stack {
-                key: MaybeUninit::uninit().assume_init(),
-                mask: MaybeUninit::uninit().assume_init(),
-                len: 0,
-            }
-        }
+        unsafe { Stack { key: MaybeUninit::uninit().assume_init(), mask: MaybeUninit::uninit().assume_init(), len: 0 } }
     }
 
     #[inline(always)]
@@ -275,17 +210,8 @@ impl Stack {
         }
         self.len -= 1;
         // SAFETY: entries below len were written by push.
-        let (k, m) = unsafe {
-            (
-                self.key[self.len].assume_init(),
-                self.mask[self.len].assume_init(),
-            )
-        };
-        Some((
-            f32::from_bits((k >> 32) as u32),
-            ChildRef(k as u32),
-            m as u32,
-        ))
+        let (k, m) = unsafe { (self.key[self.len].assume_init(), self.mask[self.len].assume_init()) };
+        Some((f32::from_bits((k >> 32) as u32), ChildRef(k as u32), m as u32))
     }
 
     /// Sorts the entries from `base` up by decreasing distance.
@@ -410,12 +336,7 @@ pub(super) unsafe fn closest8<const W: usize, const M: usize>(
             let Some((d, c, m)) = stack.pop() else {
                 _mm256_storeu_ps(t_max.as_mut_ptr(), tmax);
                 for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
-                    *o = (prim[i] != NO_PRIM).then_some(Hit {
-                        prim: prim[i],
-                        t: t_max[i],
-                        b1: b1[i],
-                        b2: b2[i],
-                    });
+                    *o = (prim[i] != NO_PRIM).then_some(Hit { prim: prim[i], t: t_max[i], b1: b1[i], b2: b2[i] });
                 }
                 return;
             };
@@ -432,11 +353,7 @@ pub(super) unsafe fn closest8<const W: usize, const M: usize>(
 /// # Safety
 /// As [`closest8`].
 #[inline(always)]
-pub(super) unsafe fn occluded8<const W: usize, const M: usize>(
-    bvh: &WideBvhN<W, M>,
-    rays: &[Ray],
-    out: &mut [bool],
-) {
+pub(super) unsafe fn occluded8<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, rays: &[Ray], out: &mut [bool]) {
     let k = Avx2::assume();
     let Some(p) = Rays8::new(rays) else {
         for (r, o) in rays.iter().zip(out.iter_mut()) {

@@ -44,18 +44,10 @@ fn group_test_agrees<const M: usize>() {
             let t = if grid {
                 let q = |f: &mut dyn FnMut() -> f32| (f() * 4.0).floor();
                 let c = Vec3::new(q(&mut f), q(&mut f), q(&mut f) - 2.0);
-                [
-                    c,
-                    c + Vec3::new(1.0, 0.0, 0.0),
-                    c + Vec3::new(0.0, 1.0, q(&mut f) * 0.5),
-                ]
+                [c, c + Vec3::new(1.0, 0.0, 0.0), c + Vec3::new(0.0, 1.0, q(&mut f) * 0.5)]
             } else {
                 let c = Vec3::new(f(), f(), f());
-                [
-                    c,
-                    c + Vec3::new(f(), f(), f()) - 0.5,
-                    c + Vec3::new(f(), f(), f()) - 0.5,
-                ]
+                [c, c + Vec3::new(f(), f(), f()) - 0.5, c + Vec3::new(f(), f(), f()) - 0.5]
             };
             g.set(lane, lane as u32, &t);
             tris.push(t);
@@ -69,56 +61,31 @@ fn group_test_agrees<const M: usize>() {
             };
             (o, d)
         } else {
-            (
-                Vec3::new(f(), f(), f()) * 3.0 - 1.0,
-                warp::uniform_sphere(f(), f()),
-            )
+            (Vec3::new(f(), f(), f()) * 3.0 - 1.0, warp::uniform_sphere(f(), f()))
         };
-        let t_max = if case % 5 == 0 {
-            2.0 + f() * 4.0
-        } else {
-            f32::INFINITY
-        };
+        let t_max = if case % 5 == 0 { 2.0 + f() * 4.0 } else { f32::INFINITY };
         let ray = TriRay::new(o, d);
         let pre = RayPrecomp::new(o, d);
         type GroupTest<'a, const M: usize> = Box<dyn Fn(&mut LaneHits<M>) -> u32 + 'a>;
-        let mut kernels: Vec<(&str, GroupTest<M>)> = vec![(
-            "portable",
-            Box::new(|out: &mut LaneHits<M>| Portable.tris(&g, &ray, t_max, out)),
-        )];
+        let mut kernels: Vec<(&str, GroupTest<M>)> =
+            vec![("portable", Box::new(|out: &mut LaneHits<M>| Portable.tris(&g, &ray, t_max, out)))];
         #[cfg(target_arch = "x86_64")]
         {
-            kernels.push((
-                "sse2",
-                Box::new(|out: &mut LaneHits<M>| kernel::Sse2.tris(&g, &ray, t_max, out)),
-            ));
+            kernels.push(("sse2", Box::new(|out: &mut LaneHits<M>| kernel::Sse2.tris(&g, &ray, t_max, out))));
             if Isa::available().contains(&Isa::Avx2) {
                 // SAFETY: the CPU runs AVX2 (checked above).
                 let avx = unsafe { kernel::Avx2::assume() };
-                kernels.push((
-                    "avx2",
-                    Box::new(move |out: &mut LaneHits<M>| avx.tris(&g, &ray, t_max, out)),
-                ));
+                kernels.push(("avx2", Box::new(move |out: &mut LaneHits<M>| avx.tris(&g, &ray, t_max, out))));
             }
         }
         for (name, k) in &kernels {
             let mut out = LaneHits::new();
             let mask = k(&mut out);
             for lane in 0..M {
-                let want = tris
-                    .get(lane)
-                    .and_then(|t| intersect_triangle(&pre, t, t_max));
-                assert_eq!(
-                    mask & (1 << lane) != 0,
-                    want.is_some(),
-                    "{name} M{M} case {case} lane {lane}"
-                );
+                let want = tris.get(lane).and_then(|t| intersect_triangle(&pre, t, t_max));
+                assert_eq!(mask & (1 << lane) != 0, want.is_some(), "{name} M{M} case {case} lane {lane}");
                 if let Some(w) = want {
-                    let got = (
-                        out.t[lane].to_bits(),
-                        out.b1[lane].to_bits(),
-                        out.b2[lane].to_bits(),
-                    );
+                    let got = (out.t[lane].to_bits(), out.b1[lane].to_bits(), out.b2[lane].to_bits());
                     assert_eq!(
                         got,
                         (w.t.to_bits(), w.b1.to_bits(), w.b2.to_bits()),
@@ -131,12 +98,7 @@ fn group_test_agrees<const M: usize>() {
             }
         }
     }
-    assert!(
-        checked.0 > 500 && checked.1 > 100,
-        "hits compared {}, on edges {}",
-        checked.0,
-        checked.1
-    );
+    assert!(checked.0 > 500 && checked.1 > 100, "hits compared {}, on edges {}", checked.0, checked.1);
 }
 
 #[test]

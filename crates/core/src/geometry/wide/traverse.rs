@@ -84,15 +84,9 @@ pub(super) fn prefetch<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, c: 
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
         let (p, bytes) = if c.is_leaf() {
-            (
-                bvh.groups.as_ptr().wrapping_add(c.groups().0) as *const i8,
-                size_of::<super::leaf::TriGroup<M>>(),
-            )
+            (bvh.groups.as_ptr().wrapping_add(c.groups().0) as *const i8, size_of::<super::leaf::TriGroup<M>>())
         } else {
-            (
-                bvh.nodes.as_ptr().wrapping_add(c.0 as usize) as *const i8,
-                size_of::<super::node::Node<W>>(),
-            )
+            (bvh.nodes.as_ptr().wrapping_add(c.0 as usize) as *const i8, size_of::<super::node::Node<W>>())
         };
         for off in (0..bytes).step_by(64) {
             // SAFETY: a prefetch never faults, whatever the address.
@@ -126,11 +120,7 @@ pub(super) fn traceable(ray: &Ray) -> bool {
 }
 
 #[inline(always)]
-pub(super) fn closest<K: Kernel, const W: usize, const M: usize>(
-    bvh: &WideBvhN<W, M>,
-    ray: &Ray,
-    k: K,
-) -> Option<Hit> {
+pub(super) fn closest<K: Kernel, const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray, k: K) -> Option<Hit> {
     if bvh.nodes.is_empty() || !traceable(ray) {
         return None;
     }
@@ -218,11 +208,7 @@ pub(super) fn closest_from<K: Kernel, const W: usize, const M: usize>(
 }
 
 #[inline(always)]
-pub(super) fn occluded<K: Kernel, const W: usize, const M: usize>(
-    bvh: &WideBvhN<W, M>,
-    ray: &Ray,
-    k: K,
-) -> bool {
+pub(super) fn occluded<K: Kernel, const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray, k: K) -> bool {
     !bvh.nodes.is_empty() && traceable(ray) && occluded_from(bvh, ray, k, ChildRef::node(0))
 }
 
@@ -282,27 +268,18 @@ pub(super) mod x86 {
     /// # Safety
     /// The CPU must support AVX2, BMI1 and POPCNT (`Isa::detect` checks).
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub unsafe fn closest_avx2<const W: usize, const M: usize>(
-        bvh: &WideBvhN<W, M>,
-        ray: &Ray,
-    ) -> Option<Hit> {
+    pub unsafe fn closest_avx2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray) -> Option<Hit> {
         super::closest(bvh, ray, Avx2::assume())
     }
 
     /// # Safety
     /// As [`closest_avx2`].
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub unsafe fn occluded_avx2<const W: usize, const M: usize>(
-        bvh: &WideBvhN<W, M>,
-        ray: &Ray,
-    ) -> bool {
+    pub unsafe fn occluded_avx2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray) -> bool {
         super::occluded(bvh, ray, Avx2::assume())
     }
 
-    pub fn closest_sse2<const W: usize, const M: usize>(
-        bvh: &WideBvhN<W, M>,
-        ray: &Ray,
-    ) -> Option<Hit> {
+    pub fn closest_sse2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray) -> Option<Hit> {
         super::closest(bvh, ray, Sse2)
     }
 

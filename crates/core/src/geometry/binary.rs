@@ -2,6 +2,10 @@
 //! subtrees built in parallel with rayon, stored flat in depth-first order
 //! (the left child follows its parent; the node stores the right child's
 //! index), triangles copied into leaf order so a leaf reads contiguous memory.
+//!
+//! The renderer's BVH until the wide tree (`wide/`) replaced it; kept,
+//! unchanged, for the benches and tests that compare the two
+//! ([`super::BinaryBvh`]).
 
 use super::aabb::Aabb;
 use super::triangle::{intersect_triangle_a, RayPrecomp, TriHit};
