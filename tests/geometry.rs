@@ -1,6 +1,7 @@
 //! Watertightness and robustness of ray casting.
 
-use caustic::geometry::Bvh;
+use caustic::bench::raybench::mesh::Mesh;
+use caustic::geometry::{Bvh, Isa};
 use caustic::math::{offset_ray_origin, warp, Pcg32, Ray, Vec3};
 
 /// A closed icosphere (the stress suite's generator): vertices shared
@@ -65,5 +66,35 @@ fn offset_origins_do_not_self_intersect_at_any_scale() {
                 assert!(bvh.intersect(&ray).is_none(), "scale {scale}, offset {offset:?}: self-intersection");
             }
         }
+    }
+}
+
+#[test]
+fn rays_through_every_vertex_and_edge_of_a_closed_mesh_never_miss() {
+    // A closed sphere mesh (with 80-triangle fans at the poles, where many
+    // edges meet): rays from three inside points aimed exactly at every
+    // vertex and every edge midpoint, and from outside at the centre through
+    // them, must all hit, on every instruction set of the wide tree.
+    let mesh = Mesh::displaced_sphere(12_000);
+    let tris = mesh.soup();
+    let mut targets: Vec<Vec3> = mesh.positions.clone();
+    for t in &mesh.indices {
+        for k in 0..3 {
+            targets.push(0.5 * (mesh.positions[t[k] as usize] + mesh.positions[t[(k + 1) % 3] as usize]));
+        }
+    }
+    let origins = [Vec3::ZERO, Vec3::new(0.1, -0.05, 0.2), Vec3::new(-0.3, 0.2, 0.1)];
+    for isa in Isa::available() {
+        let bvh = Bvh::build(&tris).with_isa(isa);
+        let mut misses = 0;
+        for &p in &targets {
+            for &o in &origins {
+                let ray = Ray::new(o, (p - o).normalize());
+                misses += bvh.intersect(&ray).is_none() as usize + !bvh.occluded(&ray) as usize;
+            }
+            let far = p * 3.0;
+            misses += bvh.intersect(&Ray::new(far, (-far).normalize())).is_none() as usize;
+        }
+        assert_eq!(misses, 0, "{isa:?}: {misses} rays slipped through of {}", targets.len() * 7);
     }
 }

@@ -1,7 +1,7 @@
 //! caustic-bench: measuring accuracy and speed. Image error metrics, the
 //! comparison behind `caustic compare`, the time-vs-error harness behind
-//! `caustic bench`, and the numerical-stability suite behind
-//! `caustic stress`.
+//! `caustic bench`, the numerical-stability suite behind `caustic stress`,
+//! and the inputs of the ray-kernel benchmark.
 //!
 //! | module | what |
 //! |---|---|
@@ -17,6 +17,7 @@
 //! | [`row`], [`report`] | the measured rungs, `bench.csv`, plots, the equal-time table |
 //! | [`equal_time`] | which variant has the lowest error after T seconds |
 //! | [`plot`] | log-log error-against-time figures, PNG and SVG |
+//! | [`raybench`] | meshes and ray sets of the ray-kernel benchmark (`cargo bench --bench rays`) and the BVH tests |
 //! | [`stress`] | scale invariance, light leaks, furnaces, hostile input, strategy agreement |
 
 pub mod compare;
@@ -27,6 +28,7 @@ pub mod harness;
 pub mod metrics;
 pub mod plot;
 pub mod progress;
+pub mod raybench;
 pub mod reference;
 pub mod report;
 pub mod row;
