@@ -33,6 +33,7 @@ pub fn run(extra: &[PathBuf]) -> Result<i32> {
     print("textures", list!(r.textures));
     print("lights", list!(r.lights));
     print("integrators", list!(r.integrators));
+    print("samplers", list!(r.samplers));
     Ok(0)
 }
 /// Short: 1e20 rather than twenty digits.

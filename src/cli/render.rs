@@ -48,6 +48,10 @@ pub struct RenderArgs {
     /// Exposure of the PNG in stops (the EXR is always linear).
     #[arg(long, default_value_t = 0.0)]
     pub exposure: f32,
+    /// Sampler by registry name: sobol (low discrepancy) or independent
+    /// [default: the scene's, else sobol].
+    #[arg(long)]
+    pub sampler: Option<String>,
     /// Path tracer sampling strategy: mis, light (light sampling only) or
     /// bsdf (BSDF sampling only); shorthand for --set strategy=...
     #[arg(long)]
@@ -108,6 +112,7 @@ pub(crate) fn overrides(a: &RenderArgs) -> Result<Overrides> {
             origin: Default::default(),
         }),
         set,
+        sampler: a.sampler.clone(),
     })
 }
 

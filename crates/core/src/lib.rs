@@ -4,7 +4,8 @@
 //! built scene the integrators trace against ([`scene`]), the film and the
 //! render loop, and the four kinds of named objects with their traits and
 //! built-ins: BxDFs ([`bxdf`]), lights ([`light`]), textures ([`texture`])
-//! and integrators ([`integrator`]), registered by name in [`registry`].
+//! and integrators ([`integrator`]), registered by name in [`registry`],
+//! and the samplers they draw from ([`sampler`]).
 //!
 //! Nothing here reads files or knows a scene format: that is the scene
 //! layer's job (`caustic-scene`), which builds a [`scene::Scene`] through
@@ -23,6 +24,7 @@ pub mod math;
 pub mod registries;
 pub mod registry;
 pub mod render;
+pub mod sampler;
 pub mod scene;
 pub mod texture;
 

@@ -7,6 +7,7 @@ use crate::error::Result;
 use crate::integrator::IntegratorRegistry;
 use crate::light::LightRegistry;
 use crate::registry::Registry;
+use crate::sampler::SamplerRegistry;
 use crate::texture::TextureRegistry;
 
 /// One registry per kind of named object.
@@ -15,6 +16,7 @@ pub struct Registries {
     pub textures: TextureRegistry,
     pub lights: LightRegistry,
     pub integrators: IntegratorRegistry,
+    pub samplers: SamplerRegistry,
 }
 
 impl Registries {
@@ -24,6 +26,7 @@ impl Registries {
             textures: Registry::new("texture"),
             lights: Registry::new("light"),
             integrators: Registry::new("integrator"),
+            samplers: Registry::new("sampler"),
         }
     }
 
@@ -39,6 +42,7 @@ impl Registries {
         crate::texture::register_builtins(&mut self.textures)?;
         crate::light::register_builtins(&mut self.lights)?;
         crate::integrator::register_builtins(&mut self.integrators)?;
+        crate::sampler::register_builtins(&mut self.samplers)?;
         Ok(())
     }
 
@@ -47,17 +51,19 @@ impl Registries {
     /// added. Returns `(kind, name)` of what was added.
     pub fn merge(&mut self, other: Registries, origin: &str) -> Result<Vec<(&'static str, String)>> {
         // Destructured so that a new kind of registry cannot be forgotten.
-        let Registries { bxdfs, textures, lights, integrators } = other;
+        let Registries { bxdfs, textures, lights, integrators, samplers } = other;
         self.bxdfs.clash(&bxdfs, origin)?;
         self.textures.clash(&textures, origin)?;
         self.lights.clash(&lights, origin)?;
         self.integrators.clash(&integrators, origin)?;
+        self.samplers.clash(&samplers, origin)?;
         let mut added = Vec::new();
         let mut note = |kind: &'static str, names: Vec<String>| added.extend(names.into_iter().map(|n| (kind, n)));
         note(self.bxdfs.kind(), self.bxdfs.absorb(bxdfs, origin));
         note(self.textures.kind(), self.textures.absorb(textures, origin));
         note(self.lights.kind(), self.lights.absorb(lights, origin));
         note(self.integrators.kind(), self.integrators.absorb(integrators, origin));
+        note(self.samplers.kind(), self.samplers.absorb(samplers, origin));
         Ok(added)
     }
 }

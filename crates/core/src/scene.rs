@@ -12,6 +12,7 @@ use crate::camera::Camera;
 use crate::geometry::Bvh;
 use crate::light::{Light, PowerLightSampler, SceneSphere};
 use crate::math::{Ray, Vec2, Vec3};
+use crate::sampler::Sampler;
 use std::sync::Arc;
 
 /// "No index": a triangle without normals, UVs, a light or a material.
@@ -60,6 +61,8 @@ pub struct Scene {
     pub max_depth: u32,
     pub spp: u32,
     pub seed: u64,
+    /// What integrators draw from (its seed is set per pass).
+    pub sampler: Sampler,
     /// Triangle i of the BVH is `prims[i]`.
     pub bvh: Arc<Bvh>,
     pub prims: Vec<Prim>,

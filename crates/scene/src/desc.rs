@@ -94,6 +94,9 @@ pub struct RenderDesc {
     /// Stop after this many seconds (whole passes), whatever spp says.
     #[serde(default)]
     pub max_time: Option<f32>,
+    /// The sampler by registry name; `sobol` when absent.
+    #[serde(default)]
+    pub sampler: Option<NamedDesc>,
 }
 
 /// A registry type name with its parameters.
@@ -232,6 +235,7 @@ impl FileDesc {
         r.max_depth = r.max_depth.or(inc.render.max_depth);
         r.seed = r.seed.or(inc.render.seed);
         r.max_time = r.max_time.or(inc.render.max_time);
+        r.sampler = r.sampler.take().or(inc.render.sampler);
         let own = std::mem::take(&mut self.include);
         self.include = inc.include;
         self.include.extend(own);

@@ -24,7 +24,9 @@ pub mod ron;
 pub mod stamp;
 pub mod xml;
 
-pub use build::{build_integrator, build_scene, build_scene_with, load_scene, read_desc, BuildCounters, SceneCache};
+pub use build::{
+    build_integrator, build_sampler, build_scene, build_scene_with, load_scene, read_desc, BuildCounters, SceneCache,
+};
 pub use caustic_core::scene::{Prim, Scene, SceneStats, SurfaceHit, NONE};
 pub use desc::SceneDesc;
 pub use stamp::Stamp;

@@ -144,6 +144,8 @@ pub struct Overrides {
     pub integrator: Option<NamedDesc>,
     /// Integrator parameters set on whichever integrator is used.
     pub set: Vec<(String, ParamValue)>,
+    /// Replaces the scene's sampler (by name, its default parameters).
+    pub sampler: Option<String>,
 }
 
 impl Overrides {
@@ -160,6 +162,10 @@ impl Overrides {
         }
         if self.seed.is_some() {
             desc.render.seed = self.seed;
+        }
+        if let Some(kind) = &self.sampler {
+            desc.render.sampler =
+                Some(NamedDesc { kind: kind.clone(), params: Params::new(), origin: Default::default() });
         }
         let mut integ = match &self.integrator {
             Some(i) => i.clone(),

@@ -27,7 +27,8 @@ use roxmltree::{Document, Node};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const TOP_LEVEL: [&str; 8] = ["camera", "light", "render", "integrator", "texture", "material", "shape", "include"];
+const TOP_LEVEL: [&str; 9] =
+    ["camera", "light", "render", "integrator", "sampler", "texture", "material", "shape", "include"];
 
 const ROOT_OPEN: &str = "<caustic-root>";
 
@@ -113,14 +114,22 @@ impl<'a, 'i> Reader<'a, 'i> {
                     d.camera = Some(self.camera(el)?);
                 }
                 "light" => d.lights.push(self.light(el)?),
-                "render" => d.render = self.render(el)?,
-                "integrator" => {
+                "render" => {
+                    let sampler = d.render.sampler.take();
+                    d.render = self.render(el)?;
+                    d.render.sampler = sampler;
+                }
+                "integrator" | "sampler" => {
                     self.check_attrs(el, &["type"])?;
-                    d.integrator = Some(NamedDesc {
+                    let named = NamedDesc {
                         kind: self.req_attr(el, "type")?.to_string(),
                         params: self.params(el)?,
                         origin: Origin::at(self.loc(el)),
-                    })
+                    };
+                    match el.tag_name().name() {
+                        "integrator" => d.integrator = Some(named),
+                        _ => d.render.sampler = Some(named),
+                    }
                 }
                 "texture" | "material" => {
                     self.check_attrs(el, &["name", "type"])?;
@@ -168,6 +177,7 @@ impl<'a, 'i> Reader<'a, 'i> {
             max_depth: self.opt_num(el, "max_depth")?,
             seed: self.opt_num(el, "seed")?,
             max_time: self.opt_num(el, "max_time")?,
+            sampler: None,
         })
     }
 

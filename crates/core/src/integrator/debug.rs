@@ -9,7 +9,9 @@
 use super::{render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::film::Film;
-use crate::math::{Frame, Pcg32, Ray, Rgb};
+use crate::math::{Frame, Ray, Rgb};
+use crate::sampler::layout::{bounce, Slot};
+use crate::sampler::Sampler;
 use crate::registry::{CheckedParams, Conformance, ParamSpec};
 use crate::scene::Scene;
 use crate::Result;
@@ -33,7 +35,7 @@ impl Integrator for DebugIntegrator {
 }
 
 impl PixelIntegrator for DebugIntegrator {
-    fn li(&self, scene: &Scene, ray: Ray, rng: &mut Pcg32, rays: &mut u64) -> Rgb {
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
         *rays += 1;
         let Some(hit) = scene.intersect(&ray) else { return Rgb::BLACK };
         match self.view {
@@ -47,7 +49,9 @@ impl PixelIntegrator for DebugIntegrator {
                 let ns = if !bxdf.flags().transmission && hit.ng.dot(ray.d) > 0.0 { -hit.ns } else { hit.ns };
                 let frame = Frame::from_z(ns);
                 let wo = frame.to_local(-ray.d);
-                match bxdf.sample_f(wo, rng.next_f32(), rng.next_2d(), TransportMode::Radiance) {
+                sampler.set_dimension(bounce(0, Slot::Lobe));
+                let uc = sampler.next_1d();
+                match bxdf.sample_f(wo, uc, sampler.next_2d(), TransportMode::Radiance) {
                     Some(s) => s.f * (s.wi.z.abs() / s.pdf),
                     None => Rgb::BLACK,
                 }

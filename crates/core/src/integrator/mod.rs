@@ -32,7 +32,8 @@ pub struct IntegratorContext {
 }
 
 use crate::film::Film;
-use crate::math::{hash_u64, Pcg32, Ray, Rgb};
+use crate::math::{Ray, Rgb};
+use crate::sampler::{layout, Sampler};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -72,14 +73,17 @@ pub trait Integrator: Send + Sync {
 
 /// Radiance along one camera ray; `rays` counts the rays traced.
 pub trait PixelIntegrator: Send + Sync {
-    fn li(&self, scene: &Scene, ray: Ray, rng: &mut Pcg32, rays: &mut u64) -> Rgb;
+    /// `sampler` has drawn the film position and lens point (dimensions
+    /// 0..4, `sampler::layout`); `li` draws from `layout::bounce` on.
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb;
 }
 
 const TILE: u32 = 16;
 
 /// Renders a pass of a per-pixel integrator over tiles in parallel. Each
-/// sample's random stream depends only on (seed, pixel, sample index), so the
-/// image is the same bit for bit whatever the thread count.
+/// sample's values depend only on (seed, pixel, sample index, dimension)
+/// (`sampler`), so the image is the same bit for bit whatever the thread
+/// count, and samples N..M equal those of a longer render.
 pub fn render_pixel_pass<I: PixelIntegrator>(
     integrator: &I,
     scene: &Scene,
@@ -97,18 +101,19 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
                 return None;
             }
             let (mut r, mut bad) = (0u64, 0u64);
+            let mut sampler: Sampler = scene.sampler.with_seed(ctx.seed);
             for y in tile.y0..tile.y0 + tile.h {
                 for x in tile.x0..tile.x0 + tile.w {
-                    let pixel_seed = hash_u64(ctx.seed ^ hash_u64(((y as u64) << 32) | x as u64));
                     for s in ctx.first_sample..ctx.first_sample + ctx.spp {
-                        let mut rng = Pcg32::new(pixel_seed, s as u64);
-                        let [jx, jy] = rng.next_2d();
+                        sampler.start_pixel_sample([x, y], s);
+                        let [jx, jy] = sampler.pixel_2d();
                         let ray = if cam.aperture > 0.0 {
-                            cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, rng.next_2d())
+                            sampler.set_dimension(layout::LENS);
+                            cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())
                         } else {
                             cam.generate_ray(x as f32 + jx, y as f32 + jy)
                         };
-                        let l = integrator.li(scene, ray, &mut rng, &mut r);
+                        let l = integrator.li(scene, ray, &mut sampler, &mut r);
                         if l.is_finite() {
                             tile.add_sample(x, y, l);
                         } else {

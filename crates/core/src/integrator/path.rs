@@ -17,7 +17,9 @@ use crate::bxdf::{BxdfModel, TransportMode};
 use crate::error::{suggest, Error, ErrorKind};
 use crate::film::Film;
 use crate::light::{LightHit, LightModel};
-use crate::math::{offset_ray_origin, power_heuristic, Frame, Pcg32, Ray, Rgb, Vec3};
+use crate::math::{offset_ray_origin, power_heuristic, Frame, Ray, Rgb, Vec3};
+use crate::sampler::layout::{bounce, Slot};
+use crate::sampler::Sampler;
 use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamSpec, ParamValue};
 use crate::scene::{Scene, NONE};
 use crate::Result;
@@ -126,7 +128,7 @@ struct Previous {
 }
 
 impl PixelIntegrator for PathIntegrator {
-    fn li(&self, scene: &Scene, mut ray: Ray, rng: &mut Pcg32, rays: &mut u64) -> Rgb {
+    fn li(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
         let mode = TransportMode::Radiance;
         let sample_lights = scene.has_lights() && self.strategy != Strategy::Bsdf;
         let mut l = Rgb::BLACK;
@@ -171,9 +173,12 @@ impl PixelIntegrator for PathIntegrator {
             let wo = frame.to_local(wo_w);
             let cos_go = ng.dot(wo_w);
 
+            // Each draw has a fixed dimension per bounce, whether or not
+            // this path made the draws before it (sampler::layout).
             if sample_lights && !flags.specular_only {
-                if let Some((li, pmf)) = scene.light_sampler.sample(rng.next_f32()) {
-                    let u = rng.next_2d();
+                sampler.set_dimension(bounce(depth, Slot::LightChoice));
+                if let Some((li, pmf)) = scene.light_sampler.sample(sampler.next_1d()) {
+                    let u = sampler.next_2d();
                     let light = &scene.lights[li];
                     if let Some(ls) = light.sample_li(hit.p, u, &scene.sphere) {
                         let cos_gi = ng.dot(ls.wi);
@@ -206,8 +211,9 @@ impl PixelIntegrator for PathIntegrator {
                 }
             }
 
-            let uc = rng.next_f32();
-            let u = rng.next_2d();
+            sampler.set_dimension(bounce(depth, Slot::Lobe));
+            let uc = sampler.next_1d();
+            let u = sampler.next_2d();
             let Some(bs) = bxdf.sample_f(wo, uc, u, mode) else { break };
             let wi_w = frame.to_world(bs.wi);
             let cos_gi = ng.dot(wi_w);
@@ -234,7 +240,9 @@ impl PixelIntegrator for PathIntegrator {
                 let rr = beta.max_component() * eta_scale;
                 if rr < 1.0 {
                     let q = (1.0 - rr).max(0.0);
-                    if rng.next_f32() < q {
+                    // depth was just incremented: this is the vertex's roulette.
+                    sampler.set_dimension(bounce(depth - 1, Slot::Roulette));
+                    if sampler.next_1d() < q {
                         break;
                     }
                     beta = beta / (1.0 - q);

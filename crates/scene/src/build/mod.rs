@@ -38,6 +38,7 @@ use caustic_core::light::{Light, PowerLightSampler, SceneSphere};
 use caustic_core::math::Vec3;
 use caustic_core::registries::Registries;
 use caustic_core::registry::Params;
+use caustic_core::sampler::{self, Sampler};
 use caustic_core::scene::{Prim, Scene, SceneStats, NONE};
 use std::path::{Path, PathBuf};
 
@@ -61,6 +62,15 @@ pub fn build_scene(desc: &SceneDesc) -> Result<(Scene, Vec<String>)> {
 /// Builds through a fresh cache.
 pub fn build_scene_with(desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
     SceneCache::new().build(desc, registries)
+}
+
+/// The sampler a description names (`sobol` when it names none); its
+/// seed is the render's, set per pass.
+pub fn build_sampler(desc: &SceneDesc, registries: &Registries) -> Result<Sampler> {
+    match &desc.render.sampler {
+        Some(s) => registries.samplers.create(&s.kind, &s.params, &(), &s.origin.location()),
+        None => registries.samplers.create(sampler::DEFAULT, &Params::new(), &(), &Location::default()),
+    }
 }
 
 /// The integrator a description names (`path` when it names none), with
@@ -141,6 +151,7 @@ impl SceneCache {
     }
 
     fn try_build(&mut self, desc: &SceneDesc, registries: &Registries) -> Result<(Scene, Vec<String>)> {
+        let sampler = build_sampler(desc, registries)?;
         let mut fresh_warnings = Vec::new();
         self.objs.read(desc, &mut self.ids, &mut self.counters)?;
         let geo = self.geometry.run(desc, &self.objs, &mut self.ids, &mut self.counters, &mut fresh_warnings);
@@ -156,12 +167,14 @@ impl SceneCache {
 
         let mut warnings: Vec<String> = geo.warnings.iter().chain(&mats.warnings).cloned().collect();
         let mut light_warnings = Vec::new();
+        // A hit on a material that reads no texture skips the UV
+        // interpolation (the material ignores the coordinate).
+        let reads_uv: Vec<bool> = mats.list.iter().map(|m| m.uses_uv()).collect();
         let mut prims: Vec<Prim> = (0..geo.tris.len())
-            .map(|i| Prim {
-                material: mats.slot_material[geo.prim_slot[i] as usize],
-                light: NONE,
-                normals: geo.prim_normals[i],
-                uvs: geo.prim_uvs[i],
+            .map(|i| {
+                let material = mats.slot_material[geo.prim_slot[i] as usize];
+                let uvs = if reads_uv.get(material as usize).copied().unwrap_or(true) { geo.prim_uvs[i] } else { NONE };
+                Prim { material, light: NONE, normals: geo.prim_normals[i], uvs }
             })
             .collect();
         let (mut lights, moved, named) = lights::area_lights(desc, &mats, &geo, &mut prims, &mut light_warnings)?;
@@ -203,6 +216,7 @@ impl SceneCache {
             max_depth: desc.render.max_depth.unwrap_or(5),
             spp: desc.render.spp.unwrap_or(64),
             seed: desc.render.seed.unwrap_or(0),
+            sampler,
             bvh,
             prims,
             normals: geo.normals.clone(),
