@@ -158,7 +158,7 @@ fn the_conformance_suite_sees_the_models_energy_gain_at_grazing_incidence() {
     let failures = check_all("oren_nayar white sigma=10", &oren_nayar(&r, [1.0; 3], 10.0).bxdf(Vec2::ZERO), false);
     assert_eq!(failures.len(), 1, "{failures:#?}");
     assert_eq!((failures[0].check, failures[0].at.as_str()), ("furnace", "oren_nayar white sigma=10 @ grazing"));
-    assert!(failures[0].why.starts_with("creates energy: albedo = [1.01"), "{}", failures[0].why);
+    assert!(failures[0].why.starts_with("creates energy (allowed up to 1): albedo = [1.01"), "{}", failures[0].why);
 }
 
 #[test]

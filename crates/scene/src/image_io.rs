@@ -103,7 +103,7 @@ pub fn read_image(path: &Path) -> Result<RgbImage> {
         Some("exr") => read_exr(path),
         Some("pfm") => read_pfm(path),
         _ => {
-            let t = crate::images::load_image(path)?;
+            let t = crate::images::load_image(path, caustic_core::texture::Encoding::Srgb)?;
             let pixels = (0..t.height)
                 .flat_map(|y| (0..t.width).map(move |x| (x, y)))
                 .map(|(x, y)| {

@@ -5,14 +5,14 @@
 use crate::stamp::Stamp;
 use caustic_core::error::{Error, Result};
 use caustic_core::math::Rgb;
-use caustic_core::texture::{srgb_lut, ImageLoader, ImageTexture};
+use caustic_core::texture::{srgb_lut, Encoding, ImageLoader, ImageTexture};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-/// Decodes an image file: 8-bit formats sRGB-decoded, float formats (EXR)
-/// as they are.
-pub fn load_image(path: &Path) -> Result<ImageTexture> {
+/// Decodes an image file: 8-bit formats sRGB-decoded (or with
+/// [`Encoding::Raw`] divided by 255), float formats (EXR) as they are.
+pub fn load_image(path: &Path, encoding: Encoding) -> Result<ImageTexture> {
     let img = ::image::open(path).map_err(|e| Error::image(path, e.to_string()))?;
     let (w, h) = (img.width(), img.height());
     if w == 0 || h == 0 {
@@ -22,7 +22,8 @@ pub fn load_image(path: &Path) -> Result<ImageTexture> {
         ::image::DynamicImage::ImageRgb32F(buf) => buf.pixels().map(|p| Rgb(p.0)).collect(),
         ::image::DynamicImage::ImageRgba32F(buf) => buf.pixels().map(|p| Rgb([p.0[0], p.0[1], p.0[2]])).collect(),
         other => {
-            let lut = srgb_lut();
+            let raw: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
+            let lut = if encoding == Encoding::Raw { raw } else { srgb_lut() };
             let rgb = other.to_rgb8();
             rgb.pixels().map(|p| Rgb([lut[p.0[0] as usize], lut[p.0[1] as usize], lut[p.0[2] as usize]])).collect()
         }
@@ -40,29 +41,29 @@ pub struct TextureCache {
 
 #[derive(Default)]
 struct CacheInner {
-    map: HashMap<PathBuf, (Option<Stamp>, Arc<ImageTexture>)>,
+    map: HashMap<(PathBuf, Encoding), (Option<Stamp>, Arc<ImageTexture>)>,
     /// Files looked up since the last `take_used`, with their stamps.
     used: Vec<(PathBuf, Option<Stamp>)>,
     loads: usize,
 }
 
 impl TextureCache {
-    pub fn get(&self, path: &Path) -> Result<Arc<ImageTexture>> {
+    pub fn get(&self, path: &Path, encoding: Encoding) -> Result<Arc<ImageTexture>> {
         let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         let now = Stamp::of(&key);
         {
             let mut c = self.inner.lock().unwrap();
             c.used.push((key.clone(), now));
-            if let Some((stamp, t)) = c.map.get(&key) {
+            if let Some((stamp, t)) = c.map.get(&(key.clone(), encoding)) {
                 if *stamp == now {
                     return Ok(t.clone());
                 }
             }
         }
-        let t = Arc::new(load_image(path)?);
+        let t = Arc::new(load_image(path, encoding)?);
         let mut c = self.inner.lock().unwrap();
         c.loads += 1;
-        c.map.insert(key, (now, t.clone()));
+        c.map.insert((key, encoding), (now, t.clone()));
         Ok(t)
     }
 
@@ -78,7 +79,7 @@ impl TextureCache {
 }
 
 impl ImageLoader for TextureCache {
-    fn load(&self, path: &Path) -> Result<Arc<ImageTexture>> {
-        self.get(path)
+    fn load(&self, path: &Path, encoding: Encoding) -> Result<Arc<ImageTexture>> {
+        self.get(path, encoding)
     }
 }

@@ -20,8 +20,11 @@ pub trait BuiltinMaterial: Clone + std::fmt::Debug + Send + Sync + Sized + 'stat
     const NAME: &'static str;
     /// One line for `caustic plugins` and the docs.
     const DOC: &'static str;
-    /// The BxDF with every parameter resolved at one hit.
-    type Bxdf: BxdfModel + Copy + std::fmt::Debug;
+    /// The BxDF with every parameter resolved at one hit; it may borrow
+    /// what the material owns (rough plastic's tables).
+    type Bxdf<'a>: BxdfModel + Copy + std::fmt::Debug
+    where
+        Self: 'a;
 
     fn params() -> Vec<ParamSpec>;
     /// Parameter sets the conformance suite runs (see
@@ -30,7 +33,7 @@ pub trait BuiltinMaterial: Clone + std::fmt::Debug + Send + Sync + Sized + 'stat
     fn cases() -> Vec<Case>;
     fn build(p: &CheckedParams, ctx: &BuildContext) -> Result<Self>;
     /// The BxDF at texture coordinate `uv`; must not allocate.
-    fn bxdf(&self, uv: Vec2) -> Self::Bxdf;
+    fn bxdf(&self, uv: Vec2) -> Self::Bxdf<'_>;
     /// Whether any parameter is a texture (then hits need UVs).
     fn uses_uv(&self) -> bool;
 }
@@ -50,10 +53,10 @@ macro_rules! builtin_bxdfs {
         }
 
         /// A BxDF with its parameters resolved at one hit point; it borrows
-        /// the material it came from (only plugin BxDFs use the borrow).
+        /// the material it came from (a plugin's, or a built-in's tables).
         #[derive(Clone, Copy, Debug)]
         pub enum Bxdf<'a> {
-            $($variant(<$material as BuiltinMaterial>::Bxdf),)+
+            $($variant(<$material as BuiltinMaterial>::Bxdf<'a>),)+
             Plugin(PluginBxdf<'a>),
         }
 

@@ -105,7 +105,7 @@ impl BxdfModel for DielectricBxdf {
 impl BuiltinMaterial for DielectricMaterial {
     const NAME: &'static str = "dielectric";
     const DOC: &'static str = "smooth dielectric interface (glass, water)";
-    type Bxdf = DielectricBxdf;
+    type Bxdf<'a> = DielectricBxdf;
 
     fn params() -> Vec<ParamSpec> {
         vec![

@@ -59,7 +59,7 @@ impl BxdfModel for DiffuseBxdf {
 impl BuiltinMaterial for DiffuseMaterial {
     const NAME: &'static str = "diffuse";
     const DOC: &'static str = "Lambertian diffuse reflection";
-    type Bxdf = DiffuseBxdf;
+    type Bxdf<'a> = DiffuseBxdf;
 
     fn params() -> Vec<ParamSpec> {
         vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(0.5), "albedo").range(0.0, 1.0)]

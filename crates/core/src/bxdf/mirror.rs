@@ -48,7 +48,7 @@ impl BxdfModel for MirrorBxdf {
 impl BuiltinMaterial for MirrorMaterial {
     const NAME: &'static str = "mirror";
     const DOC: &'static str = "perfect specular reflection";
-    type Bxdf = MirrorBxdf;
+    type Bxdf<'a> = MirrorBxdf;
 
     fn params() -> Vec<ParamSpec> {
         vec![param("reflectance", ParamKind::Spectrum, ParamValue::Float(1.0), "mirror colour").range(0.0, 1.0)]

@@ -21,7 +21,14 @@
 #[macro_use]
 mod builtin;
 pub mod conformance;
+pub mod energy_compensation;
+pub mod fresnel;
+pub mod gauss_legendre;
+pub mod gtr1;
+pub mod microfacet;
 pub mod plugin;
+pub mod rough_transmittance;
+pub mod special;
 
 pub use builtin::BuiltinMaterial;
 pub use plugin::{bxdf_entry, ConstantModel, PluginBxdf, PluginMaterial, TexturedModel};
@@ -35,6 +42,12 @@ builtin_bxdfs! {
     mirror::MirrorMaterial => Mirror,
     dielectric::DielectricMaterial => Dielectric,
     conductor::ConductorMaterial => Conductor,
+    roughconductor::RoughConductorMaterial => RoughConductor,
+    roughdielectric::RoughDielectricMaterial => RoughDielectric,
+    thindielectric::ThinDielectricMaterial => ThinDielectric,
+    plastic::PlasticMaterial => Plastic,
+    roughplastic::RoughPlasticMaterial => RoughPlastic,
+    principled::PrincipledMaterial => Principled,
 }
 
 pub type BxdfRegistry = Registry<Material, crate::context::BuildContext>;

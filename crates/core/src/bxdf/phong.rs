@@ -128,7 +128,7 @@ impl BxdfModel for PhongBxdf {
 impl BuiltinMaterial for PhongMaterial {
     const NAME: &'static str = "phong";
     const DOC: &'static str = "modified Phong: Lambert plus a normalised cosine-power lobe (Lafortune & Willems)";
-    type Bxdf = PhongBxdf;
+    type Bxdf<'a> = PhongBxdf;
 
     fn params() -> Vec<ParamSpec> {
         vec![

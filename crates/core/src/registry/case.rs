@@ -17,11 +17,20 @@ pub struct Case {
     /// Loses no energy (white diffuse, a white mirror, a dielectric): the
     /// BxDF furnace then demands albedo = 1 rather than <= 1.
     pub lossless: bool,
+    /// The BxDF furnace's upper bound on albedo: 1, except for models that
+    /// gain energy by definition (the principled BSDF's Burley diffuse and
+    /// sheen, as Mitsuba 3 defines them), which state their measured bound.
+    pub max_albedo: f64,
+    /// Whether the BxDF density checks run at grazing incidence too. A
+    /// glossy lobe of α = 0.001 seen at cos θo = 0.01 is ~2e-5 rad wide in
+    /// azimuth, below what the quadrature resolves; such a case is fitted
+    /// at the other directions only (and says so in its outcome).
+    pub fit_at_grazing: bool,
 }
 
 impl Case {
     pub fn new(label: impl Into<String>, params: Params) -> Case {
-        Case { label: label.into(), params, lossless: false }
+        Case { label: label.into(), params, lossless: false, max_albedo: 1.0, fit_at_grazing: true }
     }
 
     /// `(name, value)` pairs as a case.
@@ -32,6 +41,18 @@ impl Case {
 
     pub fn lossless(mut self) -> Case {
         self.lossless = true;
+        self
+    }
+
+    /// Albedo may reach `bound` (see [`Case::max_albedo`]).
+    pub fn gains_energy(mut self, bound: f64) -> Case {
+        self.max_albedo = bound;
+        self
+    }
+
+    /// Not fitted at grazing incidence (see [`Case::fit_at_grazing`]).
+    pub fn unresolvable_at_grazing(mut self) -> Case {
+        self.fit_at_grazing = false;
         self
     }
 

@@ -9,7 +9,7 @@
 //! The suite gives factories an in-memory image for any file name, so an
 //! image texture is tested without files.
 
-use super::{ImageLoader, ImageTexture, TexParam, TextureContext, TextureRegistry};
+use super::{Encoding, ImageLoader, ImageTexture, TexParam, TextureContext, TextureRegistry};
 use crate::error::Location;
 use crate::math::{Pcg32, Rgb, Vec2};
 use crate::registry::Conformance;
@@ -21,7 +21,7 @@ use std::sync::Arc;
 struct ConformanceImages;
 
 impl ImageLoader for ConformanceImages {
-    fn load(&self, path: &Path) -> Result<Arc<ImageTexture>> {
+    fn load(&self, path: &Path, _: Encoding) -> Result<Arc<ImageTexture>> {
         let texels =
             (0..64).map(|i| if (i / 8 + i % 8) % 2 == 0 { Rgb::new(0.9, 0.5, 0.1) } else { Rgb::new(0.05, 0.2, 1.0) });
         Ok(Arc::new(ImageTexture::from_texels(8, 8, texels.collect(), path.to_path_buf())))

@@ -1,12 +1,14 @@
 //! An image file as a texture: bilinear, wrapping, times a scale. 8-bit
-//! files are sRGB-decoded, EXR is linear (the scene layer's loader decides).
+//! files are sRGB-decoded unless `raw`, EXR is linear (the scene layer's
+//! loader decodes).
 //!
 //! | parameter | type | default | meaning |
 //! |---|---|---|---|
 //! | `filename` | string | required | path, relative to the scene file |
 //! | `scale` | rgb | 1 | multiplies every texel |
+//! | `raw` | bool | false | 8-bit texels as stored (/255), not sRGB-decoded: for data such as roughness or metallic (Mitsuba's `raw`) |
 
-use super::{BuiltinTexture, ImageTexture, TextureContext};
+use super::{BuiltinTexture, Encoding, ImageTexture, TextureContext};
 use crate::math::{Rgb, Vec2};
 use crate::registry::{param, required, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
 use crate::Result;
@@ -26,6 +28,7 @@ impl BuiltinTexture for ImageMap {
         vec![
             required("filename", ParamKind::String, "path, relative to the scene file"),
             param("scale", ParamKind::Rgb, ParamValue::Float(1.0), "multiplies every texel"),
+            param("raw", ParamKind::Bool, ParamValue::Bool(false), "8-bit texels as stored, not sRGB-decoded (data, not colour)"),
         ]
     }
 
@@ -40,7 +43,8 @@ impl BuiltinTexture for ImageMap {
 
     fn build(p: &CheckedParams, ctx: &TextureContext) -> Result<ImageMap> {
         let path = ctx.base_dir.join(p.string("filename"));
-        Ok(ImageMap { image: ctx.images.load(&path)?, scale: p.rgb("scale") })
+        let encoding = if p.bool("raw") { Encoding::Raw } else { Encoding::Srgb };
+        Ok(ImageMap { image: ctx.images.load(&path, encoding)?, scale: p.rgb("scale") })
     }
 
     #[inline]

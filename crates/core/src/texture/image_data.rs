@@ -11,7 +11,18 @@ use std::sync::Arc;
 /// each file once and keeps it across reloads. Textures (built-in or a
 /// plugin's) load images only through it.
 pub trait ImageLoader: Send + Sync {
-    fn load(&self, path: &Path) -> Result<Arc<ImageTexture>>;
+    fn load(&self, path: &Path, encoding: Encoding) -> Result<Arc<ImageTexture>>;
+}
+
+/// How an 8-bit file's texels become values (float files, EXR, are linear
+/// either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Encoding {
+    /// Colour: sRGB-decoded to linear.
+    #[default]
+    Srgb,
+    /// Data (roughness, metallic, masks): the stored value / 255.
+    Raw,
 }
 
 /// A linear-RGB image. 8-bit files are sRGB-decoded when loaded; lookups

@@ -13,7 +13,7 @@ mod image_data;
 mod plugin;
 
 pub use builtin::BuiltinTexture;
-pub use image_data::{srgb_lut, srgb_to_linear, ImageLoader, ImageTexture};
+pub use image_data::{srgb_lut, srgb_to_linear, Encoding, ImageLoader, ImageTexture};
 pub use plugin::{texture_entry, PluginTexture};
 
 use crate::math::{Rgb, Vec2};
@@ -52,5 +52,28 @@ impl TexParam {
 
     pub fn is_const(&self) -> bool {
         matches!(self, TexParam::Const(_))
+    }
+
+    /// The mean over the unit uv square (exact for a constant; a texture is
+    /// averaged at the centres of a 32x32 grid): what a material needs once
+    /// at build time, e.g. Mitsuba's sampling weights from average albedos.
+    pub fn average(&self) -> Rgb {
+        if let Some(c) = self.as_const() {
+            return c;
+        }
+        const N: usize = 32;
+        let mut sum = Rgb::BLACK;
+        for i in 0..N {
+            for j in 0..N {
+                sum += self.eval(Vec2::new((i as f32 + 0.5) / N as f32, (j as f32 + 0.5) / N as f32));
+            }
+        }
+        sum / (N * N) as f32
+    }
+
+    /// The first channel at `uv`: how a scalar parameter reads a texture.
+    #[inline]
+    pub fn eval_scalar(&self, uv: Vec2) -> f32 {
+        self.eval(uv).0[0]
     }
 }

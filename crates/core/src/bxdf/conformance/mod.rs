@@ -12,9 +12,9 @@
 //! | `consistency` | a sample's `f` and `pdf` equal `f(wo, wi)` and `pdf(wo, wi)` (MIS needs this) |
 //!
 //! Two ways in:
-//! - the unit tests (`tests.rs`) run every check over every setting in
-//!   `bxdf/cases.rs`, one `#[test]` per property, so a new built-in needs no
-//!   new test code;
+//! - the unit tests (`tests.rs`) run every check over every case every
+//!   registered built-in declares (`cases()` in its file), one `#[test]`
+//!   per property, so a new built-in needs no new test code;
 //! - [`check_all`] (or [`run_all`], which also returns the passing
 //!   summaries) runs every check on one arbitrary BxDF, e.g. a plugin's
 //!   loaded from a shared library (`tests/plugins.rs`). It takes seconds
@@ -179,17 +179,52 @@ impl Fit {
                 _ => unmatched += 1,
             }
         }
-        let mut expected = vec![0.0; CELLS];
-        let (mut pdf_integral, mut pdf_integral_error) = (0.0, 0.0);
-        for (cell, e) in expected.iter_mut().enumerate() {
+        let matched = (samples - unmatched).max(1) as f64;
+        let tolerance = |cell: usize| {
             // The observed count stands in for the expected one, which is
             // what is being computed; it only sets how hard to work.
-            let tol = QUADRATURE_NOISE_FRACTION * (observed[cell].max(1) as f64).sqrt() / samples as f64;
-            let (p, err) = integrate_pdf_over_cell(bxdf, wo, cell, tol);
-            *e = p * samples as f64;
-            pdf_integral += p;
-            pdf_integral_error += err;
+            let own_noise = (observed[cell].max(1) as f64).sqrt();
+            // The unmatched bin's expected count is N (1 - Σ cells), so
+            // every cell's error lands in it too. When it holds few
+            // samples (a sharp lobe that loses 1e-4 of its samples below
+            // the horizon, or none at all) its noise is the stricter bound:
+            // share it among the cells in proportion to their samples. The
+            // floor of 25 keeps the bin's total error near one count when
+            // it is empty.
+            let unmatched_noise = (unmatched.max(25) as f64).sqrt();
+            let unmatched_share = 4.0 * unmatched_noise * observed[cell].max(1) as f64 / matched;
+            let noise = own_noise.min(unmatched_share);
+            QUADRATURE_NOISE_FRACTION * noise / samples as f64
+        };
+        let mut cells: Vec<(f64, f64, u32)> = (0..CELLS)
+            .map(|cell| {
+                let (p, err) = integrate_pdf_over_cell(bxdf, wo, cell, tolerance(cell), quadrature::MIN_DEPTH);
+                (p, err, quadrature::MIN_DEPTH)
+            })
+            .collect();
+        // A lobe thinner than the first nodes' spacing (a glossy lobe at
+        // grazing incidence is ~1e-4 rad wide in φ) is partly or wholly
+        // stepped over by the nodes. Where samples landed far beyond what
+        // the integral allows, look again with finer nodes, most
+        // implausible cells first and at most LOOK_AGAIN_CELLS of them (a
+        // wrong pdf flags many cells; it must fail, not take minutes). A
+        // pdf that really is too low there stays too low and still fails.
+        let mut suspects: Vec<(f64, usize)> = (0..CELLS)
+            .filter_map(|cell| implausibly_low(observed[cell], cells[cell].0 * samples as f64).map(|z| (z, cell)))
+            .collect();
+        suspects.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for &(_, cell) in suspects.iter().take(LOOK_AGAIN_CELLS) {
+            while implausibly_low(observed[cell], cells[cell].0 * samples as f64).is_some()
+                && cells[cell].2 + 2 <= LOOK_AGAIN_MAX_DEPTH
+            {
+                let depth = cells[cell].2 + 2;
+                let (p, err) = integrate_pdf_over_cell(bxdf, wo, cell, tolerance(cell), depth);
+                cells[cell] = (p, err, depth);
+            }
         }
+        let expected: Vec<f64> = cells.iter().map(|c| c.0 * samples as f64).collect();
+        let pdf_integral = cells.iter().map(|c| c.0).sum();
+        let pdf_integral_error = cells.iter().map(|c| c.1).sum();
         Fit { samples, observed, unmatched, expected, pdf_integral, pdf_integral_error }
     }
 
@@ -213,6 +248,21 @@ impl Fit {
     }
 }
 
+/// Deepest forced subdivision when looking again at a cell (the
+/// quadrature's own limit: 4^10 rectangles, ~1 s per cell), and how many
+/// cells may be looked at again.
+const LOOK_AGAIN_MAX_DEPTH: u32 = quadrature::MAX_DEPTH;
+const LOOK_AGAIN_CELLS: usize = 64;
+
+/// `Some(z)` when a cell holds at least 20 samples and more than 5
+/// standard deviations above the `expected` count the quadrature found:
+/// for a correct pdf that is a one-in-a-million event per cell, so it
+/// flags nodes that stepped over a lobe rather than noise.
+fn implausibly_low(observed: u64, expected: f64) -> Option<f64> {
+    let z = (observed as f64 - expected) / (expected + 1.0).sqrt();
+    (observed >= 20 && z > 5.0).then_some(z)
+}
+
 /// The histogram cell a direction falls in.
 fn cell_of(w: Vec3) -> usize {
     let w = w.as_dvec3().normalize();
@@ -232,17 +282,37 @@ fn cell_rect(cell: usize) -> Rect {
 /// there and a jump inside a rectangle is what Simpson's rule handles worst.
 /// Nodes on a rectangle's cos θ edges are nudged inside (as Mitsuba does), so
 /// a node at z = 0 takes the value of its own side.
-fn integrate_pdf_over_cell(bxdf: &impl BxdfModel, wo: Vec3, cell: usize, tol: f64) -> (f64, f64) {
+///
+/// The polar rows (a cap around z = ±1) are integrated in v with
+/// 1 ∓ z = (1 ∓ z_edge) v⁴, dz = 4 (1 ∓ z_edge) v³ dv: v is proportional
+/// to the square root of the polar angle, so a lobe around the pole
+/// θ < θ0 wide (a refraction lobe at normal incidence through an
+/// interface of eta ≈ 1 is 3e-3 rad wide) spans v < √(θ0 / θ_edge) ≈ 0.1
+/// instead of the θ0² / θ_edge² ≈ 2e-4 of the row in z, which no node
+/// spacing resolves.
+fn integrate_pdf_over_cell(bxdf: &impl BxdfModel, wo: Vec3, cell: usize, tol: f64, min_depth: u32) -> (f64, f64) {
     let r = cell_rect(cell);
     let pieces = if r.x0 < 0.0 && r.x1 > 0.0 { vec![(r.x0, 0.0), (0.0, r.x1)] } else { vec![(r.x0, r.x1)] };
     let tol = tol / pieces.len() as f64;
     pieces.into_iter().fold((0.0, 0.0), |(sum, err), (x0, x1)| {
         let nudge = 1e-7 * (x1 - x0);
-        let pdf = |x: f64, phi: f64| {
+        let pdf_z = |x: f64, phi: f64| {
             let wi = spherical(x.clamp(x0 + nudge, x1 - nudge), phi);
             bxdf.pdf(wo, wi, MODE) as f64
         };
-        let (p, e) = quadrature::integrate(&pdf, Rect { x0, x1, ..r }, tol);
+        let (p, e) = if x1 >= 1.0 || x0 <= -1.0 {
+            // (pole, width in 1 ∓ z) of the cap.
+            let (pole, width) = if x1 >= 1.0 { (1.0, 1.0 - x0) } else { (-1.0, x1 + 1.0) };
+            let pdf_v = |v: f64, phi: f64| {
+                let v2 = v * v;
+                let z = pole - pole * width * v2 * v2;
+                let wi = spherical(z.clamp(x0, x1), phi);
+                bxdf.pdf(wo, wi, MODE) as f64 * 4.0 * width * v2 * v
+            };
+            quadrature::integrate_from_depth(&pdf_v, Rect { x0: 0.0, x1: 1.0, ..r }, tol, min_depth)
+        } else {
+            quadrature::integrate_from_depth(&pdf_z, Rect { x0, x1, ..r }, tol, min_depth)
+        };
         (sum + p, err + e)
     })
 }
@@ -304,6 +374,13 @@ fn check_normalisation(fit: &Fit, flags: BxdfFlags) -> Outcome {
 /// lossless albedo can be.
 const FURNACE_FLOOR: f64 = 1e-5;
 
+/// Standard errors a furnace estimate may stray. 3σ fails a correct
+/// lossless BxDF once in 370 checks, and the case list holds over a
+/// hundred of them (one did, at 3.4σ; 32M samples then gave
+/// 1.000006 ± 1.7e-5); 4σ fails once in 16,000, still catching any bias
+/// above ~5e-4.
+const FURNACE_SIGMAS: f64 = 4.0;
+
 /// Directional albedo per channel, `E[f |cos| / pdf]` over `sample_f`
 /// (`None` counts as 0), with its standard error.
 ///
@@ -330,13 +407,13 @@ fn albedo(bxdf: &impl BxdfModel, wo: Vec3, rng: &mut Pcg32) -> ([f64; 3], [f64; 
     (mean, se)
 }
 
-fn check_albedo(bxdf: &impl BxdfModel, wo: Vec3, lossless: bool, rng: &mut Pcg32) -> Outcome {
+fn check_albedo(bxdf: &impl BxdfModel, wo: Vec3, lossless: bool, max_albedo: f64, rng: &mut Pcg32) -> Outcome {
     let (mean, se) = albedo(bxdf, wo, rng);
     let summary = format!("albedo = {mean:.5?} ± [{:.1e}, {:.1e}, {:.1e}]", se[0], se[1], se[2]);
     for c in 0..3 {
-        let tol = 3.0 * se[c] + FURNACE_FLOOR;
-        if !(mean[c] <= 1.0 + tol) {
-            return Err(format!("creates energy: {summary}"));
+        let tol = FURNACE_SIGMAS * se[c] + FURNACE_FLOOR;
+        if !(mean[c] <= max_albedo + tol) {
+            return Err(format!("creates energy (allowed up to {max_albedo}): {summary}"));
         }
         if lossless && !((mean[c] - 1.0).abs() <= tol) {
             return Err(format!("flagged lossless but loses energy: {summary}"));
@@ -546,21 +623,42 @@ impl fmt::Display for CheckFailure {
 /// (a white BxDF that scatters everything) instead of <= 1. Incident
 /// directions run in parallel on the calling thread's rayon pool.
 pub fn run_all<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool) -> Vec<CheckOutcome> {
-    run_in_family(name, bxdf, lossless, chi2_tests(bxdf))
+    run_in_family(name, bxdf, &Demands::lossless(lossless), chi2_tests(bxdf, true))
+}
+
+/// What a case asks of the checks beyond the defaults (see
+/// [`Case`](crate::registry::Case)): albedo = 1, a furnace bound other
+/// than 1, no density fit at grazing incidence.
+#[derive(Clone, Copy, Debug)]
+struct Demands {
+    lossless: bool,
+    max_albedo: f64,
+    fit_at_grazing: bool,
+}
+
+impl Demands {
+    fn lossless(lossless: bool) -> Demands {
+        Demands { lossless, max_albedo: 1.0, fit_at_grazing: true }
+    }
+}
+
+/// The incident directions whose density `bxdf` is fitted at.
+fn fitted(label: &str, fit_at_grazing: bool) -> bool {
+    fit_at_grazing || !label.starts_with("grazing")
 }
 
 /// The chi-square tests `run_all` makes on `bxdf`.
-fn chi2_tests(bxdf: &impl BxdfModel) -> usize {
+fn chi2_tests(bxdf: &impl BxdfModel, fit_at_grazing: bool) -> usize {
     let flags = bxdf.flags();
     if flags.specular_only {
         0
     } else {
-        incident_directions(flags).len()
+        incident_directions(flags).iter().filter(|(label, _)| fitted(label, fit_at_grazing)).count()
     }
 }
 
 /// `run_all` as one of `family` chi-square tests run together (Šidák).
-fn run_in_family<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool, family: usize) -> Vec<CheckOutcome> {
+fn run_in_family<B: BxdfModel + Sync>(name: &str, bxdf: &B, demands: &Demands, family: usize) -> Vec<CheckOutcome> {
     let flags = bxdf.flags();
     let dirs = incident_directions(flags);
     let alpha = stats::sidak(SIGNIFICANCE, family);
@@ -569,21 +667,26 @@ fn run_in_family<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool, fami
         .par_iter()
         .flat_map_iter(|&(label, wo)| {
             let at = format!("{name} @ {label}");
-            let fit = Fit::new(bxdf, wo, &mut rng_for(&[name, label, "fit"]), CHI2_SAMPLES);
-            let chi2 = if flags.specular_only {
-                Ok("skipped: delta lobes only, no density".into())
+            let furnace_rng = &mut rng_for(&[name, label, "furnace"]);
+            let furnace = check_albedo(bxdf, wo, demands.lossless, demands.max_albedo, furnace_rng);
+            let consistency = check_sample_consistency(bxdf, wo, &mut rng_for(&[name, label, "consistency"]));
+            let (chi2, normalisation) = if !fitted(label, demands.fit_at_grazing) {
+                let why = "skipped: the lobe is narrower at grazing incidence than the quadrature resolves (declared)";
+                (Ok(why.to_string()), Ok(why.to_string()))
             } else {
-                check_chi2(&fit, alpha)
+                let fit = Fit::new(bxdf, wo, &mut rng_for(&[name, label, "fit"]), CHI2_SAMPLES);
+                let chi2 = if flags.specular_only {
+                    Ok("skipped: delta lobes only, no density".into())
+                } else {
+                    check_chi2(&fit, alpha)
+                };
+                (chi2, check_normalisation(&fit, flags))
             };
             [
                 outcome("chi-square", &at, chi2),
-                outcome("normalisation", &at, check_normalisation(&fit, flags)),
-                outcome("furnace", &at, check_albedo(bxdf, wo, lossless, &mut rng_for(&[name, label, "furnace"]))),
-                outcome(
-                    "consistency",
-                    &at,
-                    check_sample_consistency(bxdf, wo, &mut rng_for(&[name, label, "consistency"])),
-                ),
+                outcome("normalisation", &at, normalisation),
+                outcome("furnace", &at, furnace),
+                outcome("consistency", &at, consistency),
             ]
         })
         .collect();
@@ -606,12 +709,30 @@ pub fn check_all<B: BxdfModel + Sync>(name: &str, bxdf: &B, lossless: bool) -> V
 // Registered entries
 
 /// A registered BxDF made at one of its conformance cases: the material
-/// (its BxDF is taken at uv (0.5, 0.5)) and whether it is lossless.
+/// (its BxDF is taken at uv (0.5, 0.5)) and what the case demands.
 pub struct EntryCase {
     /// `ENTRY [CASE]`: unique, and the seed of the case's random numbers.
     pub name: String,
     pub material: super::Material,
     pub lossless: bool,
+    pub max_albedo: f64,
+    pub fit_at_grazing: bool,
+}
+
+impl EntryCase {
+    fn demands(&self) -> Demands {
+        Demands { lossless: self.lossless, max_albedo: self.max_albedo, fit_at_grazing: self.fit_at_grazing }
+    }
+
+    /// Every check on this case, as one of `family` chi-square tests.
+    pub fn run_in_family(&self, family: usize) -> Vec<CheckOutcome> {
+        run_in_family(&self.name, &self.material.bxdf(CASE_UV), &self.demands(), family)
+    }
+
+    /// The chi-square tests this case makes.
+    pub fn chi2_tests(&self) -> usize {
+        chi2_tests(&self.material.bxdf(CASE_UV), self.fit_at_grazing)
+    }
 }
 
 /// The uv every case's BxDF is evaluated at.
@@ -642,7 +763,13 @@ pub fn entry_cases(registry: &super::BxdfRegistry, name: &str) -> Result<Vec<Ent
             let material = registry
                 .create(name, &c.params, &ctx, &crate::error::Location::default())
                 .map_err(|e| format!("bxdf '{name}' [{}] cannot be made: {e}", c.label))?;
-            Ok(EntryCase { name: format!("{name} [{}]", c.label), material, lossless: c.lossless })
+            Ok(EntryCase {
+                name: format!("{name} [{}]", c.label),
+                material,
+                lossless: c.lossless,
+                max_albedo: c.max_albedo,
+                fit_at_grazing: c.fit_at_grazing,
+            })
         })
         .collect()
 }
@@ -656,10 +783,10 @@ pub fn check_entry(registry: &super::BxdfRegistry, name: &str) -> Vec<String> {
         Err(why) => return vec![why],
         Ok(cases) => cases,
     };
-    let family: usize = cases.iter().map(|c| chi2_tests(&c.material.bxdf(CASE_UV))).sum();
+    let family: usize = cases.iter().map(EntryCase::chi2_tests).sum();
     cases
         .iter()
-        .flat_map(|c| run_in_family(&c.name, &c.material.bxdf(CASE_UV), c.lossless, family))
+        .flat_map(|c| c.run_in_family(family))
         .filter_map(|o| o.outcome.err().map(|why| CheckFailure { check: o.check, at: o.at, why }.to_string()))
         .collect()
 }

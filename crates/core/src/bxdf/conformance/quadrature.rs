@@ -15,7 +15,7 @@ pub struct Rect {
 /// which `quadrature_integrates_a_phong_lobe_of_exponent_ten_thousand_to_one`
 /// checks.
 pub const MIN_DEPTH: u32 = 2;
-const MAX_DEPTH: u32 = 10;
+pub const MAX_DEPTH: u32 = 10;
 
 /// 3×3 node values: `v[i][j] = f(x0 + i hx / 2, y0 + j hy / 2)`.
 type Nodes = [[f64; 3]; 3];
@@ -23,9 +23,16 @@ type Nodes = [[f64; 3]; 3];
 /// `(∫∫ f over r, error estimate)`, aiming at an absolute error `tol`:
 /// tensor Simpson on 3×3 nodes against its four quarters (5×5 nodes),
 /// Richardson-corrected where they agree, subdivided where they do not.
+#[cfg_attr(not(test), allow(dead_code))]
 pub fn integrate(f: &impl Fn(f64, f64) -> f64, r: Rect, tol: f64) -> (f64, f64) {
+    integrate_from_depth(f, r, tol, MIN_DEPTH)
+}
+
+/// [`integrate`] with subdivisions forced down to `min_depth` (nodes
+/// 2^-(min_depth + 2) of the rectangle apart) before any is accepted.
+pub fn integrate_from_depth(f: &impl Fn(f64, f64) -> f64, r: Rect, tol: f64, min_depth: u32) -> (f64, f64) {
     let v: Nodes = std::array::from_fn(|i| std::array::from_fn(|j| f(r.x(i as f64 / 2.0), r.y(j as f64 / 2.0))));
-    refine(f, r, &v, simpson(&v, r), tol, 0)
+    refine(f, r, &v, simpson(&v, r), tol, 0, min_depth.min(MAX_DEPTH))
 }
 
 impl Rect {
@@ -51,7 +58,15 @@ fn simpson(v: &Nodes, r: Rect) -> f64 {
     sum * r.area() / 36.0
 }
 
-fn refine(f: &impl Fn(f64, f64) -> f64, r: Rect, v: &Nodes, whole: f64, tol: f64, depth: u32) -> (f64, f64) {
+fn refine(
+    f: &impl Fn(f64, f64) -> f64,
+    r: Rect,
+    v: &Nodes,
+    whole: f64,
+    tol: f64,
+    depth: u32,
+    min_depth: u32,
+) -> (f64, f64) {
     let mut g = [[0.0; 5]; 5];
     for (i, row) in g.iter_mut().enumerate() {
         for (j, value) in row.iter_mut().enumerate() {
@@ -73,7 +88,7 @@ fn refine(f: &impl Fn(f64, f64) -> f64, r: Rect, v: &Nodes, whole: f64, tol: f64
     let fine: f64 = quarters.iter().map(|q| q.2).sum();
     let diff = fine - whole;
     // Simpson's error falls 16× per halving, hence the 15s.
-    let converged = depth >= MIN_DEPTH && diff.abs() <= 15.0 * tol;
+    let converged = depth >= min_depth && diff.abs() <= 15.0 * tol;
     if converged || depth == MAX_DEPTH || !diff.is_finite() {
         let error = if converged { diff.abs() / 15.0 } else { diff.abs() };
         return (fine + diff / 15.0, error);
@@ -82,7 +97,7 @@ fn refine(f: &impl Fn(f64, f64) -> f64, r: Rect, v: &Nodes, whole: f64, tol: f64
     // number of rectangles doubles per level while each one's error only
     // falls 4×, and a quarter of the tolerance would never be met.
     quarters.iter().fold((0.0, 0.0), |(sum, err), (q, n, s)| {
-        let (a, e) = refine(f, *q, n, *s, tol / 2.0, depth + 1);
+        let (a, e) = refine(f, *q, n, *s, tol / 2.0, depth + 1, min_depth);
         (sum + a, err + e)
     })
 }

@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 struct Case {
     name: String,
     bxdf: Bxdf<'static>,
-    lossless: bool,
+    demands: Demands,
 }
 
 /// Every case of every built-in BxDF.
@@ -25,7 +25,7 @@ fn cases() -> &'static [Case] {
             names.iter().flat_map(|n| entry_cases(&r.bxdfs, n).unwrap_or_else(|e| panic!("{e}"))).collect()
         });
         made.iter()
-            .map(|c| Case { name: c.name.clone(), bxdf: c.material.bxdf(CASE_UV), lossless: c.lossless })
+            .map(|c| Case { name: c.name.clone(), bxdf: c.material.bxdf(CASE_UV), demands: c.demands() })
             .collect()
     })
 }
@@ -66,12 +66,14 @@ fn assert_all_pass(property: &str, outcomes: Vec<(String, Outcome)>) {
 
 /// One fit per case and incident direction, shared by the chi-square and
 /// normalisation tests: it is the costliest part of the suite, so it is
-/// computed once, by whichever of the two tests runs first.
+/// computed once, by whichever of the two tests runs first. A case that
+/// declares its lobe unresolvable at grazing incidence has no fit there.
 fn fits() -> &'static [(String, BxdfFlags, Fit)] {
     static FITS: OnceLock<Vec<(String, BxdfFlags, Fit)>> = OnceLock::new();
     FITS.get_or_init(|| {
         incidences(cases())
             .par_iter()
+            .filter(|&&(case, label, _)| fitted(label, case.demands.fit_at_grazing))
             .map(|&(case, label, wo)| {
                 let fit = Fit::new(&case.bxdf, wo, &mut rng_for(&[&case.name, label, "fit"]), CHI2_SAMPLES);
                 (format!("{} @ {label}", case.name), case.bxdf.flags(), fit)
@@ -82,7 +84,7 @@ fn fits() -> &'static [(String, BxdfFlags, Fit)] {
 
 /// Number of chi-square tests the suite runs, for the Šidák correction.
 fn chi2_test_count() -> usize {
-    incidences(cases()).iter().filter(|(case, _, _)| !case.bxdf.flags().specular_only).count()
+    cases().iter().map(|c| chi2_tests(&c.bxdf, c.demands.fit_at_grazing)).sum()
 }
 
 #[test]
@@ -110,7 +112,8 @@ fn albedo_is_at_most_one() {
     assert_all_pass(
         "furnace",
         over_incidences(|case, label, wo| {
-            check_albedo(&case.bxdf, wo, case.lossless, &mut rng_for(&[&case.name, label, "furnace"]))
+            let d = &case.demands;
+            check_albedo(&case.bxdf, wo, d.lossless, d.max_albedo, &mut rng_for(&[&case.name, label, "furnace"]))
         }),
     );
 }
@@ -231,9 +234,9 @@ fn normalisation_check_rejects_a_pdf_one_percent_high() {
 #[test]
 fn furnace_rejects_energy_creation_and_a_false_lossless_flag() {
     let how = Broken::DoubleF;
-    let doubled = check_albedo(&BrokenDiffuse::new(how), Vec3::Z, false, &mut broken_rng(how));
+    let doubled = check_albedo(&BrokenDiffuse::new(how), Vec3::Z, false, 1.0, &mut broken_rng(how));
     assert!(doubled.is_err(), "accepted: {doubled:?}");
-    let grey = check_albedo(&DiffuseBxdf { r: Rgb::splat(0.99) }, Vec3::Z, true, &mut broken_rng(how));
+    let grey = check_albedo(&DiffuseBxdf { r: Rgb::splat(0.99) }, Vec3::Z, true, 1.0, &mut broken_rng(how));
     assert!(grey.is_err(), "accepted: {grey:?}");
 }
 
@@ -297,7 +300,7 @@ fn quadrature_integrates_a_phong_lobe_of_exponent_ten_thousand_to_one() {
         let wo = incident(cos);
         let tol = QUADRATURE_NOISE_FRACTION / CHI2_SAMPLES as f64;
         let (integral, error) = (0..CELLS)
-            .map(|cell| integrate_pdf_over_cell(&PhongLobe(1e4), wo, cell, tol))
+            .map(|cell| integrate_pdf_over_cell(&PhongLobe(1e4), wo, cell, tol, quadrature::MIN_DEPTH))
             .fold((0.0, 0.0), |(v, e), (a, b)| (v + a, e + b));
         // f32 nodes step z by 6e-8 near the pole, against a lobe 1e-4 wide in z:
         // that, not the quadrature, limits the accuracy to ~1e-5.
