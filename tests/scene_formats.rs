@@ -134,3 +134,54 @@ fn scalar_material_parameters_can_be_textures() {
     };
     assert_eq!((n_at(0.1, 0.1), n_at(0.6, 0.1)), (10.0, 1000.0));
 }
+
+#[test]
+fn mtl_pbr_keys_make_a_principled_and_the_courses_plates_stay_phong() {
+    // A 2x1 texture: roughness data, read raw (128/255, not sRGB-decoded).
+    let png = tmp("pbr-rough.png", "");
+    image::RgbImage::from_pixel(2, 1, image::Rgb([128, 0, 0])).save(&png).unwrap();
+    let tri = |m: &str| format!("usemtl {m}\nf 1/1 2/2 3/3\n");
+    let obj = format!(
+        "mtllib pbr.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n{}{}{}{}",
+        tri("Plate"),
+        tri("Metal"),
+        tri("Textured"),
+        tri("Glass")
+    );
+    let obj = tmp("pbr.obj", &obj);
+    tmp(
+        "pbr.mtl",
+        "newmtl Plate\nKd 0.1 0.15 0.4\nKs 0.8 0.8 1\nNs 5000\nNi 2.1\nPr 0.1\n\
+         newmtl Metal\nKd 0.9 0.6 0.3\nKs 0.5 0.5 0.5\nNs 250\nPr 0.3\nPm 1\n\
+         newmtl Textured\nKd 0.5 0.5 0.5\nPm 0\nmap_Pr pbr-rough.png\nPc 0.5\nPcr 0.2\n\
+         newmtl Glass\nillum 7\nNi 1.5\nKd 1 1 1\nPr 0.2\nPm 0\n",
+    );
+    let xml = tmp(
+        "pbr.xml",
+        &format!(
+            "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<shape type=\"obj\" filename=\"{}\"/>\n",
+            obj.display()
+        ),
+    );
+    let (scene, warnings) = caustic::scene::load_scene(&xml).unwrap();
+    let kinds: Vec<&str> = scene.materials.iter().map(|m| m.kind()).collect();
+    // A lone Pr beside Ks/Ns is the course's glossy plate: Phong. Pm (or any
+    // other PBR key) makes a principled, whatever the illum.
+    assert_eq!(kinds, ["phong", "principled", "principled", "principled"], "{warnings:?}");
+    let textured = &scene.materials[2];
+    assert!(textured.uses_uv(), "map_Pr is a texture");
+    // The roughness texel is read raw: 128/255, so alpha = 0.502^2; a pure
+    // metal is built as a rough conductor.
+    match textured.bxdf(caustic::math::Vec2::new(0.25, 0.5)) {
+        caustic::bxdf::Bxdf::Principled(caustic::bxdf::PrincipledHit::Full(b)) => {
+            assert!((b.params.roughness - 128.0 / 255.0).abs() < 1e-3, "{}", b.params.roughness);
+            assert_eq!(b.params.clearcoat, 0.5);
+            assert!((b.params.clearcoat_gloss - 0.8).abs() < 1e-6);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        scene.materials[1].bxdf(caustic::math::Vec2::ZERO),
+        caustic::bxdf::Bxdf::Principled(caustic::bxdf::PrincipledHit::Metal(_))
+    ));
+}

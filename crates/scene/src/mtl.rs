@@ -5,6 +5,12 @@
 //! Lambert. `Tr` is the glass's transmission tint and is ignored on opaque
 //! materials (the course puts `Tr 1 1 1` on every one of them).
 //!
+//! The PBR keys Blender's OBJ exporter writes (`Pr`, `Pm`, `Ps`, `Pc`,
+//! `Pcr`, `aniso`, `anisor`, `map_Pr`, `map_Pm`, `map_Ps`, `norm`) make a
+//! `principled` material whatever the `illum`, except a lone `Pr` beside a
+//! Phong `Ks`/`Ns` pair: the course's glossy plates carry exactly that and
+//! stay Phong (docs/materials.md).
+//!
 //! A conversion is a registry name with parameters, and the image textures
 //! those parameters name: the scene build makes both through the
 //! registries, like any scene material.
@@ -31,12 +37,16 @@ pub struct Converted {
     pub emission: Option<Rgb>,
 }
 
-/// Converts one MTL material; `image(file, scale)` makes an image texture
-/// (through the texture registry); pushes any warning onto `warnings`.
+/// The PBR keys (Blender's exporter's), any of which makes a principled.
+const PBR_KEYS: [&str; 11] = ["Pr", "Pm", "Ps", "Pc", "Pcr", "aniso", "anisor", "map_Pr", "map_Pm", "map_Ps", "norm"];
+
+/// Converts one MTL material; `image(file, scale, raw)` makes an image
+/// texture (through the texture registry; `raw` for data, not colour);
+/// pushes any warning onto `warnings`.
 pub fn convert(
     m: &tobj::Material,
     lib: &MtlLib,
-    image: &mut dyn FnMut(&std::path::Path, Rgb) -> Result<TexParam>,
+    image: &mut dyn FnMut(&std::path::Path, Rgb, bool) -> Result<TexParam>,
     warnings: &mut Vec<String>,
 ) -> Result<Converted> {
     let name = m.name.as_str();
@@ -58,21 +68,21 @@ pub fn convert(
     let ni = m.optical_density.filter(|n| n.is_finite() && *n > 0.0).unwrap_or(1.0);
     let tr = m.unknown_param.get("Tr").and_then(|s| parse_rgb(s));
     let mut textures = Vec::new();
-    let mut map = |file: &Option<String>, key: &str, scale: Rgb| -> Result<Option<(ParamValue, TexParam)>> {
+    let mut map = |file: &Option<String>, key: &str, scale: Rgb, raw: bool| -> Result<Option<(ParamValue, TexParam)>> {
         let Some(f) = file else { return Ok(None) };
-        let tex = image(&lib.dir.join(f.trim()), scale)?;
+        let tex = image(&lib.dir.join(f.trim()), scale, raw)?;
         let tex_name = format!("{name}:{key}");
         textures.push((tex_name.clone(), tex.clone()));
         Ok(Some((ParamValue::Texture { texture: tex_name }, tex)))
     };
     // map_Kd replaces Kd (the course's textured materials have Kd 0);
     // map_Ks modulates Ks (the MTL spec multiplies the map by Ks).
-    let (kd_value, kd_tex) = match map(&m.diffuse_texture, "map_Kd", Rgb::WHITE)? {
+    let (kd_value, kd_tex) = match map(&m.diffuse_texture, "map_Kd", Rgb::WHITE, false)? {
         Some(t) => t,
         None => (ParamValue::Rgb(kd.0), TexParam::constant(kd)),
     };
     let ks_scale = if m.specular.is_some() { ks } else { Rgb::WHITE };
-    let (ks_value, ks_tex) = match map(&m.specular_texture, "map_Ks", ks_scale)? {
+    let (ks_value, ks_tex) = match map(&m.specular_texture, "map_Ks", ks_scale, false)? {
         Some(t) => t,
         None => (ParamValue::Rgb(ks.0), TexParam::constant(ks)),
     };
@@ -114,7 +124,65 @@ pub fn convert(
         }
     };
 
+    // The PBR keys, unless only `Pr` stands beside a Phong Ks/Ns pair.
+    let pbr: Vec<&str> = PBR_KEYS.iter().copied().filter(|k| m.unknown_param.contains_key(*k)).collect();
+    let course_glossy = pbr == ["Pr"] && has_ks && m.shininess.is_some();
+    let mut principled = Vec::new();
+    if !pbr.is_empty() && !course_glossy {
+        principled.push(("base_color", kd_value.clone()));
+        let unit = |key: &str, warn: &mut dyn FnMut(String)| -> Option<f64> {
+            let s = m.unknown_param.get(key)?;
+            match s.trim().parse::<f32>() {
+                Ok(x) if x.is_finite() => {
+                    let c = x.clamp(0.0, 1.0);
+                    if c != x {
+                        warn(format!("{key} {x} is outside [0, 1]; using {c}"));
+                    }
+                    Some(c as f64)
+                }
+                _ => {
+                    warn(format!("{key} '{s}' is not a number; ignored"));
+                    None
+                }
+            }
+        };
+        // (MTL key, its map, principled parameter).
+        for (key, map_key, param) in
+            [("Pr", "map_Pr", "roughness"), ("Pm", "map_Pm", "metallic"), ("Ps", "map_Ps", "sheen")]
+        {
+            let file = m.unknown_param.get(map_key).cloned();
+            if let Some(t) = map(&file, map_key, Rgb::WHITE, true)? {
+                principled.push((param, t.0));
+            } else if let Some(x) = unit(key, &mut warn) {
+                principled.push((param, ParamValue::Float(x)));
+            } else if param == "roughness" {
+                // Blender writes Pr always; without it, a rough default.
+                principled.push((param, ParamValue::Float(0.5)));
+            }
+        }
+        if let Some(x) = unit("Pc", &mut warn) {
+            principled.push(("clearcoat", ParamValue::Float(x)));
+        }
+        if let Some(x) = unit("Pcr", &mut warn) {
+            principled.push(("clearcoat_gloss", ParamValue::Float(1.0 - x)));
+        }
+        if let Some(x) = unit("aniso", &mut warn) {
+            principled.push(("anisotropic", ParamValue::Float(x)));
+        }
+        if unit("anisor", &mut warn).is_some_and(|r| r != 0.0) {
+            warn("anisor (the anisotropy's rotation) is not supported; the tangent frame is unrotated".into());
+        }
+        if m.optical_density.is_some_and(|n| n > 1.0) {
+            let eta = ni.clamp(1.0, NI_RANGE.1);
+            principled.push(("eta", ParamValue::Float(eta as f64)));
+        }
+    }
+    if m.normal_texture.is_some() || m.unknown_param.contains_key("norm") {
+        warn("normal and bump maps (norm, map_Bump, bump) are not supported yet; ignored".into());
+    }
+
     let (kind, values) = match m.illumination_model {
+        _ if !principled.is_empty() => ("principled", principled),
         // MTL spec: 0 colour, 1 diffuse, 2 highlight, 3 reflection, 4/6/7/9
         // transparency with refraction or reflection, 5 Fresnel reflection,
         // 8 reflection without ray tracing, 10 shadow matte.

@@ -221,10 +221,11 @@ fn mtl_material(
     warnings: &mut Vec<String>,
 ) -> Result<(Material, Option<Rgb>)> {
     let at = Location::file(obj);
-    let mut image = |file: &Path, scale: Rgb| {
+    let mut image = |file: &Path, scale: Rgb, raw: bool| {
         let p = Params::new()
             .with("filename", ParamValue::String(file.to_string_lossy().into_owned()))
-            .with("scale", ParamValue::Rgb(scale.0));
+            .with("scale", ParamValue::Rgb(scale.0))
+            .with("raw", ParamValue::Bool(raw));
         registries.textures.create("image", &p, tctx, &at)
     };
     let c = mtl::convert(m, lib, &mut image, warnings)?;
