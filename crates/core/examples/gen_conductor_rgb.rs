@@ -31,11 +31,7 @@ fn read_pairs(text: &str) -> Vec<(f64, f64)> {
         .map(|l| l.split('#').next().unwrap_or("").trim())
         .filter(|l| !l.is_empty())
         .map(|l| {
-            let v: Vec<f64> = l
-                .split([',', ' ', '\t'])
-                .filter(|s| !s.is_empty())
-                .map(|s| s.parse().unwrap())
-                .collect();
+            let v: Vec<f64> = l.split([',', ' ', '\t']).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect();
             (v[0], v[1])
         })
         .collect()

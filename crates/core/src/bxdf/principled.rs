@@ -601,6 +601,9 @@ pub struct PrincipledMaterial {
     /// metallic = 1 and clearcoat = 0 everywhere: built as the rough
     /// conductor it equals (no diffuse, sheen, transmission or coat).
     metal_only: bool,
+    /// The BxDF itself when no parameter is a texture: made once, copied
+    /// per hit.
+    constant: Option<PrincipledHit>,
 }
 
 /// A principled BSDF at one hit, or the rough conductor a pure metal is.
@@ -743,11 +746,37 @@ impl BuiltinMaterial for PrincipledMaterial {
         let rates = RATES.map(|(name, _)| p.float(name) as f32);
         let is = |i: usize, x: f32| scalars[i].as_const().is_some_and(|c| c.0[0] == x);
         let metal_only = is(2, 1.0) && is(8, 0.0) && eta != 1.0;
-        Ok(PrincipledMaterial { base_color: ctx.tex_param(p, "base_color")?, scalars, eta, rates, metal_only })
+        let mut m = PrincipledMaterial {
+            base_color: ctx.tex_param(p, "base_color")?,
+            scalars,
+            eta,
+            rates,
+            metal_only,
+            constant: None,
+        };
+        if !m.uses_uv() {
+            m.constant = Some(m.resolve(Vec2::ZERO));
+        }
+        Ok(m)
     }
 
     #[inline]
     fn bxdf(&self, uv: Vec2) -> PrincipledHit {
+        match self.constant {
+            Some(b) => b,
+            None => self.resolve(uv),
+        }
+    }
+
+    fn uses_uv(&self) -> bool {
+        !self.base_color.is_const() || self.scalars.iter().any(|t| !t.is_const())
+    }
+}
+
+impl PrincipledMaterial {
+    /// The BxDF with every parameter read at `uv`.
+    #[inline]
+    fn resolve(&self, uv: Vec2) -> PrincipledHit {
         let base_color = self.base_color.eval(uv);
         let (roughness, anisotropic) = (self.scalar(0, uv), self.scalar(1, uv));
         if self.metal_only {
@@ -776,10 +805,6 @@ impl BuiltinMaterial for PrincipledMaterial {
             specular_sampling_rate: self.rates[1],
             clearcoat_sampling_rate: self.rates[2],
         }))
-    }
-
-    fn uses_uv(&self) -> bool {
-        !self.base_color.is_const() || self.scalars.iter().any(|t| !t.is_const())
     }
 }
 
