@@ -1,7 +1,7 @@
-//! The independent reference set (../shared/references, MIT licence): the
-//! scenes that need the microfacet materials, written in the DSL over the
-//! set's own OBJ files with the materials of its Mitsuba 0.5 XML, checked
-//! against both of its renders (Mitsuba 0.5 and pbrt-v3, 800x800, 256 spp).
+//! The independent reference set (../shared/references, MIT licence),
+//! read from its own Mitsuba files unchanged (NAME.xml for Mitsuba 0.5,
+//! NAME.mi3.xml for Mitsuba 3) and checked against both of its renders
+//! (Mitsuba 0.5 and pbrt-v3, 800x800, 256 spp).
 //!
 //! We render at 200x200, so one of our pixels is a 4x4 box of theirs (both
 //! use a box filter), and compare 16x16-pixel blocks of theirs (4x4 of
@@ -14,8 +14,10 @@ mod common;
 
 use caustic::bench::metrics::{block_average, compare, Mask};
 use caustic::image_io::{read_exr, RgbImage};
+use caustic::registries::Registries;
+use caustic::scene::{build_integrator, build_scene, read_desc, SceneDesc};
 use common::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const SIZE: u32 = 200;
 /// Reference pixels per block (16) and per pixel of ours (4).
@@ -28,20 +30,27 @@ fn banner_blocks() -> Mask {
     Mask { x0: (800 - 113) / BLOCK, y0: (800 - 10) / BLOCK, x1: 800 / BLOCK, y1: 800 / BLOCK }
 }
 
-fn write_scene(name: &str, ron: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("caustic-refset-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    let p = d.join(format!("{name}.ron"));
-    std::fs::write(&p, ron).unwrap();
-    p
+/// A scene of the set from its Mitsuba 0.5 file (or its Mitsuba 3 one), at
+/// our size.
+fn scene_desc(dir: &Path, name: &str, mi3: bool) -> SceneDesc {
+    let file = dir.join(if mi3 { format!("{name}.mi3.xml") } else { format!("{name}.xml") });
+    let mut d = read_desc(&file).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((d.camera.width, d.camera.height), (800, 800), "{name}: the file's film");
+    d.camera.width = SIZE;
+    d.camera.height = SIZE;
+    // The files ask for Mitsuba's independent sampler, which we have too;
+    // our default (sobol, unbiased as well: tests/reference.rs) has less
+    // noise, and noise is what hides bias here.
+    assert_eq!(d.render.sampler.as_ref().map(|s| s.kind.as_str()), Some("independent"));
+    d.render.sampler = None;
+    d
 }
 
-/// The camera of the set's scenes: `fov` along x, square films.
-fn camera(eye: [f32; 3], target: [f32; 3], up: [f32; 3], fov: f32) -> String {
-    format!(
-        "(eye: ({}, {}, {}), look_at: ({}, {}, {}), up: ({}, {}, {}), fovy: {fov}, width: {SIZE}, height: {SIZE})",
-        eye[0], eye[1], eye[2], target[0], target[1], target[2], up[0], up[1], up[2]
-    )
+/// Renders a description with its own integrator (the file's `path`).
+fn render_desc(desc: &SceneDesc, spp: u32, seed: u64) -> RgbImage {
+    let (scene, _) = build_scene(desc).unwrap_or_else(|e| panic!("{e}"));
+    let integrator = build_integrator(desc, &Registries::with_builtins()).unwrap();
+    render_with(&scene, integrator.as_ref(), spp, seed).image
 }
 
 struct Measured {
@@ -59,9 +68,12 @@ fn measure(ours: &RgbImage, dir: &Path, name: &str) -> Measured {
     let o = block_average(ours, BLOCK / OURS_PER_REF);
     let e = |a: &RgbImage, b: &RgbImage| compare(a, b, Some(banner_blocks())).unwrap().rel_mse;
     let measured = Measured { ours_vs_mitsuba: e(&o, &m), ours_vs_pbrt: e(&o, &p), pbrt_vs_mitsuba: e(&p, &m) };
+    // Per pixel of ours (4x4 of theirs), for the record: noise-dominated.
+    let banner = Mask { x0: (800 - 113) / 4, y0: (800 - 10) / 4, x1: 200, y1: 200 };
+    let px = |r: &RgbImage| compare(ours, &block_average(r, OURS_PER_REF), Some(banner)).unwrap().rel_mse;
     eprintln!(
-        "{name}: 16x16-block relMSE ours vs Mitsuba {:.2e}, ours vs pbrt {:.2e}, pbrt vs Mitsuba {:.2e}",
-        measured.ours_vs_mitsuba, measured.ours_vs_pbrt, measured.pbrt_vs_mitsuba
+        "{name}: 16x16-block relMSE ours vs Mitsuba {:.2e}, ours vs pbrt {:.2e}, pbrt vs Mitsuba {:.2e}; per pixel ours vs Mitsuba {:.2e}, vs pbrt {:.2e}",
+        measured.ours_vs_mitsuba, measured.ours_vs_pbrt, measured.pbrt_vs_mitsuba, px(&mitsuba), px(&pbrt)
     );
     measured
 }
@@ -73,24 +85,22 @@ fn mean(img: &RgbImage) -> f64 {
 #[test]
 fn furnace_light_sampling_is_half_everywhere() {
     let Some(dir) = shared("references/furnace-light-sampling") else { return };
-    let obj = dir.join("furnace-light-sampling.obj");
-    // Mitsuba 0.5: intIOR 1.5 over air (1.000277). The enclosure emits 0.5
-    // from its MTL's Ke.
-    let scene = |coating: &str| {
-        format!(
-            "(camera: {}, render: (max_depth: 100),\n materials: [(name: \"object\", type: \"roughplastic\", params: {{\"distribution\": \"ggx\", \"alpha\": 0.1, \"eta\": 1.49958, \"diffuse_reflectance\": 1.0, \"coating\": \"{coating}\"}})],\n shapes: [Obj(path: {:?}, materials: {{\"object\": \"object\"}})])",
-            camera([0.0, 0.0, 75.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 35.0),
-            obj.display().to_string()
-        )
-    };
-    // An energy-conserving coating over a white base loses nothing: the
-    // object is 0.5 within noise. Blocks on its silhouette (background
+    let mut desc = scene_desc(&dir, "furnace-light-sampling", false);
+    // The file's rough plastic is Mitsuba 0.5's, whose coating loses
+    // single scattering's 0.9%: it renders as Mitsuba 0.5 does.
+    let img = render_desc(&desc, 64, 2);
+    let e = measure(&img, &dir, "furnace-light-sampling");
+    assert!(e.ours_vs_mitsuba < e.pbrt_vs_mitsuba, "{:.2e} against Mitsuba", e.ours_vs_mitsuba);
+
+    // An energy-conserving coating over the same white base loses nothing:
+    // the object is 0.5 within noise. Blocks on its silhouette (background
     // pixels, exactly 0.5, beside object pixels) keep a small loss where the
     // coarse mesh's interpolated normals disagree with its faces (a sampled
     // direction on the wrong side of either is dropped); Mitsuba 0.5's
-    // reference loses up to 6% there, we up to 1.3% at 256 spp.
-    let lossless = load(&write_scene("furnace-lossless", &scene("energy_conserving")), None);
-    let img = render_path(&lossless, 64, 1).image;
+    // reference loses up to 6% there.
+    let object = desc.materials.iter_mut().find(|m| m.kind == "roughplastic").expect("the object's rough plastic");
+    object.params.set("coating", caustic::registry::ParamValue::String("energy_conserving".into()), None);
+    let img = render_desc(&desc, 64, 1);
     let m = mean(&img);
     let (mut interior, mut silhouette) = (0.0f64, 0.0f64);
     for by in 0..SIZE / 4 {
@@ -110,74 +120,70 @@ fn furnace_light_sampling_is_half_everywhere() {
     // Object blocks have a standard deviation of 0.0023 at 64 spp.
     assert!(interior < 0.0115, "an object block is {interior} from 0.5");
     assert!(silhouette < 0.025, "a silhouette block is {silhouette} from 0.5");
+}
 
-    // Mitsuba 0.5's coating loses single scattering's 0.9%: it renders as
-    // Mitsuba 0.5 does.
-    let mitsuba = load(&write_scene("furnace-mitsuba", &scene("single_scattering")), None);
-    let img = render_path(&mitsuba, 64, 2).image;
-    let e = measure(&img, &dir, "furnace-light-sampling");
-    assert!(e.ours_vs_mitsuba < e.pbrt_vs_mitsuba, "{:.2e} against Mitsuba", e.ours_vs_mitsuba);
+/// Renders a scene of the set from its 0.5 file and checks it against both
+/// references: closer to one of them than they are to each other, and to
+/// the other within twice that.
+fn agrees_with_both(name: &str, spp: u32, seed: u64) -> Measured {
+    let Some(dir) = shared(&format!("references/{name}")) else {
+        return Measured { ours_vs_mitsuba: 0.0, ours_vs_pbrt: 0.0, pbrt_vs_mitsuba: 0.0 };
+    };
+    let img = render_desc(&scene_desc(&dir, name, false), spp, seed);
+    let e = measure(&img, &dir, name);
+    let (near, far) = (e.ours_vs_mitsuba.min(e.ours_vs_pbrt), e.ours_vs_mitsuba.max(e.ours_vs_pbrt));
+    assert!(near < e.pbrt_vs_mitsuba, "{name}: {near:.2e} against the closer reference");
+    assert!(far < 2.0 * e.pbrt_vs_mitsuba, "{name}: {far:.2e} against the farther reference");
+    e
+}
+
+#[test]
+fn cornellbox_agrees_with_both_references() {
+    // All diffuse: the references agree to 2.5e-5, so this one needs the
+    // samples to see that far.
+    agrees_with_both("cornellbox", 1024, 5);
 }
 
 #[test]
 fn cornellbox_mixed_agrees_with_both_references() {
-    let Some(dir) = shared("references/cornellbox-mixed") else { return };
-    let obj = dir.join("cornellbox-mixed.obj");
-    // Mitsuba 0.5's materials (cornellbox-mixed.xml); its microfacet models
-    // use separable masking. The light is the MTL's Ke.
-    let ron = format!(
-        "(camera: {}, render: (max_depth: 100),
- materials: [
-  (name: \"left\", type: \"diffuse\", params: {{\"reflectance\": (1.0, 0.0, 0.0)}}),
-  (name: \"right\", type: \"diffuse\", params: {{\"reflectance\": (0.0, 1.0, 0.0)}}),
-  (name: \"floor\", type: \"diffuse\", params: {{\"reflectance\": 1.0}}),
-  (name: \"ceiling\", type: \"roughconductor\", params: {{\"distribution\": \"ggx\", \"alpha\": 0.05, \"masking\": \"separable\"}}),
-  (name: \"front\", type: \"roughconductor\", params: {{\"distribution\": \"ggx\", \"alpha\": 0.1, \"masking\": \"separable\"}}),
-  (name: \"short\", type: \"roughdielectric\", params: {{\"distribution\": \"ggx\", \"alpha\": 0.25, \"eta\": 1.5, \"masking\": \"separable\", \"specular_transmittance\": (0.5, 0.75, 1.0)}}),
-  (name: \"tall\", type: \"roughplastic\", params: {{\"distribution\": \"ggx\", \"alpha\": 0.01, \"eta\": 1.5, \"diffuse_reflectance\": 1.0}}),
- ],
- shapes: [Obj(path: {:?}, materials: {{\"leftWall\": \"left\", \"rightWall\": \"right\", \"floor\": \"floor\", \"ceiling\": \"ceiling\", \"frontWall\": \"front\", \"shortBox\": \"short\", \"tallBox\": \"tall\"}})])",
-        camera([0.0, 1.0, 2.35], [0.0, 1.0, 1.35], [0.0, 1.0, 0.0], 90.0),
-        obj.display().to_string()
-    );
-    let scene = load(&write_scene("cornellbox-mixed", &ron), None);
-    let img = render_path(&scene, 256, 3).image;
-    let e = measure(&img, &dir, "cornellbox-mixed");
-    assert!(e.ours_vs_mitsuba < e.pbrt_vs_mitsuba, "{:.2e} against Mitsuba", e.ours_vs_mitsuba);
-    assert!(e.ours_vs_pbrt < 2.0 * e.pbrt_vs_mitsuba, "{:.2e} against pbrt", e.ours_vs_pbrt);
+    let e = agrees_with_both("cornellbox-mixed", 256, 3);
+    // The file's microfacet models are Mitsuba 0.5's, which we match.
+    assert!(e.ours_vs_mitsuba < e.pbrt_vs_mitsuba / 4.0, "{:.2e} against Mitsuba", e.ours_vs_mitsuba);
+}
+
+#[test]
+fn cornellbox_water_agrees_with_both_references() {
+    agrees_with_both("cornellbox-water", 256, 6);
+}
+
+#[test]
+fn cornellbox_spectral_agrees_with_both_references() {
+    // The Mitsuba render's colours differ from pbrt's by 2e-2; ours are
+    // pbrt's (spectra projected to RGB as Mitsuba 0.5's RGB build does).
+    let e = agrees_with_both("cornellbox-spectral", 64, 7);
+    assert!(e.ours_vs_pbrt < e.pbrt_vs_mitsuba / 20.0, "{:.2e} against pbrt", e.ours_vs_pbrt);
 }
 
 #[test]
 fn veach_mis_agrees_with_both_references() {
-    let Some(dir) = shared("references/veach-mis") else { return };
-    let obj = dir.join("veach-mis.obj");
-    // Mitsuba 0.5's plates: rough plastic, default IOR (polypropylene over
-    // air); the lights are the MTL's Ke.
-    let plate = |alpha: f64| {
-        format!(
-            "{{\"distribution\": \"ggx\", \"alpha\": {alpha}, \"eta\": 1.48959, \"diffuse_reflectance\": (0.25, 0.25, 0.5)}}"
-        )
-    };
-    let ron = format!(
-        "(camera: {}, render: (max_depth: 100),
- materials: [
-  (name: \"floor\", type: \"diffuse\", params: {{\"reflectance\": (0.4, 0.04, 0.04)}}),
-  (name: \"p1\", type: \"roughplastic\", params: {}),
-  (name: \"p2\", type: \"roughplastic\", params: {}),
-  (name: \"p3\", type: \"roughplastic\", params: {}),
-  (name: \"p4\", type: \"roughplastic\", params: {}),
- ],
- shapes: [Obj(path: {:?}, materials: {{\"floor\": \"floor\", \"plate_01\": \"p1\", \"plate_02\": \"p2\", \"plate_03\": \"p3\", \"plate_04\": \"p4\"}})])",
-        camera([0.0, 2.0, 15.0], [0.0, 1.6952, 14.0476], [0.0, 0.952415, -0.304805], 36.7774),
-        plate(0.005),
-        plate(0.01),
-        plate(0.05),
-        plate(0.1),
-        obj.display().to_string()
-    );
-    let scene = load(&write_scene("veach-mis", &ron), None);
-    let img = render_path(&scene, 256, 4).image;
-    let e = measure(&img, &dir, "veach-mis");
-    assert!(e.ours_vs_mitsuba < e.pbrt_vs_mitsuba, "{:.2e} against Mitsuba", e.ours_vs_mitsuba);
-    assert!(e.ours_vs_pbrt < 2.0 * e.pbrt_vs_mitsuba, "{:.2e} against pbrt", e.ours_vs_pbrt);
+    agrees_with_both("veach-mis", 256, 4);
+}
+
+/// The Mitsuba 3 edition of each scene reads as the same description as
+/// its Mitsuba 0.5 original, so it renders the same image, bit for bit.
+/// (The editions keep `version="0.5.0"`, so both are read as 0.5 files, as
+/// Mitsuba 3 reads them, spectra included.)
+#[test]
+fn both_dialects_of_each_scene_read_the_same() {
+    let Some(root) = shared("references") else { return };
+    for name in ["cornellbox-mixed", "cornellbox-water", "furnace-light-sampling", "veach-mis", "cornellbox-spectral"] {
+        let dir = root.join(name);
+        let (old, new) = (scene_desc(&dir, name, false), scene_desc(&dir, name, true));
+        assert_eq!(old.camera, new.camera, "{name}");
+        assert_eq!(old.shapes, new.shapes, "{name}");
+        assert_eq!(old.integrator, new.integrator, "{name}");
+        assert_eq!(old.render, new.render, "{name}");
+        assert_eq!(old.lights, new.lights, "{name}");
+        assert_eq!(old.materials, new.materials, "{name}");
+    }
 }

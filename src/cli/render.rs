@@ -8,7 +8,7 @@ use caustic::registry::{ParamValue, Params};
 use caustic::reload::Overrides;
 use caustic::render::{render, RenderSettings};
 use caustic::scene::desc::NamedDesc;
-use caustic::scene::{build_integrator, build_scene_with, read_desc};
+use caustic::scene::{build_integrator, build_scene_with, read_desc_with, ReadOptions};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 #[derive(Args)]
 pub struct RenderArgs {
-    /// Scene file: .xml (course homework layout or native tags) or .ron.
+    /// Scene file: .xml (Mitsuba 0.5/3, course homework layout or native tags) or .ron.
     pub scene: PathBuf,
     /// Integrator by registry name (see `caustic plugins`) [default: the scene's, else path].
     #[arg(long)]
@@ -64,6 +64,10 @@ pub struct RenderArgs {
     /// changes, writing the outputs after each completed render.
     #[arg(long)]
     pub watch: bool,
+    /// A Mitsuba scene's $NAME (over its <default>), as Mitsuba's -D
+    /// (repeatable).
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    pub defines: Vec<String>,
 }
 
 /// `--set` values: int, float, bool, "r,g,b", else a string.
@@ -113,12 +117,13 @@ pub(crate) fn overrides(a: &RenderArgs) -> Result<Overrides> {
         }),
         set,
         sampler: a.sampler.clone(),
+        read: ReadOptions { defines: caustic::scene::mitsuba::parse_defines(&a.defines)? },
     })
 }
 
 pub fn run(a: RenderArgs) -> Result<i32> {
     let ov = overrides(&a)?;
-    let mut desc = read_desc(&a.scene)?;
+    let mut desc = read_desc_with(&a.scene, &ov.read)?;
     ov.apply(&mut desc);
     let registries = registries(&a.plugins)?;
     let pool = thread_pool(a.threads)?.build().context("cannot start the worker threads")?;

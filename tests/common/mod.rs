@@ -5,7 +5,7 @@ pub mod furnace;
 
 use caustic::film::Film;
 use caustic::image_io::RgbImage;
-use caustic::integrator::PathIntegrator;
+use caustic::integrator::{Integrator, PathIntegrator};
 use caustic::render::{render, RenderSettings};
 use caustic::scene::{build_scene, read_desc, Scene};
 use std::path::{Path, PathBuf};
@@ -46,7 +46,7 @@ pub struct Rendered {
     pub samples: u64,
 }
 
-pub fn render_with(scene: &Scene, integrator: &PathIntegrator, spp: u32, seed: u64) -> Rendered {
+pub fn render_with(scene: &Scene, integrator: &dyn Integrator, spp: u32, seed: u64) -> Rendered {
     let settings = RenderSettings { spp, seed, pass_spp: spp.min(4) };
     let out = render(scene, integrator, &settings, &AtomicBool::new(false), &|_| {});
     assert!(!out.cancelled);

@@ -163,6 +163,23 @@ pub enum ShapeDesc {
         #[serde(default)]
         transform: Vec<TransformOp>,
     },
+    /// A triangle mesh file with one material for all of it, by its
+    /// extension: `.serialized` (Mitsuba's; shape `shape_index` of the
+    /// file) or `.obj` (its MTL ignored). Without normals in the file the
+    /// mesh gets smooth vertex normals, unless `face_normals`;
+    /// `flip_normals` turns it inside out (Mitsuba's shapes).
+    Mesh {
+        path: PathBuf,
+        material: String,
+        #[serde(default)]
+        shape_index: u32,
+        #[serde(default)]
+        face_normals: bool,
+        #[serde(default)]
+        flip_normals: bool,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

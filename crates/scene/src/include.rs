@@ -6,17 +6,39 @@ use super::desc::FileDesc;
 use caustic_core::error::{Error, ErrorKind, Location, Result};
 use std::path::{Path, PathBuf};
 
+/// How a scene file is read.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// Mitsuba's `-D name=value`: values for a Mitsuba scene's `$name`s,
+    /// over its `<default>`s.
+    pub defines: Vec<(String, String)>,
+}
+
 /// Reads a scene file of either format into a `FileDesc`, includes merged;
 /// `stack` holds the files including this one (for cycle detection).
 pub fn read_file(path: &Path, stack: &mut Vec<PathBuf>) -> Result<FileDesc> {
+    read_file_with(path, stack, &ReadOptions::default())
+}
+
+/// As [`read_file`], with read options (Mitsuba's `-D` values). A `.xml`
+/// whose root is `<scene version=..>` is a Mitsuba scene: its own reader
+/// resolves its includes.
+pub fn read_file_with(path: &Path, stack: &mut Vec<PathBuf>, options: &ReadOptions) -> Result<FileDesc> {
     let xml = match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("xml") => true,
         Some("ron") => false,
         _ => {
-            let msg = "unknown scene format: expected a .xml (course homework or native tags) or .ron file";
+            let msg =
+                "unknown scene format: expected a .xml (Mitsuba 0.5/3, course homework or native tags) or .ron file";
             return Err(Error::at(Location::file(path), msg));
         }
     };
+    if xml {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        if crate::mitsuba::is_mitsuba(&text) {
+            return crate::mitsuba::read_mitsuba_file(path, &options.defines);
+        }
+    }
     let desc = if xml { crate::xml::read_xml_file(path)? } else { crate::ron::read_ron_file(path)? };
     let top = stack.is_empty();
     let mut desc = expand(desc, path, stack)?;

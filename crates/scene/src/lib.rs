@@ -5,6 +5,7 @@
 //! |---|---|
 //! | [`desc`] | `SceneDesc`, the plain data every format is read into |
 //! | [`xml`], [`ron`], [`include`] | the readers (course XML, native XML tags, RON) and includes |
+//! | [`mitsuba`] | Mitsuba 0.5 and 3 scenes, unchanged, with their `.serialized` meshes |
 //! | [`obj`], [`mtl`] | Wavefront OBJ through tobj, and the MTL rules |
 //! | [`images`] | image textures from files, decoded once and cached |
 //! | [`image_io`] | PNG, EXR and PFM in and out, tone mapping |
@@ -17,6 +18,7 @@ pub mod image_io;
 pub mod images;
 pub mod include;
 pub mod live;
+pub mod mitsuba;
 pub mod mtl;
 pub mod obj;
 pub mod reload;
@@ -25,7 +27,8 @@ pub mod stamp;
 pub mod xml;
 
 pub use build::{
-    build_integrator, build_sampler, build_scene, build_scene_with, load_scene, read_desc, BuildCounters, SceneCache,
+    build_integrator, build_sampler, build_scene, build_scene_with, load_scene, read_desc, read_desc_with,
+    BuildCounters, ReadOptions, SceneCache,
 };
 pub use caustic_core::scene::{Prim, Scene, SceneStats, SurfaceHit, NONE};
 pub use desc::SceneDesc;

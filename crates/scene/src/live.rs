@@ -147,7 +147,8 @@ struct Job {
 }
 
 enum Msg {
-    Command(Command),
+    /// Boxed: a command carries overrides, far larger than a file list.
+    Command(Box<Command>),
     FilesChanged(Vec<PathBuf>),
 }
 
@@ -205,7 +206,7 @@ impl Session {
         // The first load runs on the control thread too: the caller (a
         // UI) does not wait for it.
         if let Some(p) = path {
-            let _ = tx.send(Msg::Command(Command::Open { path: p.to_path_buf(), overrides }));
+            let _ = tx.send(Msg::Command(Box::new(Command::Open { path: p.to_path_buf(), overrides })));
         }
         let handle = std::thread::Builder::new()
             .name("caustic-control".into())
@@ -215,7 +216,7 @@ impl Session {
     }
 
     pub fn send(&self, c: Command) {
-        let _ = self.tx.send(Msg::Command(c));
+        let _ = self.tx.send(Msg::Command(Box::new(c)));
     }
 
     /// The image so far (`None` before the first pass).
@@ -269,18 +270,22 @@ struct Control {
 impl Control {
     fn run(mut self, rx: Receiver<Msg>) {
         while let Ok(m) = rx.recv() {
-            match m {
-                Msg::Command(Command::Quit) => break,
-                Msg::Command(Command::Open { path, overrides }) => {
+            let command = match m {
+                Msg::Command(c) => *c,
+                Msg::FilesChanged(files) => {
+                    log::debug!("changed: {files:?}");
+                    self.reload(false);
+                    continue;
+                }
+            };
+            match command {
+                Command::Quit => break,
+                Command::Open { path, overrides } => {
                     self.opts.overrides = overrides;
                     self.open(&path)
                 }
-                Msg::Command(Command::Reload) => self.reload(false),
-                Msg::FilesChanged(files) => {
-                    log::debug!("changed: {files:?}");
-                    self.reload(false)
-                }
-                Msg::Command(Command::SetOverrides(o)) => {
+                Command::Reload => self.reload(false),
+                Command::SetOverrides(o) => {
                     self.opts.overrides = o;
                     let Some(r) = &mut self.reloader else { continue };
                     let ov = &self.opts.overrides;

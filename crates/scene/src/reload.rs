@@ -12,7 +12,7 @@
 //! is not a reload at all.
 
 use crate::desc::NamedDesc;
-use crate::{build_integrator, read_desc, BuildCounters, Scene, SceneCache, SceneDesc, Stamp};
+use crate::{build_integrator, read_desc_with, BuildCounters, ReadOptions, Scene, SceneCache, SceneDesc, Stamp};
 use caustic_core::error::{Error, Result};
 use caustic_core::integrator::{Integrator, MAX_DEPTH_PARAM};
 use caustic_core::registries::Registries;
@@ -146,6 +146,8 @@ pub struct Overrides {
     pub set: Vec<(String, ParamValue)>,
     /// Replaces the scene's sampler (by name, its default parameters).
     pub sampler: Option<String>,
+    /// How the scene file is read (Mitsuba's `-D` values).
+    pub read: ReadOptions,
 }
 
 impl Overrides {
@@ -368,7 +370,7 @@ impl Reloader {
             .chain(self.includes.iter().cloned())
             .map(|p| (p.clone(), Stamp::of(&p)))
             .collect();
-        let read = read_desc(&self.path)?;
+        let read = read_desc_with(&self.path, &overrides.read)?;
         self.includes = read.include.iter().map(|p| absolute(p)).collect();
         let mut applied = read.clone();
         overrides.apply(&mut applied);

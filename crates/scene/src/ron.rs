@@ -41,7 +41,7 @@ pub fn resolve_paths(desc: &mut FileDesc, dir: &Path) {
         }
     };
     for s in &mut desc.shapes {
-        if let ShapeDesc::Obj { path, .. } = s {
+        if let ShapeDesc::Obj { path, .. } | ShapeDesc::Mesh { path, .. } = s {
             fix(path);
         }
     }

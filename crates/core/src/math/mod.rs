@@ -8,6 +8,7 @@ mod frame;
 mod offset;
 mod rgb;
 mod rng;
+pub mod spectrum;
 pub mod warp;
 
 pub use frame::Frame;

@@ -5,15 +5,13 @@
 //! materials are not an input of this stage.
 
 use super::counters::BuildCounters;
-use super::objs::{CachedObj, ObjStage};
+use super::objs::{MeshKey, ObjStage};
 use super::shapes::{tessellate_sphere, unit_quad, Xform};
 use super::Ids;
 use crate::desc::{SceneDesc, ShapeDesc, TransformOp};
 use caustic_core::geometry::Aabb;
 use caustic_core::math::{Vec2, Vec3};
 use caustic_core::scene::NONE;
-use std::collections::HashMap;
-use std::path::PathBuf;
 use std::sync::Arc;
 
 /// The triangles of all shapes in world space, before lights. Each
@@ -43,13 +41,19 @@ pub(crate) enum ShapeKey {
     Obj { mesh_id: u64, slots: usize, transform: Vec<TransformOp> },
     Sphere { center: [f32; 3], radius: f32, transform: Vec<TransformOp> },
     Quad { transform: Vec<TransformOp> },
+    Mesh { mesh_id: u64, flip_normals: bool, transform: Vec<TransformOp> },
 }
 
 impl ShapeKey {
-    pub fn new(s: &ShapeDesc, objs: &HashMap<PathBuf, CachedObj>) -> ShapeKey {
+    pub fn new(s: &ShapeDesc, objs: &ObjStage) -> ShapeKey {
         match s {
+            ShapeDesc::Mesh { flip_normals, transform, .. } => ShapeKey::Mesh {
+                mesh_id: objs.meshes[&MeshKey::of(s).unwrap()].mesh_id,
+                flip_normals: *flip_normals,
+                transform: transform.clone(),
+            },
             ShapeDesc::Obj { path, transform, .. } => {
-                let o = &objs[path];
+                let o = &objs.objs[path];
                 ShapeKey::Obj { mesh_id: o.mesh_id, slots: o.mesh.material_names.len(), transform: transform.clone() }
             }
             ShapeDesc::Sphere { center, radius, transform, .. } => {
@@ -75,7 +79,7 @@ impl GeometryStage {
         counters: &mut BuildCounters,
         fresh_warnings: &mut Vec<String>,
     ) -> Arc<RawGeometry> {
-        let key: Vec<ShapeKey> = desc.shapes.iter().map(|s| ShapeKey::new(s, &objs.objs)).collect();
+        let key: Vec<ShapeKey> = desc.shapes.iter().map(|s| ShapeKey::new(s, objs)).collect();
         if let Some((k, g)) = &self.last {
             if *k == key {
                 return g.clone();
@@ -103,6 +107,26 @@ impl GeometryStage {
                         geo.push(xf.points(mesh.tris[i]), n, uv, slot);
                     }
                     nslots += none_slot + 1;
+                }
+                ShapeDesc::Mesh { flip_normals, transform, .. } => {
+                    let mesh = &objs.meshes[&MeshKey::of(shape).unwrap()].mesh;
+                    dropped_degenerate += mesh.dropped_degenerate;
+                    dropped_non_finite += mesh.dropped_non_finite;
+                    let xf = Xform::new(transform);
+                    for i in 0..mesh.tris.len() {
+                        let n =
+                            (mesh.normal_ids[i] != NONE).then(|| xf.normals(mesh.normals[mesh.normal_ids[i] as usize]));
+                        let uv = (mesh.uv_ids[i] != NONE).then(|| mesh.uvs[mesh.uv_ids[i] as usize]);
+                        let v = xf.points(mesh.tris[i]);
+                        if *flip_normals {
+                            // The other winding flips the geometric normal.
+                            let swap = |[a, b, c]: [Vec3; 3]| [a, c, b];
+                            geo.push(swap(v), n.map(|n| swap(n.map(|x| -x))), uv.map(|[a, b, c]| [a, c, b]), nslots);
+                        } else {
+                            geo.push(v, n, uv, nslots);
+                        }
+                    }
+                    nslots += 1;
                 }
                 ShapeDesc::Sphere { center, radius, transform, .. } => {
                     let xf = Xform::new(transform);

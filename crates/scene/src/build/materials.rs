@@ -87,9 +87,9 @@ impl MaterialStage {
                     ShapeDesc::Obj { path, materials, .. } => {
                         ShapeMaterials::Obj { lib_id: objs.objs[path].lib_id, overrides: materials.clone() }
                     }
-                    ShapeDesc::Sphere { material, .. } | ShapeDesc::Quad { material, .. } => {
-                        ShapeMaterials::Named(material.clone())
-                    }
+                    ShapeDesc::Sphere { material, .. }
+                    | ShapeDesc::Quad { material, .. }
+                    | ShapeDesc::Mesh { material, .. } => ShapeMaterials::Named(material.clone()),
                 })
                 .collect(),
             geometry_id: geo.id,
@@ -166,6 +166,9 @@ impl MaterialStage {
                 }
                 ShapeDesc::Sphere { material, .. } => slot_material[base] = mats.scene_material(material, "sphere")?,
                 ShapeDesc::Quad { material, .. } => slot_material[base] = mats.scene_material(material, "quad")?,
+                ShapeDesc::Mesh { material, path, .. } => {
+                    slot_material[base] = mats.scene_material(material, &format!("mesh {}", path.display()))?
+                }
             }
         }
         counters.material_builds += 1;

@@ -29,6 +29,7 @@ pub use counters::BuildCounters;
 
 use crate::desc::{FileDesc, SceneDesc};
 use crate::images::TextureCache;
+pub use crate::include::ReadOptions;
 use crate::stamp::Stamp;
 use caustic_core::camera::Camera;
 use caustic_core::context::BuildContext;
@@ -44,7 +45,12 @@ use std::path::{Path, PathBuf};
 
 /// Reads a scene file (.xml or .ron) with its includes merged.
 pub fn read_desc(path: &Path) -> Result<SceneDesc> {
-    let file: FileDesc = crate::include::read_file(path, &mut Vec::new())?;
+    read_desc_with(path, &ReadOptions::default())
+}
+
+/// Reads a scene file with `options`.
+pub fn read_desc_with(path: &Path, options: &ReadOptions) -> Result<SceneDesc> {
+    let file: FileDesc = crate::include::read_file_with(path, &mut Vec::new(), options)?;
     file.into_scene(path)
 }
 
