@@ -467,3 +467,51 @@ fn a_max_depth_override_applies_to_every_integrator() {
         );
     }
 }
+
+/// A Mitsuba scene is watched like ours: its includes and meshes, and a
+/// `-D` value survives reloads.
+#[test]
+fn a_mitsuba_scenes_includes_and_meshes_are_watched() {
+    let f = Fixture::new("mitsuba");
+    let lib = |rho: f32| {
+        format!("<scene version=\"3.0.0\"><bsdf type=\"diffuse\" id=\"paint\"><rgb name=\"reflectance\" value=\"{rho}\"/></bsdf></scene>\n")
+    };
+    std::fs::write(f.path("lib.xml"), lib(0.5)).unwrap();
+    std::fs::write(f.path("block.obj"), block_obj(0.5)).unwrap();
+    let scene = r#"<scene version="3.0.0">
+  <default name="light" value="4"/>
+  <include filename="lib.xml"/>
+  <shape type="obj"><string name="filename" value="block.obj"/><ref id="paint"/></shape>
+  <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="90"/><translate y="3"/></transform>
+    <emitter type="area"><rgb name="radiance" value="$light"/></emitter></shape>
+  <sensor type="perspective"><float name="fov" value="60"/>
+    <transform name="to_world"><lookat origin="0, 1, 5" target="0, 0.5, 0" up="0, 1, 0"/></transform>
+    <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/></film></sensor>
+</scene>
+"#;
+    let path = f.path("scene.xml");
+    std::fs::write(&path, scene).unwrap();
+    let mut r = Reloader::new(&path, Arc::new(Registries::with_builtins()));
+    let ov = Overrides {
+        read: caustic::scene::ReadOptions { defines: vec![("light".into(), "7".into())] },
+        ..Default::default()
+    };
+    let first = r.reload(&ov, false).unwrap_or_else(|e| panic!("{e}")).expect("first load");
+    assert!(first.rebuilt.obj_reads == 1, "{}", first.rebuilt);
+    for file in ["lib.xml", "block.obj"] {
+        assert!(r.files().iter().any(|p| p.ends_with(file)), "{file} must be watched: {:?}", r.files());
+    }
+    use caustic::light::{LightModel, SceneSphere};
+    let sphere = SceneSphere { center: Default::default(), radius: 1.0 };
+    let radiance = |r: &Reloader| r.scene().unwrap().lights.iter().map(|l| l.power(&sphere)).sum::<f32>();
+    // A 2 x 2 rectangle emitting 7 (the -D value, not the default 4): pi A L.
+    let bright = radiance(&r);
+    assert!((bright - std::f32::consts::PI * 4.0 * 7.0).abs() < 1e-2 * bright, "power {bright}");
+    std::fs::write(f.path("lib.xml"), lib(0.1)).unwrap();
+    let c = r.reload(&ov, false).unwrap().expect("the include's edit reloads").rebuilt;
+    assert_eq!(c, only_scene(BuildCounters { material_builds: 1, ..Default::default() }), "include edit: {c}");
+    assert_eq!(radiance(&r), bright, "-D light=7 still applies after the reload");
+    std::fs::write(f.path("block.obj"), block_obj(0.8)).unwrap();
+    let c = r.reload(&ov, false).unwrap().expect("the mesh's edit reloads").rebuilt;
+    assert_eq!(c.obj_reads, 1, "mesh edit: {c}");
+}

@@ -185,3 +185,51 @@ fn mtl_pbr_keys_make_a_principled_and_the_courses_plates_stay_phong() {
         caustic::bxdf::Bxdf::Principled(caustic::bxdf::PrincipledHit::Metal(_))
     ));
 }
+
+/// `caustic convert`: every scene we read, written as RON, reads back as
+/// the same description (so it renders the same image), and renders the
+/// same pixels here.
+#[test]
+fn converted_scenes_read_back_as_the_same_description() {
+    use caustic::scene::ron::write_ron;
+    let mut scenes: Vec<PathBuf> = [
+        "scenes/cornell-box.ron",
+        "scenes/cornell-override.xml",
+        "scenes/microfacet.ron",
+        "datasets/cornell-box/cornell-box.xml",
+    ]
+    .iter()
+    .map(|s| repo(s))
+    .collect();
+    scenes.extend(common::dataset_scenes());
+    if let Some(refs) = common::shared("references") {
+        for name in [
+            "cornellbox",
+            "cornellbox-mixed",
+            "cornellbox-water",
+            "cornellbox-spectral",
+            "furnace-light-sampling",
+            "veach-mis",
+        ] {
+            scenes.push(refs.join(name).join(format!("{name}.xml")));
+        }
+    }
+    for (i, p) in scenes.iter().enumerate() {
+        let desc = read_desc(p).unwrap_or_else(|e| panic!("{e}"));
+        let text = write_ron(&desc).unwrap();
+        let back = read_desc(&tmp(&format!("converted-{i}.ron"), &text))
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", p.display()));
+        let original = caustic::scene::SceneDesc { include: Vec::new(), ..desc };
+        assert_eq!(back, original, "{}", p.display());
+    }
+    // One render of each side, pixel for pixel.
+    let mixed = scenes.last().unwrap();
+    let mut a = read_desc(mixed).unwrap();
+    let mut b = read_desc(&tmp("converted-last.ron", &write_ron(&a).unwrap())).unwrap();
+    for d in [&mut a, &mut b] {
+        d.camera.width = 24;
+        d.camera.height = 24;
+    }
+    let img = |d: &caustic::scene::SceneDesc| common::render_path(&build_scene(d).unwrap().0, 4, 9).image.pixels;
+    assert!(img(&a) == img(&b), "the converted scene renders other pixels");
+}

@@ -5,6 +5,7 @@
 
 mod bench;
 mod compare;
+mod convert;
 mod plugins;
 mod render;
 mod stress;
@@ -75,6 +76,18 @@ pub enum Command {
     /// several integrator variants, compare with a reference, write a CSV,
     /// plots and an equal-time table.
     Bench(bench::BenchArgs),
+    /// Write any scene caustic reads (Mitsuba XML, course XML, native XML,
+    /// RON) as the RON DSL; the result renders the same image bit for bit.
+    Convert {
+        /// The scene to read.
+        input: PathBuf,
+        /// The .ron file to write.
+        output: PathBuf,
+        /// A Mitsuba scene's $NAME (over its <default>), as Mitsuba's -D
+        /// (repeatable).
+        #[arg(short = 'D', value_name = "NAME=VALUE")]
+        defines: Vec<String>,
+    },
     /// Numerical-stability checks (scale invariance, light leaks, furnaces,
     /// hostile input, NaN counts, strategy agreement); prints a table and
     /// exits non-zero on any failure.
@@ -97,6 +110,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Plugins { plugins } => plugins::run(&plugins),
         Command::Bench(a) => bench::run(a),
         Command::Stress { fast, datasets } => stress::run(fast, datasets),
+        Command::Convert { input, output, defines } => convert::run(&input, &output, &defines),
         Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner } => {
             compare::run(&test, &reference, blocks, error_image.as_deref(), &error_metric, mask, mitsuba_banner)
         }

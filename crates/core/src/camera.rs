@@ -5,6 +5,55 @@
 //! at `focus_distance` (default: the look-at distance).
 
 use crate::math::{warp, Ray, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// How a pixel weights the image plane around it, by filter importance
+/// sampling (Ernst et al. 2006): each sample's position is drawn from the
+/// filter and counts with weight 1, which is the image convolved with the
+/// normalised filter. `Box` is the pixel's own square (the default, the
+/// jitter as drawn); `Tent` a triangle of `radius` pixels per axis (Mitsuba's
+/// `tent`, radius 1); `Gaussian` of `stddev` pixels truncated at 4 stddev
+/// (Mitsuba's `gaussian`, stddev 0.5; truncated to a disc rather than
+/// Mitsuba's square, a difference of e^-8 of the weight).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum PixelFilter {
+    #[default]
+    Box,
+    Tent {
+        radius: f32,
+    },
+    Gaussian {
+        stddev: f32,
+    },
+}
+
+impl PixelFilter {
+    /// The sample's position relative to the pixel's corner (the box's
+    /// [0, 1)^2; wider filters reach beyond it) for a jitter `u` in [0, 1)^2.
+    #[inline]
+    pub fn offset(self, u: [f32; 2]) -> [f32; 2] {
+        match self {
+            PixelFilter::Box => u,
+            PixelFilter::Tent { radius } => {
+                let tent = |u: f32| {
+                    if u < 0.5 {
+                        radius * ((2.0 * u).sqrt() - 1.0)
+                    } else {
+                        radius * (1.0 - (2.0 - 2.0 * u).max(0.0).sqrt())
+                    }
+                };
+                [0.5 + tent(u[0]), 0.5 + tent(u[1])]
+            }
+            PixelFilter::Gaussian { stddev } => {
+                // Radius by the inverse CDF of the disc-truncated Gaussian.
+                let tail = (-8.0f32).exp();
+                let r = stddev * (-2.0 * (1.0 - u[0] * (1.0 - tail)).max(f32::MIN_POSITIVE).ln()).sqrt();
+                let (s, c) = (2.0 * std::f32::consts::PI * u[1]).sin_cos();
+                [0.5 + r * c, 0.5 + r * s]
+            }
+        }
+    }
+}
 
 /// Where a camera is and where it looks.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,6 +74,7 @@ pub struct CameraParams {
     pub aperture: f32,
     /// Distance of the plane in focus (default: the look-at distance).
     pub focus_distance: Option<f32>,
+    pub filter: PixelFilter,
 }
 
 #[derive(Clone, Debug)]
@@ -39,6 +89,7 @@ pub struct Camera {
     pub height: u32,
     pub aperture: f32,
     pub focus_distance: f32,
+    pub filter: PixelFilter,
 }
 
 impl Camera {
@@ -67,6 +118,7 @@ impl Camera {
             height,
             aperture: d.aperture.max(0.0),
             focus_distance: d.focus_distance.unwrap_or(look_dist).max(1e-6),
+            filter: d.filter,
         }
     }
 
@@ -102,6 +154,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn filters_place_samples_by_their_weight() {
+        let n = 200_000;
+        let mut rng = crate::math::Pcg32::new(5, 6);
+        for (f, var) in [(PixelFilter::Tent { radius: 1.0 }, 1.0 / 6.0), (PixelFilter::Gaussian { stddev: 0.5 }, 0.25)]
+        {
+            let (mut m, mut v) = (0.0f64, 0.0f64);
+            for _ in 0..n {
+                let [x, _] = f.offset([rng.next_f32(), rng.next_f32()]);
+                let d = x as f64 - 0.5;
+                m += d;
+                v += d * d;
+            }
+            let (m, v) = (m / n as f64, v / n as f64);
+            assert!(m.abs() < 0.01 && (v - var).abs() < 0.01 * var.max(0.1), "{f:?}: mean {m}, variance {v}");
+        }
+        assert_eq!(PixelFilter::Box.offset([0.25, 0.75]), [0.25, 0.75]);
+    }
+
+    #[test]
     fn image_right_is_minus_x_when_looking_down_plus_z() {
         let d = CameraParams {
             pose: CameraPose::LookAt {
@@ -112,6 +183,7 @@ mod tests {
             fovy: 39.3077,
             aperture: 0.0,
             focus_distance: None,
+            filter: PixelFilter::Box,
         };
         let c = Camera::new(&d, 64, 64);
         let centre = c.generate_ray(32.0, 32.0);

@@ -6,7 +6,7 @@
 //! Paths in a description are resolved against the folder of the file that
 //! wrote them by the readers, so a description is self-contained.
 
-use caustic_core::camera::{CameraParams, CameraPose};
+use caustic_core::camera::{CameraParams, CameraPose, PixelFilter};
 use caustic_core::error::Origin;
 use caustic_core::math::Rgb;
 use caustic_core::registry::Params;
@@ -61,6 +61,10 @@ pub struct CameraDesc {
     pub aperture: f32,
     #[serde(default)]
     pub focus_distance: Option<f32>,
+    /// The pixel filter: `Box` (default), `Tent(radius: 1)`,
+    /// `Gaussian(stddev: 0.5)`.
+    #[serde(default)]
+    pub filter: PixelFilter,
 }
 
 impl CameraDesc {
@@ -70,7 +74,13 @@ impl CameraDesc {
             Some(m) => CameraPose::Matrix(m),
             None => CameraPose::LookAt { eye: self.eye.into(), look_at: self.look_at.into(), up: self.up.into() },
         };
-        CameraParams { pose, fovy: self.fovy, aperture: self.aperture, focus_distance: self.focus_distance }
+        CameraParams {
+            pose,
+            fovy: self.fovy,
+            aperture: self.aperture,
+            focus_distance: self.focus_distance,
+            filter: self.filter,
+        }
     }
 }
 
@@ -165,7 +175,7 @@ pub enum ShapeDesc {
     },
     /// A triangle mesh file with one material for all of it, by its
     /// extension: `.serialized` (Mitsuba's; shape `shape_index` of the
-    /// file) or `.obj` (its MTL ignored). Without normals in the file the
+    /// file), `.ply` or `.obj` (its MTL ignored). Without normals in the file the
     /// mesh gets smooth vertex normals, unless `face_normals`;
     /// `flip_normals` turns it inside out (Mitsuba's shapes).
     Mesh {

@@ -33,6 +33,23 @@ pub fn parse_ron(text: &str, path: &Path) -> Result<FileDesc> {
     Ok(desc)
 }
 
+/// A scene description as RON text that [`parse_ron`] reads back into the
+/// same description (`caustic convert`). Includes are already merged into
+/// it, so none are written; paths stay as the readers resolved them
+/// (absolute).
+pub fn write_ron(desc: &crate::desc::SceneDesc) -> Result<String> {
+    let desc = crate::desc::SceneDesc { include: Vec::new(), ..desc.clone() };
+    let config = ron::ser::PrettyConfig::new().depth_limit(4).indentor("  ".to_string()).struct_names(false);
+    ron::Options::default()
+        .with_default_extension(
+            ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_NEWTYPES,
+        )
+        .to_string_pretty(&desc, config)
+        .map_err(|e| {
+            caustic_core::Error::new(caustic_core::ErrorKind::Invalid, format!("cannot write the scene as RON: {e}"))
+        })
+}
+
 /// Makes relative paths absolute against `dir`.
 pub fn resolve_paths(desc: &mut FileDesc, dir: &Path) {
     let fix = |p: &mut PathBuf| {

@@ -381,6 +381,7 @@ impl<'a, 'i> Reader<'a, 'i> {
             height: height.ok_or_else(|| need("height"))?,
             aperture: self.opt_num(el, "aperture")?.unwrap_or(0.0),
             focus_distance: self.opt_num(el, "focus_distance")?,
+            filter: Default::default(),
         };
         if !(cam.fovy > 0.0 && cam.fovy < 180.0) {
             return Err(self.err(el, format!("fovy {} is out of range: expected degrees in (0, 180)", cam.fovy)));

@@ -106,7 +106,7 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
                 for x in tile.x0..tile.x0 + tile.w {
                     for s in ctx.first_sample..ctx.first_sample + ctx.spp {
                         sampler.start_pixel_sample([x, y], s);
-                        let [jx, jy] = sampler.pixel_2d();
+                        let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
                         let ray = if cam.aperture > 0.0 {
                             sampler.set_dimension(layout::LENS);
                             cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())

@@ -91,7 +91,7 @@ pub fn entry_cases(registry: &super::LightRegistry, name: &str) -> Result<Vec<Li
     if !missing.is_empty() {
         return Err(format!("light '{name}' lacks the standard cases {} (see Case::standard)", missing.join(", ")));
     }
-    let ctx = crate::context::BuildContext::default();
+    let ctx = crate::context::BuildContext::new(suite_textures());
     cases
         .iter()
         .map(|c| {
@@ -101,6 +101,16 @@ pub fn entry_cases(registry: &super::LightRegistry, name: &str) -> Result<Vec<Li
             Ok(LightCase { name: format!("{name} [{}]", c.label), light })
         })
         .collect()
+}
+
+/// The texture a light's case may name (a texture-valued parameter): a
+/// checkerboard of 8 x 8 squares with a contrast of 40, so importance
+/// sampling has something to follow.
+pub const TEXTURE: &str = "conformance checker";
+
+fn suite_textures() -> std::collections::BTreeMap<String, crate::texture::TexParam> {
+    let checker = crate::texture::Checkerboard { a: Rgb::new(4.0, 2.0, 1.0), b: Rgb::splat(0.1), scale: 8.0 };
+    [(TEXTURE.to_string(), crate::texture::TexParam::Checker(checker))].into_iter().collect()
 }
 
 /// Every check on entry `name`: one line per failure, empty if it conforms.

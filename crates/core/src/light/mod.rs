@@ -36,6 +36,7 @@ builtin_lights! {
         spot::SpotLight => Spot,
         directional::DirectionalLight => Directional,
         environment::EnvironmentLight => Environment,
+        envmap::EnvMapLight => EnvMap,
 }
 
 pub type LightRegistry = Registry<Light, crate::context::BuildContext>;

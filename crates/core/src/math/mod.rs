@@ -4,6 +4,7 @@
 //! otherwise), colours are [`Rgb`] so that one can never be passed for the
 //! other. Local shading frames have z along the normal (pbrt's convention).
 
+pub mod distribution;
 mod frame;
 mod offset;
 mod rgb;

@@ -54,6 +54,14 @@ impl TexParam {
         matches!(self, TexParam::Const(_))
     }
 
+    /// Width and height of the image behind an image texture.
+    pub fn resolution(&self) -> Option<(u32, u32)> {
+        match self {
+            TexParam::Image(m) => Some((m.image.width, m.image.height)),
+            _ => None,
+        }
+    }
+
     /// The mean over the unit uv square (exact for a constant; a texture is
     /// averaged at the centres of a 32x32 grid): what a material needs once
     /// at build time, e.g. Mitsuba's sampling weights from average albedos.

@@ -65,6 +65,7 @@ fn load_mesh(key: &MeshKey) -> Result<ObjMesh> {
     let ext = key.path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("serialized") => crate::mitsuba::serialized::load_serialized(&key.path, key.shape_index, key.face_normals),
+        Some("ply") => crate::mitsuba::ply::load_ply(&key.path, key.face_normals),
         Some("obj") => {
             let (mut mesh, _) = load_obj(&key.path)?;
             if key.face_normals {
@@ -77,7 +78,7 @@ fn load_mesh(key: &MeshKey) -> Result<ObjMesh> {
         }
         _ => Err(caustic_core::Error::at(
             caustic_core::error::Location::file(&key.path),
-            "unknown mesh format: expected a .serialized or .obj file",
+            "unknown mesh format: expected a .serialized, .ply or .obj file",
         )),
     }
 }

@@ -9,12 +9,14 @@
 //! reads that changes nothing in our render (a sampler's type, a film's
 //! pixel format) is a warning naming it.
 
+pub mod ply;
 pub mod serialized;
 #[cfg(test)]
 mod tests;
 pub mod tree;
 
 use crate::desc::{CameraDesc, FileDesc, ItemDesc, LightDesc, NamedDesc, ShapeDesc, TransformOp};
+use caustic_core::camera::PixelFilter;
 use caustic_core::error::{suggest, Error, ErrorKind, Location, Origin, Result};
 use caustic_core::math::Rgb;
 use caustic_core::registry::{ParamValue, Params};
@@ -212,10 +214,10 @@ const BSDFS: [&str; 10] = [
 ];
 /// Mitsuba BSDFs we know and do not have yet.
 const BSDFS_MISSING: [&str; 6] = ["normalmap", "bumpmap", "blendbsdf", "mask", "null", "hair"];
-const SHAPES: [&str; 5] = ["obj", "serialized", "rectangle", "cube", "sphere"];
-const SHAPES_MISSING: [&str; 5] = ["ply", "disk", "cylinder", "shapegroup", "instance"];
-const EMITTERS: [&str; 5] = ["area", "point", "spot", "directional", "constant"];
-const EMITTERS_MISSING: [&str; 4] = ["envmap", "sunsky", "projector", "collimated"];
+const SHAPES: [&str; 6] = ["obj", "ply", "serialized", "rectangle", "cube", "sphere"];
+const SHAPES_MISSING: [&str; 4] = ["disk", "cylinder", "shapegroup", "instance"];
+const EMITTERS: [&str; 6] = ["area", "point", "spot", "directional", "constant", "envmap"];
+const EMITTERS_MISSING: [&str; 3] = ["sunsky", "projector", "collimated"];
 
 /// The mapping's state: the description so far, materials by id.
 struct Mapper {
@@ -687,7 +689,7 @@ impl Mapper {
         let dir = o.loc.file.parent().unwrap_or(Path::new("")).to_path_buf();
         let flip = p.bool("flip_normals")?.unwrap_or(false);
         let shape = match o.kind.as_str() {
-            "obj" | "serialized" => {
+            "obj" | "ply" | "serialized" => {
                 let f = p
                     .string("filename")?
                     .ok_or_else(|| Error::at(o.loc.clone(), format!("shape '{}' needs a filename", o.kind)))?;
@@ -755,6 +757,7 @@ impl Mapper {
         };
         let accepted: &[&str] = match o.kind.as_str() {
             "obj" => &["filename", "face_normals", "flip_normals", "flip_tex_coords", "to_world"],
+            "ply" => &["filename", "face_normals", "flip_normals", "flip_tex_coords", "to_world"],
             "serialized" => &["filename", "shape_index", "face_normals", "flip_normals", "to_world"],
             "sphere" => &["center", "radius", "flip_normals", "to_world"],
             _ => &["flip_normals", "to_world"],
@@ -830,6 +833,51 @@ impl Mapper {
                 params.set("radiance", rgb(p.color("radiance")?.unwrap_or([1.0; 3])), None);
                 ("environment", &["radiance", "sampling_weight"])
             }
+            "envmap" => {
+                let f = p
+                    .string("filename")?
+                    .ok_or_else(|| Error::at(o.loc.clone(), "emitter 'envmap' needs a filename"))?;
+                let path = o.loc.file.parent().unwrap_or(Path::new("")).join(f);
+                if !path.is_file() {
+                    return Err(Error::new(
+                        ErrorKind::Io,
+                        format!("emitter 'envmap': {} does not exist", path.display()),
+                    )
+                    .or_at(o.loc.clone()));
+                }
+                let tname = o.id.clone().map_or_else(|| self.fresh("envmap"), |id| format!("{id}.image"));
+                let tparams = Params::new().with("filename", ParamValue::String(path.to_string_lossy().into_owned()));
+                self.desc.textures.push(ItemDesc {
+                    name: tname.clone(),
+                    kind: "image".into(),
+                    params: tparams,
+                    origin: Origin::at(o.loc.clone()),
+                });
+                params.set("radiance", ParamValue::Texture { texture: tname }, None);
+                params.set("scale", ParamValue::Float(p.float("scale")?.unwrap_or(1.0)), None);
+                // The rotation part of to_world, as an axis and an angle.
+                let m = glam::Mat3::from_mat4(xf);
+                let m = glam::Mat3::from_cols(m.x_axis.normalize(), m.y_axis.normalize(), m.z_axis.normalize());
+                let (axis, angle) = glam::Quat::from_mat3(&m).to_axis_angle();
+                if angle.abs() > 1e-6 {
+                    params.set("rotate_axis", vec(axis), None);
+                    params.set("rotate_degrees", ParamValue::Float(angle.to_degrees() as f64), None);
+                }
+                self.no_effect(&mut p, &["gamma", "cache", "filter_type", "mis_compensation"]);
+                (
+                    "envmap",
+                    &[
+                        "filename",
+                        "scale",
+                        "to_world",
+                        "sampling_weight",
+                        "gamma",
+                        "cache",
+                        "filter_type",
+                        "mis_compensation",
+                    ],
+                )
+            }
             "area" => return Err(Error::at(o.loc.clone(), "an 'area' emitter goes inside the <shape> that emits")),
             _ => return Err(Self::unsupported(o, &EMITTERS, &EMITTERS_MISSING)),
         };
@@ -855,10 +903,10 @@ impl Mapper {
             ));
         }
         let mut p = Props::new(o);
-        let (mut width, mut height) = (768u32, 576u32);
+        let (mut width, mut height, mut filter) = (768u32, 576u32, PixelFilter::Box);
         for (_, c) in &o.children {
             match c.tag.as_str() {
-                "film" => (width, height) = self.film(c)?,
+                "film" => (width, height, filter) = self.film(c)?,
                 "sampler" => self.sampler(c)?,
                 _ => return Err(Error::at(c.loc.clone(), format!("a <{}> inside a sensor is not supported", c.tag))),
             }
@@ -932,11 +980,43 @@ impl Mapper {
             height,
             aperture,
             focus_distance,
+            filter,
         });
         Ok(())
     }
 
-    fn film(&mut self, o: &Obj) -> Result<(u32, u32)> {
+    /// A film's `rfilter`: box, tent and gaussian are ours; the others have
+    /// negative lobes, which filter importance sampling cannot take.
+    fn rfilter(&mut self, o: &Obj) -> Result<PixelFilter> {
+        let mut p = Props::new(o);
+        let f = match o.kind.as_str() {
+            "box" => PixelFilter::Box,
+            "tent" => PixelFilter::Tent { radius: p.float("radius")?.unwrap_or(1.0) as f32 },
+            "gaussian" => PixelFilter::Gaussian { stddev: p.float("stddev")?.unwrap_or(0.5) as f32 },
+            "mitchell" | "catmullrom" | "lanczos" => {
+                let msg = format!(
+                    "rfilter '{}' is not supported (it has negative lobes): rendered with a box filter",
+                    o.kind
+                );
+                self.warn(&o.loc, msg);
+                self.no_effect(&mut p, &["b", "c", "lobes", "radius"]);
+                PixelFilter::Box
+            }
+            _ => {
+                return Err(Self::unsupported(o, &["box", "tent", "gaussian"], &["mitchell", "catmullrom", "lanczos"]))
+            }
+        };
+        let accepted: &[&str] = match o.kind.as_str() {
+            "tent" => &["radius"],
+            "gaussian" => &["stddev"],
+            "box" => &[],
+            _ => &["b", "c", "lobes", "radius"],
+        };
+        self.finish(&p, accepted)?;
+        Ok(f)
+    }
+
+    fn film(&mut self, o: &Obj) -> Result<(u32, u32, PixelFilter)> {
         if o.kind != "hdrfilm" && o.kind != "ldrfilm" {
             return Err(Self::unsupported(o, &["hdrfilm", "ldrfilm"], &["specfilm", "mfilm"]));
         }
@@ -957,10 +1037,10 @@ impl Mapper {
                 ));
             }
         }
+        let mut filter = PixelFilter::Box;
         for (_, c) in &o.children {
-            if c.tag == "rfilter" && c.kind != "box" {
-                let msg = format!("rfilter '{}' is not supported yet: caustic renders with a box filter", c.kind);
-                self.warn(&c.loc, msg);
+            if c.tag == "rfilter" {
+                filter = self.rfilter(c)?;
             }
         }
         const FORMAT: [&str; 12] = [
@@ -981,7 +1061,7 @@ impl Mapper {
         let mut accepted = vec!["width", "height", "crop_offset_x", "crop_offset_y", "crop_width", "crop_height"];
         accepted.extend(FORMAT);
         self.finish(&p, &accepted)?;
-        Ok((w, h))
+        Ok((w, h, filter))
     }
 
     fn sampler(&mut self, o: &Obj) -> Result<()> {

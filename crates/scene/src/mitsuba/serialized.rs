@@ -8,8 +8,8 @@
 //! The stream holds `u32` flags, in version 4 the shape's name
 //! (NUL-terminated), `u64` vertex and triangle counts, then per-vertex
 //! positions, normals (flag 0x0001), UVs (0x0002) and colours (0x0008) as
-//! `f32` (flag 0x1000) or `f64` (0x2000), then the triangles' indices,
-//! `u32` unless there are more than 2^32 vertices.
+//! `f32` (flag 0x1000) or `f64` (0x2000), then the triangles' indices as
+//! `u32` (in both versions, as Mitsuba reads them).
 //!
 //! Without normals (and without `face_normals`) Mitsuba computes smooth
 //! vertex normals; so do we, weighting each face by its angle at the
@@ -145,23 +145,37 @@ fn decode(data: &[u8], version: u16, face_normals: bool, path: &Path) -> std::re
     if flags & HAS_COLORS != 0 {
         c.reals(nv * 3, double)?;
     }
-    let wide = nv > u32::MAX as usize;
     let mut indices = Vec::with_capacity(nt.min(1 << 26) * 3);
     for _ in 0..nt.checked_mul(3).ok_or("too many triangles")? {
-        let i = if wide { c.u64()? as usize } else { c.u32()? as usize };
+        let i = c.u32()? as usize;
         if i >= nv {
             return Err(format!("a triangle names vertex {i} of {nv}"));
         }
         indices.push(i);
     }
-    let p = |i: usize| Vec3::new(positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]);
+    let positions: Vec<Vec3> = positions.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+    let normals = normals.map(|n| n.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect());
+    let uvs = uvs.map(|t| t.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect());
+    Ok(indexed_mesh(path, &positions, normals, uvs, &indices, face_normals))
+}
+
+/// An [`ObjMesh`] (one material slot) from indexed triangles, as Mitsuba
+/// makes its meshes: without `normals` (and without `face_normals`) smooth
+/// vertex normals; with `face_normals` none. Degenerate and non-finite
+/// triangles are dropped and counted; indices must be in range.
+pub(crate) fn indexed_mesh(
+    path: &Path,
+    positions: &[Vec3],
+    normals: Option<Vec<Vec3>>,
+    uvs: Option<Vec<Vec2>>,
+    indices: &[usize],
+    face_normals: bool,
+) -> ObjMesh {
+    let nt = indices.len() / 3;
     let vertex_normals: Option<Vec<Vec3>> = if face_normals {
         None
     } else {
-        Some(match &normals {
-            Some(n) => (0..nv).map(|i| Vec3::new(n[3 * i], n[3 * i + 1], n[3 * i + 2])).collect(),
-            None => smooth_normals(nv, &indices, p),
-        })
+        Some(normals.unwrap_or_else(|| smooth_normals(positions.len(), indices, |i| positions[i])))
     };
     let mut m = ObjMesh {
         path: path.to_path_buf(),
@@ -177,7 +191,7 @@ fn decode(data: &[u8], version: u16, face_normals: bool, path: &Path) -> std::re
         dropped_non_finite: 0,
     };
     for t in indices.chunks_exact(3) {
-        let v = [p(t[0]), p(t[1]), p(t[2])];
+        let v = [positions[t[0]], positions[t[1]], positions[t[2]]];
         if !v.iter().all(|q| q.is_finite()) {
             m.dropped_non_finite += 1;
             continue;
@@ -200,21 +214,14 @@ fn decode(data: &[u8], version: u16, face_normals: bool, path: &Path) -> std::re
         });
         m.uv_ids.push(match &uvs {
             Some(uv) => {
-                let q = |i: usize| {
-                    let t = Vec2::new(uv[2 * i], uv[2 * i + 1]);
-                    if t.is_finite() {
-                        t
-                    } else {
-                        Vec2::ZERO
-                    }
-                };
+                let q = |i: usize| if uv[i].is_finite() { uv[i] } else { Vec2::ZERO };
                 m.uvs.push([q(t[0]), q(t[1]), q(t[2])]);
                 (m.uvs.len() - 1) as u32
             }
             None => NONE,
         });
     }
-    Ok(m)
+    m
 }
 
 /// Vertex normals as the sum of the faces' normals around each vertex,

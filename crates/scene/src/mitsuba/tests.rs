@@ -271,8 +271,10 @@ fn unknown_plugins_name_the_closest_and_what_is_supported() {
     assert!(e.contains("not supported by caustic yet"), "{e}");
     let e = err("unknown-shape", "3.0.0", r#"<shape type="sphre"/>"#);
     assert!(e.contains("did you mean 'sphere'"), "{e}");
+    let e = err("sunsky", "3.0.0", r#"<emitter type="sunsky"/>"#);
+    assert!(e.contains("sunsky") && e.contains("not supported by caustic yet"), "{e}");
     let e = err("envmap", "3.0.0", r#"<emitter type="envmap"/>"#);
-    assert!(e.contains("envmap") && e.contains("not supported"), "{e}");
+    assert!(e.contains("emitter 'envmap' needs a filename"), "{e}");
 }
 
 #[test]
@@ -341,4 +343,25 @@ fn a_serialized_shape_reads_its_part_and_is_watched() {
     let reg = caustic_core::registries::Registries::with_builtins();
     cache.build(&desc, &reg).unwrap();
     assert!(cache.files().iter().any(|p| p.ends_with("m.serialized")), "the mesh file is watched");
+}
+
+#[test]
+fn reconstruction_filters_map_to_pixel_filters() {
+    use caustic_core::camera::PixelFilter;
+    for (xml, want) in [
+        (r#"<rfilter type="tent"><float name="radius" value="1.5"/></rfilter>"#, PixelFilter::Tent { radius: 1.5 }),
+        (r#"<rfilter type="gaussian"/>"#, PixelFilter::Gaussian { stddev: 0.5 }),
+        (r#"<rfilter type="box"/>"#, PixelFilter::Box),
+    ] {
+        let body = format!(r#"<sensor type="perspective"><film type="hdrfilm">{xml}</film></sensor>"#);
+        let (d, _) = ok("rfilter", "3.0.0", &body);
+        assert_eq!(d.camera.filter, want, "{xml}");
+    }
+    let (d, w) = ok(
+        "mitchell",
+        "3.0.0",
+        r#"<sensor type="perspective"><film type="hdrfilm"><rfilter type="mitchell"/></film></sensor>"#,
+    );
+    assert_eq!(d.camera.filter, PixelFilter::Box);
+    assert!(w.iter().any(|w| w.contains("negative lobes")), "{w:?}");
 }
