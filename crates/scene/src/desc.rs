@@ -173,6 +173,24 @@ pub enum ShapeDesc {
         #[serde(default)]
         transform: Vec<TransformOp>,
     },
+    /// The unit disk in the z = 0 plane, normal +z, moved by `transform`
+    /// (Mitsuba's disk), tessellated with 128 segments.
+    Disk {
+        material: String,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
+    /// The side of the cylinder of `radius` from `p0` to `p1` (no caps,
+    /// normals outward; Mitsuba's cylinder), tessellated with 128
+    /// segments and exact normals.
+    Cylinder {
+        p0: [f32; 3],
+        p1: [f32; 3],
+        radius: f32,
+        material: String,
+        #[serde(default)]
+        transform: Vec<TransformOp>,
+    },
     /// A triangle mesh file with one material for all of it, by its
     /// extension: `.serialized` (Mitsuba's; shape `shape_index` of the
     /// file), `.ply` or `.obj` (its MTL ignored). Without normals in the file the

@@ -6,7 +6,7 @@
 
 use super::counters::BuildCounters;
 use super::objs::{MeshKey, ObjStage};
-use super::shapes::{tessellate_sphere, unit_quad, Xform};
+use super::shapes::{tessellate_cylinder, tessellate_sphere, unit_disk, unit_quad, Xform};
 use super::Ids;
 use crate::desc::{SceneDesc, ShapeDesc, TransformOp};
 use caustic_core::geometry::Aabb;
@@ -42,6 +42,8 @@ pub(crate) enum ShapeKey {
     Sphere { center: [f32; 3], radius: f32, transform: Vec<TransformOp> },
     Quad { transform: Vec<TransformOp> },
     Mesh { mesh_id: u64, flip_normals: bool, transform: Vec<TransformOp> },
+    Disk { transform: Vec<TransformOp> },
+    Cylinder { p0: [f32; 3], p1: [f32; 3], radius: f32, transform: Vec<TransformOp> },
 }
 
 impl ShapeKey {
@@ -60,6 +62,10 @@ impl ShapeKey {
                 ShapeKey::Sphere { center: *center, radius: *radius, transform: transform.clone() }
             }
             ShapeDesc::Quad { transform, .. } => ShapeKey::Quad { transform: transform.clone() },
+            ShapeDesc::Disk { transform, .. } => ShapeKey::Disk { transform: transform.clone() },
+            ShapeDesc::Cylinder { p0, p1, radius, transform, .. } => {
+                ShapeKey::Cylinder { p0: *p0, p1: *p1, radius: *radius, transform: transform.clone() }
+            }
         }
     }
 }
@@ -135,9 +141,19 @@ impl GeometryStage {
                     }
                     nslots += 1;
                 }
-                ShapeDesc::Quad { transform, .. } => {
+                ShapeDesc::Quad { transform, .. }
+                | ShapeDesc::Disk { transform, .. }
+                | ShapeDesc::Cylinder { transform, .. } => {
                     let xf = Xform::new(transform);
-                    for (v, n, uv) in unit_quad() {
+                    let tris = match shape {
+                        ShapeDesc::Quad { .. } => unit_quad().to_vec(),
+                        ShapeDesc::Disk { .. } => unit_disk(),
+                        ShapeDesc::Cylinder { p0, p1, radius, .. } => {
+                            tessellate_cylinder(Vec3::from(*p0), Vec3::from(*p1), *radius)
+                        }
+                        _ => unreachable!("matched above"),
+                    };
+                    for (v, n, uv) in tris {
                         geo.push(xf.points(v), Some(xf.normals(n)), Some(uv), nslots);
                     }
                     nslots += 1;

@@ -89,6 +89,8 @@ impl MaterialStage {
                     }
                     ShapeDesc::Sphere { material, .. }
                     | ShapeDesc::Quad { material, .. }
+                    | ShapeDesc::Disk { material, .. }
+                    | ShapeDesc::Cylinder { material, .. }
                     | ShapeDesc::Mesh { material, .. } => ShapeMaterials::Named(material.clone()),
                 })
                 .collect(),
@@ -166,6 +168,10 @@ impl MaterialStage {
                 }
                 ShapeDesc::Sphere { material, .. } => slot_material[base] = mats.scene_material(material, "sphere")?,
                 ShapeDesc::Quad { material, .. } => slot_material[base] = mats.scene_material(material, "quad")?,
+                ShapeDesc::Disk { material, .. } => slot_material[base] = mats.scene_material(material, "disk")?,
+                ShapeDesc::Cylinder { material, .. } => {
+                    slot_material[base] = mats.scene_material(material, "cylinder")?
+                }
                 ShapeDesc::Mesh { material, path, .. } => {
                     slot_material[base] = mats.scene_material(material, &format!("mesh {}", path.display()))?
                 }

@@ -81,3 +81,45 @@ pub(crate) fn tessellate_sphere(c: Vec3, r: f32) -> Vec<([Vec3; 3], [Vec3; 3], [
     }
     out
 }
+
+/// Segments around a disk or a cylinder.
+const ROUND: u32 = 128;
+
+/// The unit disk at z = 0, normal +z, uv = (x + 1, y + 1) / 2, as a fan.
+pub(crate) fn unit_disk() -> Vec<([Vec3; 3], [Vec3; 3], [Vec2; 3])> {
+    let at = |i: u32| {
+        let phi = 2.0 * caustic_core::math::PI * i as f32 / ROUND as f32;
+        Vec3::new(phi.cos(), phi.sin(), 0.0)
+    };
+    let uv = |p: Vec3| Vec2::new(0.5 * (p.x + 1.0), 0.5 * (p.y + 1.0));
+    (0..ROUND)
+        .map(|i| {
+            let v = [Vec3::ZERO, at(i), at(i + 1)];
+            (v, [Vec3::Z; 3], v.map(uv))
+        })
+        .collect()
+}
+
+/// The side of a cylinder from `p0` to `p1`, normals outward, u around
+/// and v along the axis; empty when the axis or the radius is zero.
+pub(crate) fn tessellate_cylinder(p0: Vec3, p1: Vec3, r: f32) -> Vec<([Vec3; 3], [Vec3; 3], [Vec2; 3])> {
+    let axis = p1 - p0;
+    if axis.length_squared() == 0.0 || r <= 0.0 {
+        return Vec::new();
+    }
+    let frame = caustic_core::math::Frame::from_z(axis.normalize());
+    let normal = |i: u32| {
+        let phi = 2.0 * caustic_core::math::PI * i as f32 / ROUND as f32;
+        frame.to_world(Vec3::new(phi.cos(), phi.sin(), 0.0))
+    };
+    let mut out = Vec::with_capacity(2 * ROUND as usize);
+    for i in 0..ROUND {
+        let (n0, n1) = (normal(i), normal(i + 1));
+        let (u0, u1) = (i as f32 / ROUND as f32, (i + 1) as f32 / ROUND as f32);
+        let (a, b, c, d) = (p0 + n0 * r, p0 + n1 * r, p1 + n1 * r, p1 + n0 * r);
+        let (ta, tb, tc, td) = (Vec2::new(u0, 0.0), Vec2::new(u1, 0.0), Vec2::new(u1, 1.0), Vec2::new(u0, 1.0));
+        out.push(([a, b, c], [n0, n1, n1], [ta, tb, tc]));
+        out.push(([a, c, d], [n0, n1, n0], [ta, tc, td]));
+    }
+    out
+}

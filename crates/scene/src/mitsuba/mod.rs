@@ -214,8 +214,8 @@ const BSDFS: [&str; 10] = [
 ];
 /// Mitsuba BSDFs we know and do not have yet.
 const BSDFS_MISSING: [&str; 6] = ["normalmap", "bumpmap", "blendbsdf", "mask", "null", "hair"];
-const SHAPES: [&str; 6] = ["obj", "ply", "serialized", "rectangle", "cube", "sphere"];
-const SHAPES_MISSING: [&str; 4] = ["disk", "cylinder", "shapegroup", "instance"];
+const SHAPES: [&str; 8] = ["obj", "ply", "serialized", "rectangle", "cube", "sphere", "disk", "cylinder"];
+const SHAPES_MISSING: [&str; 2] = ["shapegroup", "instance"];
 const EMITTERS: [&str; 6] = ["area", "point", "spot", "directional", "constant", "envmap"];
 const EMITTERS_MISSING: [&str; 3] = ["sunsky", "projector", "collimated"];
 
@@ -720,6 +720,16 @@ impl Mapper {
                 ShapeDesc::Mesh { path, material, shape_index, face_normals, flip_normals: flip, transform }
             }
             "rectangle" => ShapeDesc::Quad { material, transform: self.flipped(transform, flip) },
+            "disk" => ShapeDesc::Disk { material, transform: self.flipped(transform, flip) },
+            "cylinder" => {
+                let p0 = p.vector("p0")?.unwrap_or(Vec3::ZERO);
+                let p1 = p.vector("p1")?.unwrap_or(Vec3::Z);
+                let radius = p.float("radius")?.unwrap_or(1.0) as f32;
+                if flip {
+                    self.warn(&o.loc, "shape 'cylinder': flip_normals is not supported (ignored)".into());
+                }
+                ShapeDesc::Cylinder { p0: p0.into(), p1: p1.into(), radius, material, transform }
+            }
             "sphere" => {
                 let center = p.vector("center")?.unwrap_or(Vec3::ZERO);
                 let radius = p.float("radius")?.unwrap_or(1.0) as f32;
@@ -760,6 +770,7 @@ impl Mapper {
             "ply" => &["filename", "face_normals", "flip_normals", "flip_tex_coords", "to_world"],
             "serialized" => &["filename", "shape_index", "face_normals", "flip_normals", "to_world"],
             "sphere" => &["center", "radius", "flip_normals", "to_world"],
+            "cylinder" => &["p0", "p1", "radius", "flip_normals", "to_world"],
             _ => &["flip_normals", "to_world"],
         };
         self.finish(&p, accepted)?;

@@ -365,3 +365,15 @@ fn reconstruction_filters_map_to_pixel_filters() {
     assert_eq!(d.camera.filter, PixelFilter::Box);
     assert!(w.iter().any(|w| w.contains("negative lobes")), "{w:?}");
 }
+
+#[test]
+fn disks_and_cylinders_are_tessellated_shapes() {
+    let body = r#"<shape type="disk"><transform name="to_world"><scale value="2"/></transform></shape>
+        <shape type="cylinder"><point name="p0" value="0, 0, 0"/><point name="p1" value="0, 2, 0"/><float name="radius" value="0.5"/></shape>"#;
+    let (d, w) = ok("round", "3.0.0", body);
+    assert!(w.is_empty(), "{w:?}");
+    assert!(matches!(&d.shapes[0], ShapeDesc::Disk { .. }));
+    assert!(matches!(&d.shapes[1], ShapeDesc::Cylinder { p1, radius, .. } if *p1 == [0.0, 2.0, 0.0] && *radius == 0.5));
+    let (scene, _) = crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.stats.triangles, 128 + 256);
+}
