@@ -7,6 +7,7 @@
 use super::Dialect;
 use caustic_core::error::{suggest, Error, ErrorKind, Location, Result};
 use caustic_core::math::spectrum::{blackbody_to_rgb, spectrum_to_rgb, SpectrumToRgb};
+use caustic_core::texture::srgb_to_linear;
 use glam::{Mat4, Vec3};
 use roxmltree::{Document, Node};
 use std::collections::HashMap;
@@ -545,14 +546,6 @@ impl<'d> Parser<'d> {
             return Err(f.err(el, "the transform is not finite"));
         }
         Ok(m)
-    }
-}
-
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
     }
 }
 
