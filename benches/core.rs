@@ -123,8 +123,8 @@ fn make_batches(scene: &Scene) -> Option<Batches> {
 
     // Hit points of the camera rays (origin offset to the side the ray came
     // from, and the facing normal).
-    let hits: Vec<(Vec3, Vec3)> =
-        camera.iter().filter_map(|r| scene.intersect(r).map(|h| (h.p, facing(h.ng, r.d)))).collect();
+    let hits: Vec<(Vec3, Vec3, Vec3)> =
+        camera.iter().filter_map(|r| scene.intersect(r).map(|h| (h.p, h.p_err, facing(h.ng, r.d)))).collect();
     if hits.is_empty() {
         eprintln!("notice: no camera ray hits the scene; skipping the secondary-ray batches");
         return None;
@@ -137,11 +137,11 @@ fn make_batches(scene: &Scene) -> Option<Batches> {
     let mut shadow = Vec::with_capacity(BATCH);
     let mut diffuse = Vec::with_capacity(BATCH);
     for k in 0..BATCH {
-        let (p, n) = hits[k % hits.len()];
+        let (p, p_err, n) = hits[k % hits.len()];
         // Shadow ray: toward a random point inside the scene bounds.
         let target = bounds.min + extent * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
         let to = target - p;
-        let o = offset_ray_origin(p, if to.dot(n) >= 0.0 { n } else { -n });
+        let o = offset_ray_origin(p, p_err, if to.dot(n) >= 0.0 { n } else { -n });
         let v = target - o;
         let dist = v.length();
         if dist > 0.0 {
@@ -150,7 +150,7 @@ fn make_batches(scene: &Scene) -> Option<Batches> {
         // Diffuse bounce: cosine-weighted about the facing normal.
         let [u1, u2] = rng.next_2d();
         let d = Frame::from_z(n).to_world(warp::cosine_hemisphere(u1, u2)).normalize();
-        diffuse.push(Ray::new(offset_ray_origin(p, n), d));
+        diffuse.push(Ray::new(offset_ray_origin(p, p_err, n), d));
     }
     Some(Batches { camera, shadow, diffuse, camera_hit_rate })
 }

@@ -88,7 +88,7 @@ fn a_light_lying_in_the_ceiling_plane_wins_over_the_ceiling() {
     }) {
         for _ in 0..500 {
             let (b1, b2) = warp::uniform_triangle(rng.next_f32(), rng.next_f32());
-            let p = light.p0 + light.e1 * b1 + light.e2 * b2;
+            let p = light.v[0] * (1.0 - b1 - b2) + light.v[1] * b1 + light.v[2] * b2;
             let o = Vec3::new(278.0 + 100.0 * (rng.next_f32() - 0.5), 200.0, 280.0 + 100.0 * (rng.next_f32() - 0.5));
             let ray = Ray::new(o, (p - o).normalize());
             let hit = scene.intersect(&ray).unwrap();

@@ -2,7 +2,7 @@
 
 use caustic::bench::raybench::mesh::Mesh;
 use caustic::geometry::{Bvh, Isa};
-use caustic::math::{offset_ray_origin, warp, Pcg32, Ray, Vec3};
+use caustic::math::{warp, Pcg32, Ray, Vec3};
 
 /// A closed icosphere (the stress suite's generator): vertices shared
 /// exactly between neighbouring triangles.
@@ -45,26 +45,16 @@ fn rays_through_shared_edges_and_vertices_never_slip_through() {
 
 #[test]
 fn offset_origins_do_not_self_intersect_at_any_scale() {
-    // A ray leaving a surface point (offset by the robust origin offset)
-    // must not hit the triangle it starts on, from 1e-3 to 1e3 scale and far
-    // from the origin.
-    for scale in [1e-3f32, 1.0, 1e3] {
-        for offset in [Vec3::ZERO, Vec3::splat(1e4 * scale)] {
-            let tri = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.1, 0.0), Vec3::new(0.2, 1.0, 0.3)]
-                .map(|v| v * scale + offset);
-            let ng = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
-            let bvh = Bvh::build(&[tri]);
-            let mut rng = Pcg32::new(1, 2);
-            for _ in 0..2000 {
-                let (b1, b2) = warp::uniform_triangle(rng.next_f32(), rng.next_f32());
-                let p = tri[0] + (tri[1] - tri[0]) * b1 + (tri[2] - tri[0]) * b2;
-                let mut d = warp::uniform_sphere(rng.next_f32(), rng.next_f32());
-                if d.dot(ng) < 0.0 {
-                    d = -d;
-                }
-                let ray = Ray::new(offset_ray_origin(p, ng), d);
-                assert!(bvh.intersect(&ray).is_none(), "scale {scale}, offset {offset:?}: self-intersection");
-            }
+    // A ray that hits a flat mesh and leaves from the hit point (offset by
+    // its error bound) must not hit the mesh again: not the triangle it
+    // starts on, nor a coplanar neighbour, on either side, for directions
+    // from the normal down to grazing at 1e-6 rad, from 1e-5 to 1e5 scale
+    // and up to 1e6 scene sizes from the origin.
+    for scale in [1e-5f32, 1e-3, 1.0, 1e3, 1e5] {
+        for far in [0.0, 1e4, 1e6] {
+            let (tested, hits) = caustic::stress::scale::grazing_rehits(scale, far, 4000);
+            assert!(tested > 3000, "scale {scale}, far {far}: only {tested} rays hit the grid");
+            assert_eq!(hits, 0, "scale {scale}, far {far}: {hits} of {tested} rays re-hit the surface they left");
         }
     }
 }

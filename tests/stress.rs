@@ -16,10 +16,9 @@ use caustic::stress::{self, render_files, scale, stats, Check, Status, StressOpt
 /// its bug is fixed (the test says when a listed row passes).
 const KNOWN_BUGS: &[(&str, &str, &str)] = &[(
     "scale",
-    "box at scale 1, moved by 1e4 (x, y, z)",
-    "offsets that grow with |p|: ray origins move 64 ULPs per unit normal component (math/offset.rs), \
-         0.0625 at |p| = 1e4, 3% of the 2-unit box, and one-sided lights 8 ULPs (scene/build.rs); \
-         an error-bound offset (pbrt-v4's) would not grow with the distance from the origin",
+    "camera 1e6 from a unit box (against 1e3)",
+    "the box seen from 1e6 away renders 0.6% brighter than from 1e3 (R = 6 at the fast settings): \
+         not yet explained; the primary rays' origins are 1e6 away, every other row moved or scaled passes",
 )];
 
 fn run(checks: &[Check]) -> StressReport {

@@ -98,6 +98,10 @@ pub enum Command {
         /// The course datasets [default: ../shared/datasets when present].
         #[arg(long)]
         datasets: Option<PathBuf>,
+        /// Run only this group of checks (scale, leak, furnace, hostile,
+        /// nan, strategies); repeat for several [default: all].
+        #[arg(long = "check", value_name = "NAME")]
+        checks: Vec<String>,
     },
 }
 
@@ -109,7 +113,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::View { scene, size, plugins } => view::run(scene, size, &plugins),
         Command::Plugins { plugins } => plugins::run(&plugins),
         Command::Bench(a) => bench::run(a),
-        Command::Stress { fast, datasets } => stress::run(fast, datasets),
+        Command::Stress { fast, datasets, checks } => stress::run(fast, datasets, &checks),
         Command::Convert { input, output, defines } => convert::run(&input, &output, &defines),
         Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner } => {
             compare::run(&test, &reference, blocks, error_image.as_deref(), &error_metric, mask, mitsuba_banner)

@@ -9,7 +9,7 @@
 
 use crate::bxdf::Material;
 use crate::camera::Camera;
-use crate::geometry::Bvh;
+use crate::geometry::{barycentric_point, Bvh};
 use crate::light::{Light, PowerLightSampler, SceneSphere};
 use crate::math::{Ray, Vec2, Vec3};
 use crate::sampler::Sampler;
@@ -31,6 +31,9 @@ pub struct Prim {
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceHit {
     pub p: Vec3,
+    /// Bound on the absolute error of `p` per axis: rays leaving the
+    /// surface start past it (`math::offset_ray_origin`).
+    pub p_err: Vec3,
     pub t: f32,
     /// Unit geometric normal, flipped to the side of the vertex normals
     /// where the mesh has them (they say which side is outside; some
@@ -79,6 +82,12 @@ pub struct Scene {
     pub infinite_lights: Vec<u32>,
     pub sphere: SceneSphere,
     pub stats: SceneStats,
+    /// Where this scene's zero is in the world: every position here (the
+    /// BVH's vertices, hit points, lights, the camera) is in render space,
+    /// the world translated by `-origin`, which the scene layer picks so
+    /// that the translation rounds nothing and a scene far from the world's
+    /// origin keeps small coordinates (`caustic_scene::build`).
+    pub origin: Vec3,
 }
 
 impl Scene {
@@ -102,8 +111,9 @@ impl Scene {
         let prim = self.prims[h.prim as usize];
         let v = self.bvh.triangle(h.prim);
         let b0 = 1.0 - h.b1 - h.b2;
-        // Interpolating the vertices is more accurate than o + t d far away.
-        let p = v[0] * b0 + v[1] * h.b1 + v[2] * h.b2;
+        // Interpolating the vertices is more accurate than o + t d far
+        // away, and its error has a tight bound (math::offset).
+        let (p, p_err) = barycentric_point(&v, h.b1, h.b2);
         let mut ng = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
         let mut ns = ng;
         if prim.normals != NONE {
@@ -122,7 +132,7 @@ impl Scene {
         } else {
             Vec2::ZERO
         };
-        Some(SurfaceHit { p, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
+        Some(SurfaceHit { p, p_err, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
     }
 
     /// The material seen through each pixel's centre (`NONE` where the

@@ -10,10 +10,37 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+/// Largest image side read (a 32768 x 16384 environment map is fine).
+pub const MAX_IMAGE_SIDE: u32 = 32768;
+/// Largest decoding buffer (the decoder's own allocation limit).
+pub const MAX_IMAGE_BYTES: u64 = 8 << 30;
+
 /// Decodes an image file: 8-bit formats sRGB-decoded (or with
 /// [`Encoding::Raw`] divided by 255), float formats (EXR) as they are.
 pub fn load_image(path: &Path, encoding: Encoding) -> Result<ImageTexture> {
-    let img = ::image::open(path).map_err(|e| Error::image(path, e.to_string()))?;
+    let bad = |e: ::image::ImageError| Error::image(path, e.to_string());
+    let open = || {
+        ::image::ImageReader::open(path)
+            .map_err(|e| Error::io(path, e))?
+            .with_guessed_format()
+            .map_err(|e| Error::io(path, e))
+    };
+    // The header's size is checked before anything is allocated: a file
+    // that claims 100000 x 100000 pixels is an error, not 40 GB.
+    let (w, h) = open()?.into_dimensions().map_err(bad)?;
+    if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(Error::image(
+            path,
+            format!("the header says {w} x {h} pixels: at most {MAX_IMAGE_SIDE} on a side are read"),
+        ));
+    }
+    let mut reader = open()?;
+    let mut limits = ::image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(MAX_IMAGE_BYTES);
+    reader.limits(limits);
+    let img = reader.decode().map_err(bad)?;
     let (w, h) = (img.width(), img.height());
     if w == 0 || h == 0 {
         return Err(Error::image(path, "image has no pixels"));

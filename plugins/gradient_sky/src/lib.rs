@@ -80,6 +80,7 @@ impl PluginLight for GradientSky {
         let pdf = self.pdf_dir(wi);
         Some(LightSample {
             p: Vec3::ZERO,
+            p_err: Vec3::ZERO,
             wi,
             dist: f32::INFINITY,
             n: -wi,

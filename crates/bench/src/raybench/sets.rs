@@ -6,7 +6,7 @@
 //! | incoherent | N | area-weighted uniform point on the surface, offset (`offset_ray_origin`) to the chosen side | cosine-distributed about the geometric normal, side 50/50 | inf |
 //! | any-hit | same as incoherent | same | same | distance to a uniform point of the bounding box |
 
-use caustic_core::geometry::Aabb;
+use caustic_core::geometry::{barycentric_point, Aabb};
 use caustic_core::math::Vec3;
 use caustic_core::math::{offset_ray_origin, warp, Frame, Pcg32, Ray};
 
@@ -68,13 +68,13 @@ pub fn incoherent(tris: &[[Vec3; 3]], count: usize, seed: u64) -> Vec<Ray> {
             let i = cdf.partition_point(|&c| c <= x).min(tris.len() - 1);
             let t = &tris[i];
             let (b0, b1) = warp::uniform_triangle(rng.next_f32(), rng.next_f32());
-            let p = t[0] * b0 + t[1] * b1 + t[2] * (1.0 - b0 - b1);
+            let (p, p_err) = barycentric_point(t, b1, 1.0 - b0 - b1);
             let mut n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
             if rng.next_f32() < 0.5 {
                 n = -n;
             }
             let d = Frame::from_z(n).to_world(warp::cosine_hemisphere(rng.next_f32(), rng.next_f32())).normalize();
-            Ray::new(offset_ray_origin(p, n), d)
+            Ray::new(offset_ray_origin(p, p_err, n), d)
         })
         .collect()
 }

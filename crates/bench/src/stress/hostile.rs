@@ -241,6 +241,7 @@ pub fn cases() -> Vec<Case> {
         tex("texture: NaN and Inf UVs", "nan-uv.png", checker_png(4, 4), "usemtl Floor\nvt nan nan\nvt inf -inf\nv 0 2 0\nv 1 2 0\nv 0 3 0\nf -3/-2 -2/-1 -1/-2\n"),
         tex("texture: huge UVs (1e30)", "huge-uv.png", checker_png(4, 4), "usemtl Floor\nvt 1e30 -1e30\nvt 3e38 0\nv 0 2 0\nv 1 2 0\nv 0 3 0\nf -3/-2 -2/-1 -1/-2\n"),
         tex("texture: not an image", "broken.png", b"this is not a PNG".to_vec(), ""),
+        tex("texture: header claims 100000x100000", "giant.png", png_header_only(100_000, 100_000), ""),
         case("texture: missing file", File("missing.png".into()), scene(&base_obj(""), &textured("missing.png"), "5, 5, 5")),
     ];
     for (label, w, h) in [("xml: 1x1 image", 1, 1), ("xml: 1000x1 image", 1000, 1)] {
@@ -320,4 +321,33 @@ pub fn run(s: &Settings, sink: &mut dyn FnMut(Row)) {
     for c in cases() {
         sink(check(&c, s.hostile_size, s.hostile_spp));
     }
+}
+
+/// A PNG that is only a signature, an IHDR claiming `w` x `h` 8-bit RGB
+/// pixels and an IEND: what a reader must reject without allocating.
+fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = !0u32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            }
+        }
+        !c
+    }
+    let chunk = |kind: &[u8; 4], data: &[u8]| {
+        let mut v = (data.len() as u32).to_be_bytes().to_vec();
+        let body: Vec<u8> = kind.iter().chain(data).copied().collect();
+        v.extend(&body);
+        v.extend(crc32(&body).to_be_bytes());
+        v
+    };
+    let mut ihdr = w.to_be_bytes().to_vec();
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(chunk(b"IHDR", &ihdr));
+    png.extend(chunk(b"IEND", &[]));
+    png
 }

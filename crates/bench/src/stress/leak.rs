@@ -4,9 +4,10 @@
 //! to the last bit: the measured value is the brightest pixel, and the
 //! bound is exactly 0.
 //!
-//! The double-walled variants put a second box 1e-4 outside the first (a
-//! thin wall with two faces): a ray origin offset larger than the gap, or a
-//! crack along a shared edge, lets light through. [`LeakScene::hole`] opens
+//! The double-walled variants put a second box 1e-4 or 1e-6 outside the
+//! first (a thin wall with two faces; 1e-6 is 8 ULPs of the coordinate 1):
+//! a ray origin offset larger than the gap, or a crack along a shared
+//! edge, lets light through. [`LeakScene::hole`] opens
 //! the back face of both walls (the one facing the back wall), for showing
 //! that the check can fail.
 
@@ -90,6 +91,11 @@ pub fn scenes() -> Vec<LeakScene> {
         LeakScene {
             flush_light: true,
             ..LeakScene::new("two walls 1e-4 apart, two-sided light 1e-4 under the ceiling", 2, 1e-4)
+        },
+        LeakScene::new("two walls 1e-6 apart", 2, 1e-6),
+        LeakScene {
+            flush_light: true,
+            ..LeakScene::new("two walls 1e-6 apart, two-sided light 1e-6 under the ceiling", 2, 1e-6)
         },
     ]
 }

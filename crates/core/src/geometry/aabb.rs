@@ -21,6 +21,15 @@ impl Aabb {
         Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
     #[inline]
+    /// The box moved by `by` (empty stays empty).
+    pub fn translated(self, by: Vec3) -> Aabb {
+        if self.is_empty() {
+            self
+        } else {
+            Aabb { min: self.min + by, max: self.max + by }
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
     }

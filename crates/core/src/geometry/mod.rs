@@ -18,5 +18,5 @@ pub mod wide;
 
 pub use aabb::Aabb;
 pub use binary::Bvh as BinaryBvh;
-pub use triangle::{intersect_triangle, intersect_triangle_a, RayPrecomp, TriHit};
+pub use triangle::{barycentric_point, intersect_triangle, intersect_triangle_a, RayPrecomp, TriHit};
 pub use wide::{Hit, Isa, WideBvh as Bvh, WideBvhN, WideStats as BvhStats};

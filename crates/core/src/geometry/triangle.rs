@@ -4,6 +4,7 @@
 //! (and in double precision when one is exactly zero), so a ray through a
 //! shared edge or vertex hits at least one of the triangles meeting there.
 
+use crate::math::gamma;
 use glam::{Vec3, Vec3A};
 
 /// Per-ray data shared by every triangle test of one traversal. The shear
@@ -106,6 +107,18 @@ pub fn intersect_triangle_a(r: &RayPrecomp, v: &[Vec3A; 3], t_max: f32) -> Optio
     }
     // u weights vertex 0 (edge b-c), vv vertex 1, w vertex 2.
     Some(TriHit { t, b1: vv * inv, b2: w * inv })
+}
+
+/// The point with barycentrics (1 - b1 - b2, b1, b2) on triangle `v`, and a
+/// conservative bound on its absolute error per axis (pbrt-v4's
+/// `gamma(7) * sum |b_i p_i|`, which also covers the rounding of b0 and of
+/// barycentrics that do not sum to exactly 1).
+#[inline]
+pub fn barycentric_point(v: &[Vec3; 3], b1: f32, b2: f32) -> (Vec3, Vec3) {
+    let b0 = 1.0 - b1 - b2;
+    let p = v[0] * b0 + v[1] * b1 + v[2] * b2;
+    let err = ((v[0] * b0).abs() + (v[1] * b1).abs() + (v[2] * b2).abs()) * gamma(7);
+    (p, err)
 }
 
 #[cfg(test)]

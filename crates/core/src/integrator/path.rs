@@ -195,12 +195,14 @@ impl PixelIntegrator for PathIntegrator {
                         let allowed = if reflect { flags.reflection } else { flags.transmission };
                         let f = if allowed && cos_gi != 0.0 { bxdf.f(wo, wi, mode) } else { Rgb::BLACK };
                         if !f.is_black() {
-                            let origin = offset_ray_origin(hit.p, if cos_gi > 0.0 { ng } else { -ng });
+                            let origin = offset_ray_origin(hit.p, hit.p_err, if cos_gi > 0.0 { ng } else { -ng });
                             let shadow = if ls.infinite {
                                 Ray { o: origin, d: ls.wi, t_max: f32::INFINITY }
                             } else {
-                                let target = offset_ray_origin(ls.p, ls.n);
-                                Ray { o: origin, d: target - origin, t_max: 1.0 }
+                                // Both ends offset past their error boxes.
+                                let to = offset_ray_origin(ls.p, ls.p_err, ls.n) - origin;
+                                let len = to.length();
+                                Ray { o: origin, d: to / len, t_max: len }
                             };
                             *rays += 1;
                             if !scene.occluded(&shadow) {
@@ -237,7 +239,7 @@ impl PixelIntegrator for PathIntegrator {
             prev_delta = bs.delta;
             prev_pdf = bs.pdf;
             prev_p = hit.p;
-            ray = Ray::new(offset_ray_origin(hit.p, if cos_gi > 0.0 { ng } else { -ng }), wi_w);
+            ray = Ray::new(offset_ray_origin(hit.p, hit.p_err, if cos_gi > 0.0 { ng } else { -ng }), wi_w);
             depth += 1;
 
             // Russian roulette (pbrt-v4): unbiased, the survivors carry 1/(1-q).

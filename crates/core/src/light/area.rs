@@ -4,14 +4,13 @@
 //! uniformly by area, converted to solid angle at the reference point.
 
 use super::{LightFlags, LightHit, LightModel, LightSample, SceneSphere};
-use crate::geometry::{intersect_triangle, Aabb, RayPrecomp};
+use crate::geometry::{barycentric_point, intersect_triangle, Aabb, RayPrecomp};
 use crate::math::{warp, Rgb, Vec3, PI};
 
 #[derive(Clone, Copy, Debug)]
 pub struct AreaLight {
-    pub p0: Vec3,
-    pub e1: Vec3,
-    pub e2: Vec3,
+    /// The triangle's vertices, in the BVH's order (barycentrics agree).
+    pub v: [Vec3; 3],
     /// Unit normal of the emitting side.
     pub n: Vec3,
     pub area: f32,
@@ -23,7 +22,11 @@ impl AreaLight {
     pub fn new(v: [Vec3; 3], n: Vec3, radiance: Rgb, two_sided: bool) -> AreaLight {
         let e1 = v[1] - v[0];
         let e2 = v[2] - v[0];
-        AreaLight { p0: v[0], e1, e2, n, area: 0.5 * e1.cross(e2).length(), radiance, two_sided }
+        AreaLight { v, n, area: 0.5 * e1.cross(e2).length(), radiance, two_sided }
+    }
+
+    pub fn translate(&mut self, by: Vec3) {
+        self.v = self.v.map(|p| p + by);
     }
 
     /// Radiance leaving the light toward direction `w` (pointing away from it).
@@ -55,7 +58,7 @@ impl LightModel for AreaLight {
     #[inline]
     fn sample_li(&self, p_ref: Vec3, u: [f32; 2], _: &SceneSphere) -> Option<LightSample> {
         let (b1, b2) = warp::uniform_triangle(u[0], u[1]);
-        let p = self.p0 + self.e1 * b1 + self.e2 * b2;
+        let (p, p_err) = barycentric_point(&self.v, b1, b2);
         let d = p - p_ref;
         let dist2 = d.length_squared();
         if !(dist2 > 0.0) {
@@ -75,7 +78,7 @@ impl LightModel for AreaLight {
         if !pdf.is_finite() {
             return None;
         }
-        Some(LightSample { p, wi, dist, n, radiance: self.radiance, pdf, infinite: false })
+        Some(LightSample { p, p_err, wi, dist, n, radiance: self.radiance, pdf, infinite: false })
     }
 
     #[inline]
@@ -95,9 +98,8 @@ impl LightModel for AreaLight {
     }
 
     fn intersect(&self, p: Vec3, w: Vec3) -> Option<LightHit> {
-        let tri = [self.p0, self.p0 + self.e1, self.p0 + self.e2];
-        let h = intersect_triangle(&RayPrecomp::new(p, w), &tri, f32::INFINITY)?;
-        Some(LightHit::Surface { p: self.p0 + self.e1 * h.b1 + self.e2 * h.b2 })
+        let h = intersect_triangle(&RayPrecomp::new(p, w), &self.v, f32::INFINITY)?;
+        Some(LightHit::Surface { p: barycentric_point(&self.v, h.b1, h.b2).0 })
     }
 
     /// pi L A per lit side (the luminance of L).
@@ -106,7 +108,7 @@ impl LightModel for AreaLight {
     }
 
     fn bounds(&self) -> Option<Aabb> {
-        Some(Aabb::from_points(&[self.p0, self.p0 + self.e1, self.p0 + self.e2]))
+        Some(Aabb::from_points(&self.v))
     }
 
     fn flags(&self) -> LightFlags {

@@ -7,6 +7,7 @@
 
 use super::LightModel;
 use crate::context::BuildContext;
+use crate::math::Vec3;
 use crate::registry::{Case, CheckedParams, ParamSpec};
 use crate::Result;
 
@@ -17,6 +18,11 @@ pub trait BuiltinLight: LightModel + Clone + std::fmt::Debug + Send + Sync + Siz
     /// Parameter sets the light conformance suite runs.
     fn cases() -> Vec<Case>;
     fn build(p: &CheckedParams, ctx: &BuildContext) -> Result<Self>;
+    /// Moves the light by `by` (into render space, `Scene::origin`); lights
+    /// with no position (at infinity, directional) keep the default.
+    fn translate(&mut self, by: Vec3) {
+        let _ = by;
+    }
 }
 
 macro_rules! builtin_lights {
@@ -92,6 +98,21 @@ macro_rules! builtin_lights {
         }
 
         impl Light {
+            /// Moves the light by `by`: built lights are made in world
+            /// space, the scene is traced in render space (`Scene::origin`).
+            pub fn translate(&mut self, by: Vec3) {
+                if by == Vec3::ZERO {
+                    return;
+                }
+                match self {
+                    $(Light::$svariant(l) => l.translate(by),)*
+                    $(Light::$variant(l) => BuiltinLight::translate(l, by),)+
+                    Light::Plugin(l) => {
+                        *l = std::sync::Arc::new(plugin::InRenderSpace { inner: l.clone(), origin: -by });
+                    }
+                }
+            }
+
             /// The registry name of its kind ("area" for area lights,
             /// "plugin" for a plugin's).
             pub fn kind(&self) -> &'static str {

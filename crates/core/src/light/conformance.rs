@@ -243,7 +243,7 @@ fn power(light: &Light, rng: &mut Pcg32) -> Result<(), String> {
 fn finite(light: &Light, rng: &mut Pcg32) -> Result<(), String> {
     let mut points = vec![Vec3::ZERO, Vec3::splat(1e30), Vec3::splat(-1e-30), Vec3::new(1e20, -3.0, 0.5)];
     if let Light::Area(a) = light {
-        points.extend([a.p0, a.p0 + a.e1 * 0.5, a.p0 + (a.e1 + a.e2) * 0.3]);
+        points.extend([a.v[0], (a.v[0] + a.v[1]) * 0.5, a.v[0] * 0.4 + (a.v[1] + a.v[2]) * 0.3]);
     }
     if let Some(b) = light.bounds() {
         points.push(b.center());

@@ -24,7 +24,7 @@ pub struct DirectionalLight {
 impl LightModel for DirectionalLight {
     #[inline]
     fn sample_li(&self, _: Vec3, _: [f32; 2], _: &SceneSphere) -> Option<LightSample> {
-        Some(LightSample { p: Vec3::ZERO, wi: self.w, dist: f32::INFINITY, n: -self.w, radiance: self.irradiance, pdf: 1.0, infinite: true })
+        Some(LightSample { p: Vec3::ZERO, p_err: Vec3::ZERO, wi: self.w, dist: f32::INFINITY, n: -self.w, radiance: self.irradiance, pdf: 1.0, infinite: true })
     }
     fn pdf_li(&self, _: Vec3, _: &LightHit) -> f32 {
         0.0

@@ -21,7 +21,7 @@ impl LightModel for EnvironmentLight {
     #[inline]
     fn sample_li(&self, _: Vec3, u: [f32; 2], _: &SceneSphere) -> Option<LightSample> {
         let wi = warp::uniform_sphere(u[0], u[1]);
-        Some(LightSample { p: Vec3::ZERO, wi, dist: f32::INFINITY, n: -wi, radiance: self.radiance, pdf: warp::UNIFORM_SPHERE_PDF, infinite: true })
+        Some(LightSample { p: Vec3::ZERO, p_err: Vec3::ZERO, wi, dist: f32::INFINITY, n: -wi, radiance: self.radiance, pdf: warp::UNIFORM_SPHERE_PDF, infinite: true })
     }
     #[inline]
     fn pdf_li(&self, _: Vec3, at: &LightHit) -> f32 {

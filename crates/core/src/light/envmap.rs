@@ -142,7 +142,7 @@ impl LightModel for EnvMapLight {
             return None;
         }
         let radiance = self.eval_local(local);
-        Some(LightSample { p: Vec3::ZERO, wi, dist: f32::INFINITY, n: -wi, radiance, pdf, infinite: true })
+        Some(LightSample { p: Vec3::ZERO, p_err: Vec3::ZERO, wi, dist: f32::INFINITY, n: -wi, radiance, pdf, infinite: true })
     }
 
     fn pdf_li(&self, _: Vec3, at: &LightHit) -> f32 {

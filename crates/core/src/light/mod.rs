@@ -87,6 +87,10 @@ pub enum LightHit {
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
     pub p: Vec3,
+    /// Bound on the absolute error of `p` per axis (zero where `p` is exact,
+    /// e.g. a point light's position): shadow rays end at `p` offset past
+    /// it (`math::offset_ray_origin`).
+    pub p_err: Vec3,
     /// Unit direction from the reference point to `p`.
     pub wi: Vec3,
     pub dist: f32,

@@ -87,3 +87,83 @@ where
     e.origin = "plugin".into();
     e
 }
+
+/// A plugin light made in world space, used in render space (the world
+/// translated by `-origin`, `Scene::origin`): queries move to world space,
+/// answers back. Each call still goes through the plugin's own guarded
+/// twin.
+pub(super) struct InRenderSpace {
+    pub inner: Arc<dyn PluginLight>,
+    pub origin: Vec3,
+}
+
+impl InRenderSpace {
+    fn sphere(&self, s: &SceneSphere) -> SceneSphere {
+        SceneSphere { center: s.center + self.origin, radius: s.radius }
+    }
+    fn to_world(&self, at: &LightHit) -> LightHit {
+        match *at {
+            LightHit::Surface { p } => LightHit::Surface { p: p + self.origin },
+            inf => inf,
+        }
+    }
+    fn to_render(&self, at: LightHit) -> LightHit {
+        match at {
+            LightHit::Surface { p } => LightHit::Surface { p: p - self.origin },
+            inf => inf,
+        }
+    }
+}
+
+/// Only the guarded calls are used (they are what `Light` calls); the plain
+/// ones answer as an inert light would if the plugin panics.
+impl PluginLight for InRenderSpace {
+    fn sample_li(&self, p_ref: Vec3, u: [f32; 2], sphere: &SceneSphere) -> Option<LightSample> {
+        self.guarded_sample_li(p_ref, u, sphere).unwrap_or(None)
+    }
+    fn pdf_li(&self, p_ref: Vec3, at: &LightHit) -> f32 {
+        self.guarded_pdf_li(p_ref, at).unwrap_or(0.0)
+    }
+    fn radiance(&self, at: &LightHit, w: Vec3) -> Rgb {
+        self.guarded_radiance(at, w).unwrap_or(Rgb::BLACK)
+    }
+    fn intersect(&self, p: Vec3, w: Vec3) -> Option<LightHit> {
+        self.guarded_intersect(p, w).unwrap_or(None)
+    }
+    fn power(&self, sphere: &SceneSphere) -> f32 {
+        self.guarded_power(sphere).unwrap_or(0.0)
+    }
+    fn bounds(&self) -> Option<Aabb> {
+        self.guarded_bounds().unwrap_or(None)
+    }
+    fn flags(&self) -> LightFlags {
+        self.guarded_flags().unwrap_or_default()
+    }
+    fn guarded_sample_li(
+        &self,
+        p_ref: Vec3,
+        u: [f32; 2],
+        sphere: &SceneSphere,
+    ) -> Result<Option<LightSample>, PluginPanic> {
+        let s = self.inner.guarded_sample_li(p_ref + self.origin, u, &self.sphere(sphere))?;
+        Ok(s.map(|s| LightSample { p: if s.infinite { s.p } else { s.p - self.origin }, ..s }))
+    }
+    fn guarded_pdf_li(&self, p_ref: Vec3, at: &LightHit) -> Result<f32, PluginPanic> {
+        self.inner.guarded_pdf_li(p_ref + self.origin, &self.to_world(at))
+    }
+    fn guarded_radiance(&self, at: &LightHit, w: Vec3) -> Result<Rgb, PluginPanic> {
+        self.inner.guarded_radiance(&self.to_world(at), w)
+    }
+    fn guarded_intersect(&self, p: Vec3, w: Vec3) -> Result<Option<LightHit>, PluginPanic> {
+        Ok(self.inner.guarded_intersect(p + self.origin, w)?.map(|h| self.to_render(h)))
+    }
+    fn guarded_power(&self, sphere: &SceneSphere) -> Result<f32, PluginPanic> {
+        self.inner.guarded_power(&self.sphere(sphere))
+    }
+    fn guarded_bounds(&self) -> Result<Option<Aabb>, PluginPanic> {
+        Ok(self.inner.guarded_bounds()?.map(|b| b.translated(-self.origin)))
+    }
+    fn guarded_flags(&self) -> Result<LightFlags, PluginPanic> {
+        self.inner.guarded_flags()
+    }
+}

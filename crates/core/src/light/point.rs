@@ -67,6 +67,10 @@ impl BuiltinLight for PointLight {
     fn build(p: &CheckedParams, _: &BuildContext) -> Result<PointLight> {
         Ok(PointLight { p: p.vector("position"), intensity: p.rgb("intensity") })
     }
+
+    fn translate(&mut self, by: Vec3) {
+        self.p += by;
+    }
 }
 
 /// A delta light at `p` seen from `p_ref`: intensity toward `-wi` over
@@ -84,5 +88,5 @@ pub(super) fn delta_sample(p: Vec3, p_ref: Vec3, intensity: impl Fn(Vec3) -> Rgb
     if radiance.is_black() || !radiance.is_finite() {
         return None;
     }
-    Some(LightSample { p, wi, dist, n: -wi, radiance, pdf: 1.0, infinite: false })
+    Some(LightSample { p, p_err: Vec3::ZERO, wi, dist, n: -wi, radiance, pdf: 1.0, infinite: false })
 }

@@ -103,4 +103,8 @@ impl BuiltinLight for SpotLight {
         let start = (p.float("falloff_start") as f32).to_radians().min(cutoff);
         Ok(SpotLight { p: pos, axis, intensity: p.rgb("intensity"), cos_cutoff: cutoff.cos(), cos_start: start.cos() })
     }
+
+    fn translate(&mut self, by: Vec3) {
+        self.p += by;
+    }
 }

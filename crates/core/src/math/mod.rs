@@ -13,7 +13,7 @@ pub mod spectrum;
 pub mod warp;
 
 pub use frame::Frame;
-pub use offset::offset_ray_origin;
+pub use offset::{gamma, next_float_down, next_float_up, offset_ray_origin, MACHINE_EPSILON};
 pub use rgb::Rgb;
 pub use rng::{hash_u64, Pcg32};
 

@@ -29,7 +29,11 @@ pub(crate) struct RawGeometry {
     /// Per shape, its first slot.
     pub shape_slots: Vec<u32>,
     pub slot_used: Vec<bool>,
+    /// Bounds of `tris` (render space).
     pub extent: Aabb,
+    /// Where render space's zero is in the world: `tris` are the world's
+    /// triangles minus `origin` ([`render_origin`]).
+    pub origin: Vec3,
     pub dropped_degenerate: usize,
     pub dropped_non_finite: usize,
     pub warnings: Vec<String>,
@@ -174,7 +178,14 @@ impl GeometryStage {
         for &s in &geo.slots {
             slot_used[s as usize] = true;
         }
-        let extent = geo.tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let world = geo.tris.iter().flatten().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let origin = render_origin(&world);
+        if origin != Vec3::ZERO {
+            for t in &mut geo.tris {
+                *t = t.map(|p| p - origin);
+            }
+        }
+        let extent = world.translated(-origin);
         let g = Arc::new(RawGeometry {
             id: ids.fresh(),
             tris: geo.tris,
@@ -186,6 +197,7 @@ impl GeometryStage {
             shape_slots,
             slot_used,
             extent,
+            origin,
             dropped_degenerate,
             dropped_non_finite,
             warnings,
@@ -241,5 +253,63 @@ fn drop_degenerate(geo: &mut Geometry) {
     for list in [&mut geo.slots, &mut geo.prim_normals, &mut geo.prim_uvs] {
         let mut k = keep.iter();
         list.retain(|_| *k.next().unwrap());
+    }
+}
+
+/// The translation from world to render space for geometry with world
+/// bounds `b`: per axis, a float `c` such that `v - c` is exact for every
+/// coordinate `v` of that axis (Sterbenz: `c / 2 <= v <= 2 c`), and as
+/// near the centre as that allows; 0 where no such `c` exists (the bounds
+/// reach zero, or span more than a factor of 4). Nothing is rounded, so the
+/// triangles are the world's, but a scene far from the origin gets small
+/// coordinates: hit points, their error bounds and the ray offsets are
+/// then as tight as at the origin (pbrt-v4 renders in a camera-relative
+/// space for the same reason; a bounds-relative one keeps the geometry
+/// when the camera moves, so a camera edit rebuilds no BVH).
+pub(crate) fn render_origin(b: &Aabb) -> Vec3 {
+    if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
+        return Vec3::ZERO;
+    }
+    let axis = |lo: f32, hi: f32| -> f32 {
+        if lo > 0.0 && hi <= 4.0 * lo {
+            exact_shift(lo, hi)
+        } else if hi < 0.0 && lo >= 4.0 * hi {
+            -exact_shift(-hi, -lo)
+        } else {
+            0.0
+        }
+    };
+    Vec3::new(axis(b.min.x, b.max.x), axis(b.min.y, b.max.y), axis(b.min.z, b.max.z))
+}
+
+/// For 0 < lo <= hi <= 4 lo: the value nearest the midpoint in
+/// [hi / 2, 2 lo], where subtracting it from any value of [lo, hi] is exact.
+fn exact_shift(lo: f32, hi: f32) -> f32 {
+    let c = (0.5 * lo + 0.5 * hi).clamp(0.5 * hi, 2.0 * lo);
+    // Halving and doubling are exact, so the check is the condition itself.
+    if 0.5 * c <= lo && hi <= 2.0 * c {
+        c
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod render_space_tests {
+    use super::*;
+
+    #[test]
+    fn the_shift_is_exact_and_only_where_it_can_be() {
+        let b = Aabb { min: Vec3::new(1e6 - 1.0, -1.0, -2e6 - 3.0), max: Vec3::new(1e6 + 2.0, 1.0, -2e6 + 1.0) };
+        let o = render_origin(&b);
+        assert_eq!(o.y, 0.0, "an axis through zero is not moved");
+        assert!((o.x - (1e6 + 0.5)).abs() <= 0.5 && (o.z + 2e6 + 1.0).abs() <= 1.0, "{o:?}");
+        for v in [1e6 - 1.0, 1e6 - 0.9375, 1e6 + 1.0625, 1e6 + 2.0] {
+            let d = v - o.x;
+            assert_eq!(d + o.x, v, "{v} - {} rounded", o.x);
+        }
+        let wide = Aabb { min: Vec3::splat(1.0), max: Vec3::splat(5.0) };
+        assert_eq!(render_origin(&wide), Vec3::ZERO, "a span over 4x cannot be shifted exactly");
+        assert_eq!(render_origin(&Aabb::EMPTY), Vec3::ZERO);
     }
 }

@@ -186,7 +186,12 @@ impl SceneCache {
         let (mut lights, moved, named) = lights::area_lights(desc, &mats, &geo, &mut prims, &mut light_warnings)?;
         let emissive_triangles = lights.len();
         let ctx = BuildContext::new(mats.textures.clone());
+        let first_named = lights.len();
         let infinite_lights = lights::named_lights(&named, registries, &ctx, &mut lights)?;
+        // Named lights are made in world space; the scene is in render space.
+        for l in &mut lights[first_named..] {
+            l.translate(-geo.origin);
+        }
         light_warnings.extend(ctx.take_warnings());
         // Lights' textures are not a material-stage input.
         self.textures.take_used();
@@ -206,7 +211,8 @@ impl SceneCache {
         };
         let light_sampler = PowerLightSampler::new(&lights, &sphere);
         let cam = &desc.camera;
-        let camera = Camera::new(&cam.params(), cam.width, cam.height);
+        let mut camera = Camera::new(&cam.params(), cam.width, cam.height);
+        camera.eye -= geo.origin;
         fresh_warnings.extend(light_warnings.iter().cloned());
         warnings.extend(light_warnings);
         for w in &fresh_warnings {
@@ -234,6 +240,7 @@ impl SceneCache {
             infinite_lights,
             sphere,
             stats,
+            origin: geo.origin,
         };
         Ok((scene, warnings))
     }

@@ -18,15 +18,11 @@
 //! The near plane of each axis is chosen per ray from the sign of `inv_d`.
 
 use crate::geometry::Aabb;
+use crate::math::gamma;
 use glam::Vec3;
 
 /// Far-distance scale that makes the slab test conservative (pbrt-v4).
 pub(super) const FAR_SCALE: f32 = 1.0 + 2.0 * gamma(3);
-
-const fn gamma(n: i32) -> f32 {
-    let e = f32::EPSILON * 0.5;
-    (n as f32 * e) / (1.0 - n as f32 * e)
-}
 
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
