@@ -50,11 +50,16 @@ fn offset_origins_do_not_self_intersect_at_any_scale() {
     // starts on, nor a coplanar neighbour, on either side, for directions
     // from the normal down to grazing at 1e-6 rad, from 1e-5 to 1e5 scale
     // and up to 1e6 scene sizes from the origin.
+    // The grid is tilted, or lies in y = 0 (exact y, so a zero error bound
+    // along the normal: the triangle test's bound on t must do the work).
     for scale in [1e-5f32, 1e-3, 1.0, 1e3, 1e5] {
         for far in [0.0, 1e4, 1e6] {
-            let (tested, hits) = caustic::stress::scale::grazing_rehits(scale, far, 4000);
-            assert!(tested > 3000, "scale {scale}, far {far}: only {tested} rays hit the grid");
-            assert_eq!(hits, 0, "scale {scale}, far {far}: {hits} of {tested} rays re-hit the surface they left");
+            for tilted in [true, false] {
+                let (tested, hits) = caustic::stress::scale::grazing_rehits(scale, far, 4000, tilted);
+                let at = format!("scale {scale}, far {far}, tilted {tilted}");
+                assert!(tested > 3000, "{at}: only {tested} rays hit the grid");
+                assert_eq!(hits, 0, "{at}: {hits} of {tested} rays re-hit the surface they left");
+            }
         }
     }
 }

@@ -14,12 +14,7 @@ use caustic::stress::{self, render_files, scale, stats, Check, Status, StressOpt
 /// everything else meanwhile. Each says what is wrong; the command
 /// (`caustic stress`) still reports them as FAILED. Remove an entry when
 /// its bug is fixed (the test says when a listed row passes).
-const KNOWN_BUGS: &[(&str, &str, &str)] = &[(
-    "scale",
-    "camera 1e6 from a unit box (against 1e3)",
-    "the box seen from 1e6 away renders 0.6% brighter than from 1e3 (R = 6 at the fast settings): \
-         not yet explained; the primary rays' origins are 1e6 away, every other row moved or scaled passes",
-)];
+const KNOWN_BUGS: &[(&str, &str, &str)] = &[];
 
 fn run(checks: &[Check]) -> StressReport {
     // Only the dataset checks look for ../shared (absent under CI=true, that
@@ -62,7 +57,8 @@ fn assert_passes(report: &StressReport) {
 #[test]
 fn scale_invariance() {
     let r = run(&[Check::Scale]);
-    assert_eq!(r.rows.len(), 3, "{r}");
+    // The placements, the far camera and the grazing rays.
+    assert_eq!(r.rows.len(), scale::placements(false).len() + 2, "{r}");
     assert_passes(&r);
 }
 

@@ -10,7 +10,7 @@
 use crate::bxdf::Material;
 use crate::camera::Camera;
 use crate::geometry::{barycentric_point, Bvh};
-use crate::light::{Light, PowerLightSampler, SceneSphere};
+use crate::light::{AreaLight, Light, PowerLightSampler, SceneSphere};
 use crate::math::{Ray, Vec2, Vec3};
 use crate::sampler::Sampler;
 use std::sync::Arc;
@@ -107,7 +107,14 @@ impl Scene {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
-        let h = self.bvh.intersect(ray)?;
+        let h = match self.far_start(ray) {
+            None => self.bvh.intersect(ray)?,
+            Some((near, t0)) => {
+                let mut h = self.bvh.intersect(&near)?;
+                h.t += t0;
+                h
+            }
+        };
         let prim = self.prims[h.prim as usize];
         let v = self.bvh.triangle(h.prim);
         let b0 = 1.0 - h.b1 - h.b2;
@@ -135,6 +142,34 @@ impl Scene {
         Some(SurfaceHit { p, p_err, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
     }
 
+    /// A ray from farther than 16 scene radii (a camera 1e6 away from a
+    /// unit scene) is started again 2 radii before its closest approach
+    /// to the scene's centre, where nothing can be (the scene's sphere
+    /// bounds it): along the same line, but with the small t whose f32
+    /// resolution orders surfaces a hundredth of a unit apart (at t = 1e6
+    /// an f32 t resolves 0.06, so the front and back faces of a thin object
+    /// would trade places). The new origin is computed in f64. Returns the
+    /// ray and the t it starts at.
+    #[inline]
+    fn far_start(&self, ray: &Ray) -> Option<(Ray, f32)> {
+        const FAR: f32 = 16.0;
+        let r = self.sphere.radius;
+        if (ray.o - self.sphere.center).length_squared() <= (FAR * r) * (FAR * r) {
+            return None;
+        }
+        let (o, d, c) = (ray.o.as_dvec3(), ray.d.as_dvec3(), self.sphere.center.as_dvec3());
+        let dd = d.length_squared();
+        if !(dd > 0.0) {
+            return None;
+        }
+        let t0 = (c - o).dot(d) / dd - 2.0 * r as f64 / dd.sqrt();
+        if !(t0 > 0.0) || t0 >= ray.t_max as f64 {
+            return None;
+        }
+        let near = Ray { o: (o + d * t0).as_vec3(), d: ray.d, t_max: (ray.t_max as f64 - t0) as f32 };
+        Some((near, t0 as f32))
+    }
+
     /// The material seen through each pixel's centre (`NONE` where the
     /// camera ray escapes), row by row: regions for per-material error
     /// tables.
@@ -157,5 +192,15 @@ impl Scene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.bvh.occluded(ray)
+    }
+
+    /// Whether a shadow ray toward a point on `light` is blocked by
+    /// anything but the light's own triangle.
+    #[inline]
+    pub fn occluded_toward(&self, ray: &Ray, light: &Light) -> bool {
+        match light {
+            Light::Area(AreaLight { prim: Some(p), .. }) => self.bvh.occluded_except(ray, *p),
+            _ => self.bvh.occluded(ray),
+        }
     }
 }

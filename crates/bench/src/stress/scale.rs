@@ -72,11 +72,15 @@ pub fn box_scene(at: Placement, size: u32) -> SceneFiles {
 }
 
 /// The box at scale 1 seen from `distance` away along +z (the axis of its
-/// opening), framed as from 3.6 away with 40 degrees.
+/// opening), framed as from 3.6 away with 40 degrees. The eye is level
+/// with the ceiling, so the light (which faces down) is never seen
+/// directly: from below, its apparent height (2 / distance of a unit) would
+/// differ between the two distances compared, a real perspective change
+/// that a light of radiance 12 makes visible.
 pub fn far_camera_scene(distance: f64, size: u32) -> SceneFiles {
     let half = 3.625 * 20f64.to_radians().tan();
     let cam = CameraSpec {
-        eye: [0.0, 1.0, distance],
+        eye: [0.0, 2.0, distance],
         look_at: [0.0, 1.0, 0.0],
         up: [0.0, 1.0, 0.0],
         fovy: 2.0 * (half / distance).atan().to_degrees(),
@@ -157,14 +161,14 @@ pub fn run(s: &Settings, sink: &mut dyn FnMut(Row)) {
 
 /// The box from 1e6 away against the same from 1e3.
 fn far_camera_row(s: &Settings) -> Row {
-    let label = "camera 1e6 from a unit box (against 1e3)";
-    let near = render_files(&far_camera_scene(1e3, s.scale_size), None, s.scale_spp, [1, 2]);
+    let label = "camera 1e6 from a unit box (against 1e4)";
+    let near = render_files(&far_camera_scene(1e4, s.scale_size), None, s.scale_spp, [1, 2]);
     let far = render_files(&far_camera_scene(1e6, s.scale_size), None, s.scale_spp, [3, 4]);
     let (near, far) = match (near, far) {
         (Ok(n), Ok(f)) => (n, f),
         (Err(e), _) | (_, Err(e)) => return Row::error(Check::Scale, label, e),
     };
-    agreement_row(label, &near, &far, s.scale_block, "against the camera 1e3 away")
+    agreement_row(label, &near, &far, s.scale_block, "against the camera 1e4 away")
 }
 
 /// Rays leaving a flat surface at grazing elevations: the count that hit
@@ -174,22 +178,30 @@ fn grazing_row() -> Row {
     let (mut tested, mut hits) = (0, 0);
     for scale in [1e-5f32, 1e-3, 1.0, 1e3, 1e5] {
         for far in [0.0, 1e4, 1e6] {
-            let (t, h) = grazing_rehits(scale, far, 2000);
-            tested += t;
-            hits += h;
+            for tilted in [true, false] {
+                let (t, h) = grazing_rehits(scale, far, 2000, tilted);
+                tested += t;
+                hits += h;
+            }
         }
     }
-    let msg =
-        format!("{tested} rays from hit points on an 8x8-cell grid, scales 1e-5 to 1e5, 0 to 1e6 from the origin");
+    let msg = format!(
+        "{tested} rays from hit points on 8x8-cell grids (tilted, and in y = 0), scales 1e-5 to 1e5, 0 to 1e6 from the origin"
+    );
     Row::new(Check::Scale, label, hits == 0 && tested > 0, format!("{hits} re-hits"), "== 0", msg)
 }
 
-/// A flat n x n grid of triangles (2 per cell, tilted off the axes)
-/// spanning `size` around `centre`, and its unit normal.
-pub fn tilted_grid(n: usize, size: f32, centre: Vec3) -> (Vec<[Vec3; 3]>, Vec3) {
-    let u = Vec3::new(1.0, 0.1, 0.0).normalize();
-    let v = Vec3::new(0.2, 1.0, 0.3);
-    let v = (v - u * u.dot(v)).normalize();
+/// A flat n x n grid of triangles (2 per cell) spanning `size` around
+/// `centre`, tilted off the axes or in the plane y = centre.y, and its
+/// unit normal.
+pub fn flat_grid(n: usize, size: f32, centre: Vec3, tilted: bool) -> (Vec<[Vec3; 3]>, Vec3) {
+    let (u, v) = if tilted {
+        let u = Vec3::new(1.0, 0.1, 0.0).normalize();
+        let v = Vec3::new(0.2, 1.0, 0.3);
+        (u, (v - u * u.dot(v)).normalize())
+    } else {
+        (Vec3::X, Vec3::Z)
+    };
     let at = |i: usize, j: usize| centre + (u * (i as f32 / n as f32 - 0.5) + v * (j as f32 / n as f32 - 0.5)) * size;
     let mut tris = Vec::new();
     for i in 0..n {
@@ -201,15 +213,23 @@ pub fn tilted_grid(n: usize, size: f32, centre: Vec3) -> (Vec<[Vec3; 3]>, Vec3) 
     (tris, u.cross(v).normalize())
 }
 
-/// Casts `rays` rays at a tilted flat grid of size `scale` placed `far`
-/// scene sizes from the origin, alternately from either side; from each
-/// hit, a ray leaves on the side it came from, offset by the hit point's
-/// error bound (`offset_ray_origin`), at an elevation cycling through 1.5,
-/// 0.3, 1e-2, 1e-4 and 1e-6 rad. Returns (rays that left, rays that hit
-/// the grid again): a flat surface cannot be hit again by a ray leaving it.
-pub fn grazing_rehits(scale: f32, far: f32, rays: usize) -> (usize, usize) {
-    let centre = Vec3::new(0.37, -0.21, 0.13) * scale + Vec3::splat(far * scale);
-    let (tris, n) = tilted_grid(8, scale, centre);
+/// Casts `rays` rays at a flat grid of size `scale` placed `far` scene
+/// sizes from the origin, alternately from either side; from each hit, a
+/// ray leaves on the side it came from, offset by the hit point's error
+/// bound (`offset_ray_origin`), at an elevation cycling through 1.5, 0.3,
+/// 1e-2, 1e-4 and 1e-6 rad. Returns (rays that left, rays that hit the grid
+/// again): a flat surface cannot be hit again by a ray leaving it. The
+/// grid is tilted off the axes, or (`tilted` false) lies in the plane
+/// y = 0, where hit points have an exact y and a zero error bound along
+/// the normal: only the triangle test's own bound on t keeps rays leaving
+/// it from hitting it again.
+pub fn grazing_rehits(scale: f32, far: f32, rays: usize, tilted: bool) -> (usize, usize) {
+    let centre = if tilted {
+        Vec3::new(0.37, -0.21, 0.13) * scale + Vec3::splat(far * scale)
+    } else {
+        Vec3::new(0.37 * scale + far * scale, 0.0, 0.13 * scale + far * scale)
+    };
+    let (tris, n) = flat_grid(8, scale, centre, tilted);
     let bvh = Bvh::build(&tris);
     let frame = Frame::from_z(n);
     let mut rng = Pcg32::new(1, 2);

@@ -110,15 +110,24 @@ pub fn intersect_triangle_a(r: &RayPrecomp, v: &[Vec3A; 3], t_max: f32) -> Optio
 }
 
 /// The point with barycentrics (1 - b1 - b2, b1, b2) on triangle `v`, and a
-/// conservative bound on its absolute error per axis (pbrt-v4's
-/// `gamma(7) * sum |b_i p_i|`, which also covers the rounding of b0 and of
-/// barycentrics that do not sum to exactly 1).
+/// conservative bound on its absolute error per axis.
+///
+/// pbrt-v4's bound is `gamma(7) * sum |b_i p_i|` per axis (it also covers
+/// the rounding of b0 and of barycentrics that do not sum to exactly 1).
+/// Here every axis gets the largest of the three: the point's own error
+/// along an axis can be zero (a floor in y = 0 has exact y), but the next
+/// ray's triangle tests mix the axes (the shear adds `slope * z` to x and
+/// y), so an origin offset by an exact zero would sit inside the test's
+/// rounding of its own plane and hit it again at grazing angles
+/// (tests/geometry.rs, the grid in y = 0). With the largest component
+/// on every axis the offset is at least the rounding of the point's
+/// largest coordinate, which the tests' errors near that point are not.
 #[inline]
 pub fn barycentric_point(v: &[Vec3; 3], b1: f32, b2: f32) -> (Vec3, Vec3) {
     let b0 = 1.0 - b1 - b2;
     let p = v[0] * b0 + v[1] * b1 + v[2] * b2;
     let err = ((v[0] * b0).abs() + (v[1] * b1).abs() + (v[2] * b2).abs()) * gamma(7);
-    (p, err)
+    (p, Vec3::splat(err.max_element()))
 }
 
 #[cfg(test)]

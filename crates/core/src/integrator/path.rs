@@ -199,13 +199,14 @@ impl PixelIntegrator for PathIntegrator {
                             let shadow = if ls.infinite {
                                 Ray { o: origin, d: ls.wi, t_max: f32::INFINITY }
                             } else {
-                                // Both ends offset past their error boxes.
+                                // Both ends offset past their error boxes;
+                                // the light's own triangle cannot block it.
                                 let to = offset_ray_origin(ls.p, ls.p_err, ls.n) - origin;
                                 let len = to.length();
                                 Ray { o: origin, d: to / len, t_max: len }
                             };
                             *rays += 1;
-                            if !scene.occluded(&shadow) {
+                            if !scene.occluded_toward(&shadow, light) {
                                 let light_pdf = pmf * ls.pdf;
                                 let w = match self.strategy {
                                     Strategy::Mis if !light.flags().delta => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),

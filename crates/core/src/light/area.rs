@@ -16,13 +16,16 @@ pub struct AreaLight {
     pub area: f32,
     pub radiance: Rgb,
     pub two_sided: bool,
+    /// The scene triangle it is (None for a light alone): shadow rays
+    /// toward it ignore that triangle.
+    pub prim: Option<u32>,
 }
 
 impl AreaLight {
     pub fn new(v: [Vec3; 3], n: Vec3, radiance: Rgb, two_sided: bool) -> AreaLight {
         let e1 = v[1] - v[0];
         let e2 = v[2] - v[0];
-        AreaLight { v, n, area: 0.5 * e1.cross(e2).length(), radiance, two_sided }
+        AreaLight { v, n, area: 0.5 * e1.cross(e2).length(), radiance, two_sided, prim: None }
     }
 
     pub fn translate(&mut self, by: Vec3) {

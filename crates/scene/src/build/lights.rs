@@ -87,7 +87,9 @@ pub(crate) fn area_lights<'d>(
             moved.push((i as u32, v));
         }
         prim.light = lights.len() as u32;
-        lights.push(Light::Area(AreaLight::new(v, n, radiance, two_sided)));
+        let mut area = AreaLight::new(v, n, radiance, two_sided);
+        area.prim = Some(i as u32);
+        lights.push(Light::Area(area));
     }
     for (id, _) in emitting.iter().filter(|(id, _)| !used[**id as usize]) {
         warnings.push(format!("light material '{}' is defined but no triangle uses it", mats.names[*id as usize]));

@@ -288,13 +288,20 @@ impl<const W: usize, const M: usize> WideBvhN<W, M> {
     /// Any hit with t in (0, ray.t_max): shadow rays stop at the first one.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
+        self.occluded_except(ray, NO_PRIM)
+    }
+
+    /// Whether anything but triangle `skip` (a build-input index) is hit:
+    /// a shadow ray ending on a light triangle cannot be blocked by that
+    /// triangle, however its `t` near the end rounds.
+    pub fn occluded_except(&self, ray: &Ray, skip: u32) -> bool {
         match self.isa {
             // SAFETY: as in `intersect`.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { traverse::x86::occluded_avx2(self, ray) },
+            Isa::Avx2 => unsafe { traverse::x86::occluded_avx2(self, ray, skip) },
             #[cfg(target_arch = "x86_64")]
-            Isa::Sse2 => traverse::x86::occluded_sse2(self, ray),
-            Isa::Portable => traverse::occluded(self, ray, kernel::Portable),
+            Isa::Sse2 => traverse::x86::occluded_sse2(self, ray, skip),
+            Isa::Portable => traverse::occluded(self, ray, skip, kernel::Portable),
         }
     }
 }

@@ -357,7 +357,7 @@ pub(super) unsafe fn occluded8<const W: usize, const M: usize>(bvh: &WideBvhN<W,
     let k = Avx2::assume();
     let Some(p) = Rays8::new(rays) else {
         for (r, o) in rays.iter().zip(out.iter_mut()) {
-            *o = super::traverse::occluded(bvh, r, k);
+            *o = super::traverse::occluded(bvh, r, NO_PRIM, k);
         }
         return;
     };
@@ -376,7 +376,7 @@ pub(super) unsafe fn occluded8<const W: usize, const M: usize>(bvh: &WideBvhN<W,
                 while m != 0 {
                     let i = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    if occluded_from(bvh, &rays[i], k, cur) {
+                    if occluded_from(bvh, &rays[i], NO_PRIM, k, cur) {
                         alive &= !(1 << i);
                     }
                 }

@@ -14,7 +14,7 @@
 
 use super::build::MAX_DEPTH;
 use super::kernel::Kernel;
-use super::leaf::{LaneHits, TriRay};
+use super::leaf::{LaneHits, TriRay, NO_PRIM};
 use super::node::{BoxRay, ChildRef};
 use super::{Hit, WideBvhN};
 use crate::math::Ray;
@@ -208,15 +208,22 @@ pub(super) fn closest_from<K: Kernel, const W: usize, const M: usize>(
 }
 
 #[inline(always)]
-pub(super) fn occluded<K: Kernel, const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray, k: K) -> bool {
-    !bvh.nodes.is_empty() && traceable(ray) && occluded_from(bvh, ray, k, ChildRef::node(0))
+pub(super) fn occluded<K: Kernel, const W: usize, const M: usize>(
+    bvh: &WideBvhN<W, M>,
+    ray: &Ray,
+    skip: u32,
+    k: K,
+) -> bool {
+    !bvh.nodes.is_empty() && traceable(ray) && occluded_from(bvh, ray, skip, k, ChildRef::node(0))
 }
 
-/// Any hit below `start` (of a [`traceable`] ray).
+/// Any hit below `start` (of a [`traceable`] ray), other than on the
+/// triangle `skip` (`NO_PRIM`: none).
 #[inline(always)]
 pub(super) fn occluded_from<K: Kernel, const W: usize, const M: usize>(
     bvh: &WideBvhN<W, M>,
     ray: &Ray,
+    skip: u32,
     k: K,
     start: ChildRef,
 ) -> bool {
@@ -247,7 +254,15 @@ pub(super) fn occluded_from<K: Kernel, const W: usize, const M: usize>(
             let (first, count) = cur.groups();
             let tr = tr.get_or_insert_with(|| TriRay::new(ray.o, ray.d));
             for g in &bvh.groups[first..first + count] {
-                if k.tris(g, tr, t_max, &mut lanes) != 0 {
+                let mut hits = k.tris(g, tr, t_max, &mut lanes);
+                if hits != 0 && skip != NO_PRIM {
+                    for (i, &p) in g.prim.iter().enumerate() {
+                        if p == skip {
+                            hits &= !(1 << i);
+                        }
+                    }
+                }
+                if hits != 0 {
                     return true;
                 }
             }
@@ -275,15 +290,15 @@ pub(super) mod x86 {
     /// # Safety
     /// As [`closest_avx2`].
     #[target_feature(enable = "avx2,bmi1,popcnt")]
-    pub unsafe fn occluded_avx2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray) -> bool {
-        super::occluded(bvh, ray, Avx2::assume())
+    pub unsafe fn occluded_avx2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray, skip: u32) -> bool {
+        super::occluded(bvh, ray, skip, Avx2::assume())
     }
 
     pub fn closest_sse2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray) -> Option<Hit> {
         super::closest(bvh, ray, Sse2)
     }
 
-    pub fn occluded_sse2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray) -> bool {
-        super::occluded(bvh, ray, Sse2)
+    pub fn occluded_sse2<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, ray: &Ray, skip: u32) -> bool {
+        super::occluded(bvh, ray, skip, Sse2)
     }
 }
