@@ -16,7 +16,7 @@ use caustic::bxdf::conformance::{check_all, check_entry};
 use caustic::bxdf::{BxdfModel, Material, TransportMode};
 use caustic::context::BuildContext;
 use caustic::error::Location;
-use caustic::guard::plugin_panics;
+use caustic::guard::{plugin_bad_values, plugin_panics};
 use caustic::integrator::PathIntegrator;
 use caustic::math::{Rgb, Vec2, Vec3};
 use caustic::plugin::{load_plugin, LoadedPlugin, ABI_FINGERPRINT};
@@ -273,6 +273,29 @@ fn a_panicking_plugin_bxdf_is_black_and_counted() {
     assert!(!out.cancelled && out.stats.nonfinite == 0);
     assert!(out.film.image().iter().all(|p| p.is_finite()));
     assert!(plugin_panics() > before);
+}
+
+#[test]
+fn a_plugin_bxdf_returning_nan_or_negative_values_never_reaches_the_film() {
+    let r = registries_with("test_panic");
+    let m = bxdf(&r, "bad_values", &Params::new()).unwrap();
+    let b = m.bxdf(Vec2::ZERO);
+    let before = plugin_bad_values();
+    let (wo, wi) = (Vec3::new(0.3, 0.0, 0.95).normalize(), Vec3::new(-0.3, 0.0, 0.95).normalize());
+    assert_eq!(b.f(wo, wi, MODE), Rgb::BLACK, "NaN channel");
+    assert_eq!(b.f(-wi * Vec3::new(1.0, 1.0, -1.0), wi, MODE), Rgb::BLACK, "negative and infinite channels");
+    assert_eq!(b.pdf(wo, wi, MODE), 0.0, "negative pdf");
+    assert!(b.sample_f(wo, 0.2, [0.5, 0.5], MODE).is_none(), "zero pdf");
+    assert!(b.sample_f(wo, 0.8, [0.5, 0.5], MODE).is_none(), "NaN value");
+    assert_eq!(plugin_bad_values(), before + 5);
+
+    // A whole render with it on the tall block: finishes, every pixel
+    // finite and non-negative, nothing for the film to discard.
+    let before = plugin_bad_values();
+    let out = render_path(&cornell_with(16, "TallBlock", Some(m.clone())), 2);
+    assert!(!out.cancelled && out.stats.nonfinite == 0, "{:?}", out.stats);
+    assert!(out.film.image().iter().all(|p| p.is_finite() && p.0.iter().all(|c| *c >= 0.0)));
+    assert!(plugin_bad_values() > before);
 }
 
 #[test]

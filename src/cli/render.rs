@@ -191,8 +191,17 @@ pub fn run(a: RenderArgs) -> Result<i32> {
     };
     write_outputs(&png, &exr, &img, a.exposure, &rec)?;
     let secs = out.elapsed.as_secs_f64().max(1e-9);
+    // Misbehaving plugins, if any (each was named once in a warning).
+    let mut plugins = String::new();
+    let (panics, bad) = (caustic::guard::plugin_panics(), caustic::guard::plugin_bad_values());
+    if panics > 0 {
+        plugins += &format!(", {panics} plugin calls panicked");
+    }
+    if bad > 0 {
+        plugins += &format!(", {bad} bad plugin values discarded");
+    }
     println!(
-        "{w}x{h}, {} spp{}, {:.2} s, {:.3} Msamples/s, {:.2} Mrays/s, {} NaN/Inf samples discarded -> {}, {}",
+        "{w}x{h}, {} spp{}, {:.2} s, {:.3} Msamples/s, {:.2} Mrays/s, {} NaN/Inf samples discarded{plugins} -> {}, {}",
         out.spp,
         if out.cancelled { format!(" (interrupted, {} requested)", scene.spp) } else { String::new() },
         secs,

@@ -94,3 +94,27 @@ pub fn report_panic(msg: &str) {
         );
     }
 }
+
+static BAD_VALUES: AtomicU64 = AtomicU64::new(0);
+static WARNED: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Plugin answers discarded since start-up (NaN, infinite or negative
+/// values and pdfs, samples with a zero pdf), for the render summary.
+pub fn plugin_bad_values() -> u64 {
+    BAD_VALUES.load(Ordering::Relaxed)
+}
+
+/// Counts a discarded plugin answer; each plugin type is named once in a
+/// warning.
+#[cold]
+#[inline(never)]
+pub fn report_bad_value(plugin: &str, what: &str) {
+    BAD_VALUES.fetch_add(1, Ordering::Relaxed);
+    let mut warned = WARNED.lock().unwrap_or_else(|e| e.into_inner());
+    if !warned.iter().any(|w| w == plugin) {
+        warned.push(plugin.to_string());
+        log::warn!(
+            "plugin {plugin} returned {what}: discarded (black); later values it returns like that are only counted"
+        );
+    }
+}

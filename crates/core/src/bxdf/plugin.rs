@@ -36,7 +36,7 @@
 
 use super::{BsdfSample, BxdfFlags, BxdfModel, Material, TransportMode};
 use crate::context::BuildContext;
-use crate::guard::{catch_panic, record_panic, PluginPanic};
+use crate::guard::{catch_panic, record_panic, report_bad_value, PluginPanic};
 use crate::math::{Rgb, Vec2, Vec3};
 use crate::registry::{CheckedParams, Entry, ParamSpec};
 use std::fmt;
@@ -90,6 +90,18 @@ pub trait PluginMaterial: Send + Sync {
     fn guarded_uses_uv(&self) -> Result<bool, PluginPanic> {
         catch_panic(|| self.uses_uv())
     }
+    /// The implementing type's name (its crate path names the plugin), for
+    /// the warning about values the host discarded.
+    #[doc(hidden)]
+    fn type_name(&self) -> &'static str {
+        std::any::type_name::<Self>()
+    }
+}
+
+/// A value the renderer can use: finite and non-negative on every channel.
+#[inline]
+fn usable(c: Rgb) -> bool {
+    c.0.iter().all(|v| v.is_finite() && *v >= 0.0)
 }
 
 impl fmt::Debug for dyn PluginMaterial + '_ {
@@ -112,29 +124,68 @@ impl fmt::Debug for PluginBxdf<'_> {
     }
 }
 
+impl PluginBxdf<'_> {
+    #[cold]
+    #[inline(never)]
+    fn discard(&self, what: &str) {
+        report_bad_value(self.material.type_name(), what);
+    }
+}
+
+/// A plugin's answers are checked before the integrator sees them: a
+/// value or pdf that is NaN, infinite or negative, or a sample with a zero
+/// pdf, is discarded (black, 0, no sample) and counted
+/// ([`crate::guard::plugin_bad_values`]), and the plugin is named once in a
+/// warning, so a misbehaving BxDF cannot put NaN or negative light on the
+/// film.
 impl BxdfModel for PluginBxdf<'_> {
     #[inline]
     fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
-        self.material.guarded_f(self.uv, wo, wi, mode).unwrap_or_else(|p| {
+        let f = self.material.guarded_f(self.uv, wo, wi, mode).unwrap_or_else(|p| {
             record_panic(&p);
             Rgb::BLACK
-        })
+        });
+        if usable(f) {
+            f
+        } else {
+            self.discard(&format!("f = {:?}", f.0));
+            Rgb::BLACK
+        }
     }
 
     #[inline]
     fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample> {
-        self.material.guarded_sample_f(self.uv, wo, uc, u, mode).unwrap_or_else(|p| {
+        let s = self.material.guarded_sample_f(self.uv, wo, uc, u, mode).unwrap_or_else(|p| {
             record_panic(&p);
             None
-        })
+        })?;
+        let ok = s.pdf.is_finite()
+            && s.pdf > 0.0
+            && usable(s.f)
+            && s.wi.is_finite()
+            && s.wi != Vec3::ZERO
+            && s.eta.is_finite()
+            && s.eta > 0.0;
+        if ok {
+            Some(s)
+        } else {
+            self.discard(&format!("a sample with f = {:?}, pdf = {}, wi = {}, eta = {}", s.f.0, s.pdf, s.wi, s.eta));
+            None
+        }
     }
 
     #[inline]
     fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
-        self.material.guarded_pdf(self.uv, wo, wi, mode).unwrap_or_else(|p| {
+        let pdf = self.material.guarded_pdf(self.uv, wo, wi, mode).unwrap_or_else(|p| {
             record_panic(&p);
             0.0
-        })
+        });
+        if pdf.is_finite() && pdf >= 0.0 {
+            pdf
+        } else {
+            self.discard(&format!("pdf = {pdf}"));
+            0.0
+        }
     }
 
     #[inline]
