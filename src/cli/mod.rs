@@ -103,6 +103,22 @@ pub enum Command {
         #[arg(long = "check", value_name = "NAME")]
         checks: Vec<String>,
     },
+    /// Mutation-fuzzes the readers (scene files, OBJ, MTL, images) from seed
+    /// files; exits 1 if any input panics or takes over a second.
+    Fuzz {
+        /// Inputs per reader.
+        #[arg(long, default_value_t = 100_000)]
+        inputs: u64,
+        /// Only this reader (scene, obj, mtl, image) [default: all].
+        #[arg(long)]
+        reader: Option<String>,
+        /// Seed of the mutations.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where failing inputs are written.
+        #[arg(long, default_value = "fuzz-failures")]
+        keep: PathBuf,
+    },
 }
 
 /// Runs the command; the exit code on success (130 when interrupted).
@@ -114,6 +130,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Plugins { plugins } => plugins::run(&plugins),
         Command::Bench(a) => bench::run(a),
         Command::Stress { fast, datasets, checks } => stress::run(fast, datasets, &checks),
+        Command::Fuzz { inputs, reader, seed, keep } => stress::fuzz(inputs, reader.as_deref(), seed, &keep),
         Command::Convert { input, output, defines } => convert::run(&input, &output, &defines),
         Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner } => {
             compare::run(&test, &reference, blocks, error_image.as_deref(), &error_metric, mask, mitsuba_banner)

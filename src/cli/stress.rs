@@ -1,4 +1,5 @@
 //! `caustic stress`: the numerical-stability suite; exits 1 on a failed row.
+//! `caustic fuzz`: mutation fuzzing of the readers; exits 1 on a failure.
 
 use anyhow::Result;
 use std::path::PathBuf;
@@ -16,4 +17,41 @@ pub fn run(fast: bool, datasets: Option<PathBuf>, checks: &[String]) -> Result<i
     let report = run(&opts);
     println!("{report}");
     Ok(if report.passed() { 0 } else { 1 })
+}
+
+pub fn fuzz(inputs: u64, only: Option<&str>, seed: u64, keep: &std::path::Path) -> Result<i32> {
+    use caustic::bench::fuzz::{run, seeds, Reader};
+    let readers: Vec<Reader> = match only {
+        None => Reader::ALL.to_vec(),
+        Some(n) => vec![Reader::ALL.into_iter().find(|r| r.name() == n).ok_or_else(|| {
+            let names: Vec<&str> = Reader::ALL.iter().map(|r| r.name()).collect();
+            anyhow::anyhow!(
+                "unknown reader '{n}': expected one of {}{}",
+                names.join(", "),
+                caustic::error::suggest(n, names.iter().copied())
+            )
+        })?],
+    };
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let shared = Some(PathBuf::from("../shared")).filter(|p| p.is_dir());
+    let mut failed = false;
+    for r in readers {
+        let s = seeds(r, &root, shared.as_deref());
+        let rep = run(r, &s, inputs, seed, Some(keep));
+        println!(
+            "{:<6} {} seeds, {} inputs ({} rejected), {} failures, slowest {:.1} ms, {:.1} s",
+            r.name(),
+            s.len(),
+            rep.inputs,
+            rep.rejected,
+            rep.failures.len(),
+            rep.slowest.as_secs_f64() * 1e3,
+            rep.elapsed.as_secs_f64()
+        );
+        for (name, what) in rep.failures.iter().take(20) {
+            println!("  {name}: {what} (kept in {})", keep.display());
+        }
+        failed |= !rep.failures.is_empty();
+    }
+    Ok(if failed { 1 } else { 0 })
 }

@@ -19,11 +19,13 @@
 //! | [`plot`] | log-log error-against-time figures, PNG and SVG |
 //! | [`raybench`] | meshes and ray sets of the ray-kernel benchmark (`cargo bench --bench rays`) and the BVH tests |
 //! | [`stress`] | scale invariance, light leaks, furnaces, hostile input, strategy agreement |
+//! | [`fuzz`] | mutation fuzzing of every reader (`caustic fuzz`) |
 
 pub mod compare;
 pub mod equal_time;
 pub mod error_image;
 pub mod flip;
+pub mod fuzz;
 pub mod harness;
 pub mod metrics;
 pub mod plot;

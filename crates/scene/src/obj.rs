@@ -58,12 +58,12 @@ pub fn load_mtllibs(files: &[PathBuf], dir: &Path) -> MtlLib {
     let mut error = None;
     for f in files {
         lib.stamps.push(Stamp::of(f));
-        match tobj::load_mtl(f) {
-            Ok((mats, _)) => {
+        match load_mtl(f) {
+            Ok(mats) => {
                 lib.materials.extend(mats);
                 loaded = true;
             }
-            Err(e) => error = Some(format!("{}: {e}", f.display())),
+            Err(e) => error = Some(e),
         }
     }
     if !loaded {
@@ -73,6 +73,48 @@ pub fn load_mtllibs(files: &[PathBuf], dir: &Path) -> MtlLib {
 }
 
 pub use caustic_core::scene::NONE;
+
+/// One MTL file through tobj, after handling what tobj would panic on
+/// (found by fuzzing: tobj 4.0.5 unwraps `Ka`/`Kd`/`Ks`/`Ke` with fewer than
+/// three numbers). One number is a grey, as the MTL format defines it
+/// (`Kd 0.5` is `Kd 0.5 0.5 0.5`); two are an error naming the line.
+/// Errors name the file.
+pub fn load_mtl(path: &Path) -> std::result::Result<Vec<tobj::Material>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut fixed = String::with_capacity(text.len());
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+            let rest: Vec<&str> = words.collect();
+            let numbers = rest.iter().take(3).take_while(|w| w.parse::<f32>().is_ok()).count();
+            match (rest.len(), numbers) {
+                (_, 3) => {}
+                (1, 1) => {
+                    fixed += &format!("{key} {0} {0} {0}\n", rest[0]);
+                    continue;
+                }
+                _ => {
+                    return Err(format!(
+                        "{}:{}: {key} needs one number (a grey) or three (r g b), found '{}'",
+                        path.display(),
+                        i + 1,
+                        rest.join(" ")
+                    ))
+                }
+            }
+        }
+        fixed += line;
+        fixed.push('\n');
+    }
+    // tobj is a dependency, compiled with us: a panic of its own becomes an
+    // error naming the file instead of taking the process down.
+    let read = std::panic::catch_unwind(|| tobj::load_mtl_buf(&mut fixed.as_bytes()));
+    match read {
+        Ok(Ok((mats, _))) => Ok(mats),
+        Ok(Err(e)) => Err(format!("{}: {e}", path.display())),
+        Err(_) => Err(format!("{}: the MTL reader failed on this file", path.display())),
+    }
+}
 
 /// Reads an OBJ and the MTL files it names.
 pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
@@ -85,16 +127,26 @@ pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
     // the read is seen as a change later.
     let mtllibs = std::cell::RefCell::new(Vec::new());
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl: &Path| {
-        let full = mtl_dir.join(mtl);
-        mtllibs.borrow_mut().push((full.clone(), Stamp::of(&full)));
-        tobj::load_mtl(full)
-    })
-    .map_err(|e| locate_obj_error(path, e))?;
+    let mtl_error = std::cell::RefCell::new(None);
+    let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl: &Path| {
+            let full = mtl_dir.join(mtl);
+            mtllibs.borrow_mut().push((full.clone(), Stamp::of(&full)));
+            load_mtl(&full).map(|m| (m, Default::default())).map_err(|e| {
+                *mtl_error.borrow_mut() = Some(e);
+                tobj::LoadError::MaterialParseError
+            })
+        })
+    }))
+    .map_err(|_| Error::at(Location::file(path), "the OBJ reader failed on this file"))?;
+    let (models, materials) = read.map_err(|e| locate_obj_error(path, e))?;
     let (mtllibs, stamps): (Vec<PathBuf>, Vec<Option<Stamp>>) = mtllibs.into_inner().into_iter().unzip();
     let lib = match materials {
         Ok(materials) => MtlLib { materials, dir: mtl_dir.clone(), error: None, stamps },
-        Err(e) => MtlLib { materials: Vec::new(), dir: mtl_dir.clone(), error: Some(format!("{e}")), stamps },
+        Err(e) => {
+            let error = mtl_error.into_inner().unwrap_or_else(|| format!("{e}"));
+            MtlLib { materials: Vec::new(), dir: mtl_dir.clone(), error: Some(error), stamps }
+        }
     };
     // tobj gives a corner without `vn`/`vt` the file's first or previous
     // one; find which faces really have them, to not invent attributes.
@@ -289,6 +341,18 @@ mod tests {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
         p
+    }
+
+    #[test]
+    fn a_colour_of_one_number_is_grey_and_of_two_an_error_naming_the_line() {
+        // tobj 4.0.5 panicked on both (found by `caustic fuzz`).
+        let grey = write("grey.mtl", "newmtl A\nKd 0.5\nKs 0.1 0.2 0.3\n");
+        let m = load_mtl(&grey).unwrap();
+        assert_eq!(m[0].diffuse, Some([0.5, 0.5, 0.5]));
+        assert_eq!(m[0].specular, Some([0.1, 0.2, 0.3]));
+        let two = write("two.mtl", "newmtl A\nKd 0.5 0.5 0.5\nnewmtl B\nKe 0.1 0.2\n");
+        let e = load_mtl(&two).unwrap_err();
+        assert!(e.ends_with("two.mtl:4: Ke needs one number (a grey) or three (r g b), found '0.1 0.2'"), "{e}");
     }
 
     #[test]

@@ -323,8 +323,9 @@ pub fn run(s: &Settings, sink: &mut dyn FnMut(Row)) {
     }
 }
 
-/// A PNG that is only a signature, an IHDR claiming `w` x `h` 8-bit RGB
-/// pixels and an IEND: what a reader must reject without allocating.
+/// A PNG that is a signature, an IHDR claiming `w` x `h` 8-bit RGB pixels,
+/// an empty IDAT and an IEND: what a reader must reject without
+/// allocating.
 fn png_header_only(w: u32, h: u32) -> Vec<u8> {
     fn crc32(bytes: &[u8]) -> u32 {
         let mut c = !0u32;
@@ -348,6 +349,8 @@ fn png_header_only(w: u32, h: u32) -> Vec<u8> {
     ihdr.extend([8, 2, 0, 0, 0]);
     let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
     png.extend(chunk(b"IHDR", &ihdr));
+    // An empty zlib stream: the pixels a decoder would then ask for.
+    png.extend(chunk(b"IDAT", &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01]));
     png.extend(chunk(b"IEND", &[]));
     png
 }

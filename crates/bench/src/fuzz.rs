@@ -1,0 +1,353 @@
+//! Mutation fuzzing of every reader (`caustic fuzz`, and a short run in
+//! the tests): seed files of each format (the repository's scenes, the
+//! course datasets and Mitsuba references where present, small generated
+//! images) are mutated (bit flips, interesting bytes and tokens, deleted,
+//! duplicated and truncated ranges), written to a temporary folder under
+//! the seed's name and read by the reader a user's file goes through. A
+//! reader may reject an input; it must not panic, and no input may take
+//! more than [`SLOW`].
+//!
+//! No nightly compiler is needed (cargo-fuzz's libFuzzer is not
+//! coverage-blind, but needs one, and none is installed here): this is a
+//! seeded mutation loop, deterministic for a seed, so a failure found once
+//! is found again. Inputs that failed are written to the report's folder;
+//! the ones worth keeping become files in `tests/fuzz/` that the tests read
+//! every run.
+
+use crate::stress::files::TempDir;
+use caustic_core::math::Pcg32;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// An input slower than this is a failure.
+pub const SLOW: Duration = Duration::from_secs(1);
+
+/// The readers fuzzed, by the kind of file they read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reader {
+    /// Scene files through `read_desc` (course XML, our XML, RON, Mitsuba
+    /// XML: the reader picks by extension and content).
+    Scene,
+    /// OBJ meshes (with their MTL) through `load_obj`.
+    Obj,
+    /// MTL libraries through `load_mtllibs`.
+    Mtl,
+    /// Images (PNG, JPEG, EXR, HDR) through the texture loader.
+    Image,
+}
+
+impl Reader {
+    pub const ALL: [Reader; 4] = [Reader::Scene, Reader::Obj, Reader::Mtl, Reader::Image];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Reader::Scene => "scene",
+            Reader::Obj => "obj",
+            Reader::Mtl => "mtl",
+            Reader::Image => "image",
+        }
+    }
+
+    /// Reads `path` as this reader does; `Err` is a rejection.
+    fn read(self, path: &Path) -> Result<(), String> {
+        let r = match self {
+            Reader::Scene => caustic_scene::read_desc(path).map(drop),
+            Reader::Obj => caustic_scene::obj::load_obj(path).map(drop),
+            Reader::Mtl => {
+                let lib = caustic_scene::obj::load_mtllibs(&[path.to_path_buf()], path.parent().unwrap_or(path));
+                return lib.error.map_or(Ok(()), Err);
+            }
+            Reader::Image => caustic_scene::images::load_image(path, caustic_core::texture::Encoding::Srgb).map(drop),
+        };
+        r.map_err(|e| e.to_string())
+    }
+}
+
+/// One seed: a file name (its extension picks the format) and its bytes.
+#[derive(Clone, Debug)]
+pub struct Seed {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+/// What a run found.
+#[derive(Debug, Default)]
+pub struct FuzzReport {
+    pub inputs: u64,
+    pub rejected: u64,
+    /// (file name, what happened) per failing input; its bytes are in
+    /// `kept` when a folder was given.
+    pub failures: Vec<(String, String)>,
+    pub slowest: Duration,
+    pub elapsed: Duration,
+}
+
+/// The seeds of `reader`: files of the repository (`root`) and, where
+/// given and present, of the course datasets and the reference scenes.
+pub fn seeds(reader: Reader, root: &Path, shared: Option<&Path>) -> Vec<Seed> {
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut dirs = vec![root.join("datasets/cornell-box"), root.join("scenes"), root.join("tests/scenes")];
+    if let Some(s) = shared {
+        for sub in ["datasets", "references"] {
+            if let Ok(rd) = std::fs::read_dir(s.join(sub)) {
+                dirs.extend(rd.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
+            }
+        }
+    }
+    let wanted: &[&str] = match reader {
+        Reader::Scene => &["xml", "ron"],
+        Reader::Obj => &["obj"],
+        Reader::Mtl => &["mtl"],
+        Reader::Image => &["png", "jpg", "jpeg", "exr", "hdr"],
+    };
+    for d in dirs {
+        let mut found: Vec<PathBuf> = walk(&d, 2)
+            .into_iter()
+            .filter(|p| {
+                p.extension().and_then(|e| e.to_str()).is_some_and(|e| wanted.contains(&e.to_lowercase().as_str()))
+            })
+            // Large files make slow seeds: mutations of a 40 MB mesh test
+            // the same code as those of a small one.
+            .filter(|p| std::fs::metadata(p).is_ok_and(|m| m.len() <= 256 << 10))
+            .collect();
+        found.sort();
+        files.extend(found);
+    }
+    let mut v: Vec<Seed> = files
+        .iter()
+        .filter_map(|p| {
+            Some(Seed { name: p.file_name()?.to_string_lossy().into_owned(), bytes: std::fs::read(p).ok()? })
+        })
+        .collect();
+    if reader == Reader::Image {
+        v.extend(generated_images());
+    }
+    v
+}
+
+fn walk(dir: &Path, depth: u32) -> Vec<PathBuf> {
+    let Ok(rd) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut out = Vec::new();
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            if depth > 0 {
+                out.extend(walk(&p, depth - 1));
+            }
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Small images of every format the texture loader reads.
+fn generated_images() -> Vec<Seed> {
+    use image::{ImageFormat, Rgb32FImage, RgbImage};
+    let rgb = RgbImage::from_fn(5, 3, |x, y| image::Rgb([(x * 50) as u8, (y * 80) as u8, 7]));
+    let hdr = Rgb32FImage::from_fn(5, 3, |x, y| image::Rgb([x as f32 * 0.5, y as f32, 2.0]));
+    let mut v = Vec::new();
+    let mut enc = |name: &str, f: ImageFormat, float: bool| {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        let ok = if float { hdr.write_to(&mut buf, f).is_ok() } else { rgb.write_to(&mut buf, f).is_ok() };
+        if ok {
+            v.push(Seed { name: name.into(), bytes: buf.into_inner() });
+        }
+    };
+    enc("gen.png", ImageFormat::Png, false);
+    enc("gen.jpg", ImageFormat::Jpeg, false);
+    enc("gen.exr", ImageFormat::OpenExr, true);
+    enc("gen.hdr", ImageFormat::Hdr, true);
+    v
+}
+
+/// Tokens that readers treat specially, spliced into inputs.
+const TOKENS: &[&str] = &[
+    "<",
+    ">",
+    "</",
+    "/>",
+    "\"",
+    "=",
+    "<include filename=\"x.xml\"/>",
+    "<ref id=\"a\"/>",
+    "$x",
+    "(",
+    ")",
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    ":",
+    "#",
+    "nan",
+    "inf",
+    "-inf",
+    "1e39",
+    "-1e39",
+    "0",
+    "-0",
+    "1e-45",
+    "4294967296",
+    "-1",
+    "99999999999999999999",
+    "f 1 2 3",
+    "f -1 -2 -3",
+    "f 0 0 0",
+    "v 1e30 1e30 1e30",
+    "vt",
+    "vn",
+    "usemtl",
+    "mtllib",
+    "newmtl",
+    "map_Kd",
+    "Kd",
+    "\n",
+    "\r\n",
+    "\t",
+    " ",
+    "\0",
+    "\u{feff}",
+    "é",
+];
+
+fn mutate(rng: &mut Pcg32, seed: &[u8]) -> Vec<u8> {
+    let mut b = seed.to_vec();
+    let n = 1 + (rng.next_u32() % 4) as usize;
+    for _ in 0..n {
+        let len = b.len();
+        let at = |rng: &mut Pcg32| if len == 0 { 0 } else { rng.next_u32() as usize % (len + 1) };
+        match rng.next_u32() % 8 {
+            0 if len > 0 => {
+                let i = at(rng).min(len - 1);
+                b[i] ^= 1 << (rng.next_u32() % 8);
+            }
+            1 if len > 0 => {
+                let i = at(rng).min(len - 1);
+                const CHARS: &[u8] = b"0123456789.-+eE<>/=\"' \n(),:[]{}#";
+                b[i] = CHARS[rng.next_u32() as usize % CHARS.len()];
+            }
+            2 => {
+                let t = TOKENS[rng.next_u32() as usize % TOKENS.len()].as_bytes();
+                let i = at(rng);
+                b.splice(i..i, t.iter().copied());
+            }
+            3 if len > 0 => {
+                let i = at(rng).min(len - 1);
+                let j = (i + 1 + rng.next_u32() as usize % 64).min(len);
+                b.drain(i..j);
+            }
+            4 if len > 0 => {
+                let i = at(rng).min(len - 1);
+                let j = (i + 1 + rng.next_u32() as usize % 256).min(len);
+                let copy: Vec<u8> = b[i..j].to_vec();
+                let k = at(rng).min(b.len());
+                b.splice(k..k, copy);
+            }
+            5 => {
+                // Truncated mid-write.
+                let i = at(rng);
+                b.truncate(i);
+            }
+            6 if len > 0 => {
+                // A number's digits replaced by a huge or odd one.
+                let i = at(rng).min(len - 1);
+                if b[i].is_ascii_digit() {
+                    let t = ["1e38", "nan", "-0", "16777217", "1e-40"][rng.next_u32() as usize % 5];
+                    b.splice(i..i + 1, t.bytes());
+                }
+            }
+            _ => {
+                let i = at(rng);
+                let byte = (rng.next_u32() & 0xff) as u8;
+                b.insert(i, byte);
+            }
+        }
+    }
+    b
+}
+
+/// Runs `inputs` mutated inputs of `reader` from `seeds` (round robin), with
+/// the random stream `rng_seed`. Failing inputs are written to `keep` when
+/// given.
+pub fn run(reader: Reader, seeds: &[Seed], inputs: u64, rng_seed: u64, keep: Option<&Path>) -> FuzzReport {
+    let start = Instant::now();
+    let mut report = FuzzReport::default();
+    if seeds.is_empty() {
+        return report;
+    }
+    let Ok(dir) = TempDir::new(&format!("fuzz-{}", reader.name())) else {
+        report.failures.push(("(setup)".into(), "no temporary folder".into()));
+        return report;
+    };
+    let mut rng = Pcg32::new(rng_seed, 0x0f22);
+    for i in 0..inputs {
+        let seed = &seeds[(i % seeds.len() as u64) as usize];
+        let bytes = mutate(&mut rng, &seed.bytes);
+        let path = dir.path().join(&seed.name);
+        if std::fs::write(&path, &bytes).is_err() {
+            continue;
+        }
+        let t = Instant::now();
+        let outcome = std::panic::catch_unwind(|| reader.read(&path));
+        let took = t.elapsed();
+        report.inputs += 1;
+        report.slowest = report.slowest.max(took);
+        let failure = match outcome {
+            Ok(Ok(())) => None,
+            Ok(Err(_)) => {
+                report.rejected += 1;
+                None
+            }
+            Err(p) => Some(format!("panicked: {}", panic_message(&p))),
+        };
+        let failure = failure.or_else(|| (took > SLOW).then(|| format!("took {:.2} s", took.as_secs_f64())));
+        if let Some(what) = failure {
+            let name = format!("{}-{i}-{}", reader.name(), seed.name);
+            if let Some(k) = keep {
+                let _ = std::fs::create_dir_all(k);
+                let _ = std::fs::write(k.join(&name), &bytes);
+            }
+            report.failures.push((name, what));
+        }
+    }
+    report.elapsed = start.elapsed();
+    report
+}
+
+fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".into())
+}
+
+/// Reads every regression input in `dir` (files named `<reader>-...`, as
+/// [`run`] keeps them) with its reader: the failures that remain.
+pub fn regressions(dir: &Path) -> Vec<(String, String)> {
+    let mut failures = Vec::new();
+    let Ok(rd) = std::fs::read_dir(dir) else { return failures };
+    let Ok(tmp) = TempDir::new("fuzz-regressions") else {
+        return vec![("(setup)".into(), "no temporary folder".into())];
+    };
+    for e in rd.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(reader) = Reader::ALL.into_iter().find(|r| name.starts_with(&format!("{}-", r.name()))) else {
+            continue;
+        };
+        // <reader>-<index>-<seed name>: the seed's name gives the format.
+        let file = name.splitn(3, '-').nth(2).unwrap_or(&name).to_string();
+        let path = tmp.path().join(&file);
+        if std::fs::copy(e.path(), &path).is_err() {
+            continue;
+        }
+        let t = Instant::now();
+        match std::panic::catch_unwind(|| reader.read(&path)) {
+            Err(p) => failures.push((name, format!("panicked: {}", panic_message(&p)))),
+            Ok(_) if t.elapsed() > SLOW => failures.push((name, format!("took {:.2} s", t.elapsed().as_secs_f64()))),
+            Ok(_) => {}
+        }
+    }
+    failures
+}
