@@ -132,7 +132,13 @@ pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
         tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |mtl: &Path| {
             let full = mtl_dir.join(mtl);
             mtllibs.borrow_mut().push((full.clone(), Stamp::of(&full)));
-            load_mtl(&full).map(|m| (m, Default::default())).map_err(|e| {
+            // With tobj's map from names to indices, which `usemtl`
+            // resolves through (its type is tobj's own).
+            let named = |m: Vec<tobj::Material>| {
+                let names = m.iter().enumerate().map(|(i, x)| (x.name.clone(), i)).collect();
+                (m, names)
+            };
+            load_mtl(&full).map(named).map_err(|e| {
                 *mtl_error.borrow_mut() = Some(e);
                 tobj::LoadError::MaterialParseError
             })
@@ -353,6 +359,17 @@ mod tests {
         let two = write("two.mtl", "newmtl A\nKd 0.5 0.5 0.5\nnewmtl B\nKe 0.1 0.2\n");
         let e = load_mtl(&two).unwrap_err();
         assert!(e.ends_with("two.mtl:4: Ke needs one number (a grey) or three (r g b), found '0.1 0.2'"), "{e}");
+    }
+
+    #[test]
+    fn usemtl_names_resolve_to_the_mtl_materials() {
+        write("two.mtl", "newmtl Red\nKd 1 0 0\nnewmtl Grey\nKd 0.5\n");
+        let p =
+            write("two.obj", "mtllib two.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl Grey\nf 1 2 3\nusemtl Red\nf 1 3 2\n");
+        let (m, lib) = load_obj(&p).unwrap();
+        assert_eq!(lib.error, None);
+        assert_eq!(m.material_ids, [1, 0]);
+        assert_eq!(lib.materials[1].diffuse, Some([0.5; 3]));
     }
 
     #[test]
