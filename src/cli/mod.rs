@@ -119,6 +119,24 @@ pub enum Command {
         #[arg(long, default_value = "fuzz-failures")]
         keep: PathBuf,
     },
+    /// An edit storm: hundreds of valid and broken saves a second to a
+    /// scene's XML, OBJ and MTL under the viewer's session and under
+    /// `render --watch`; checks that the final image equals a fresh render
+    /// bit for bit and that memory stays flat; exits 1 otherwise.
+    Storm {
+        /// Saves in the storm.
+        #[arg(long, default_value_t = 1000)]
+        saves: u32,
+        /// Over this many seconds.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Seed of the edits (and of the renders).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Only this front end: session or watch [default: both].
+        #[arg(long)]
+        front: Option<String>,
+    },
 }
 
 /// Runs the command; the exit code on success (130 when interrupted).
@@ -131,6 +149,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Bench(a) => bench::run(a),
         Command::Stress { fast, datasets, checks } => stress::run(fast, datasets, &checks),
         Command::Fuzz { inputs, reader, seed, keep } => stress::fuzz(inputs, reader.as_deref(), seed, &keep),
+        Command::Storm { saves, seconds, seed, front } => stress::storm(saves, seconds, seed, front.as_deref()),
         Command::Convert { input, output, defines } => convert::run(&input, &output, &defines),
         Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner } => {
             compare::run(&test, &reference, blocks, error_image.as_deref(), &error_metric, mask, mitsuba_banner)

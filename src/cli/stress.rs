@@ -1,5 +1,6 @@
 //! `caustic stress`: the numerical-stability suite; exits 1 on a failed row.
 //! `caustic fuzz`: mutation fuzzing of the readers; exits 1 on a failure.
+//! `caustic storm`: an edit storm under a live session; exits 1 on a failure.
 
 use anyhow::Result;
 use std::path::PathBuf;
@@ -52,6 +53,34 @@ pub fn fuzz(inputs: u64, only: Option<&str>, seed: u64, keep: &std::path::Path) 
             println!("  {name}: {what} (kept in {})", keep.display());
         }
         failed |= !rep.failures.is_empty();
+    }
+    Ok(if failed { 1 } else { 0 })
+}
+
+pub fn storm(saves: u32, seconds: f64, seed: u64, only: Option<&str>) -> Result<i32> {
+    use caustic::bench::storm::{run, Front, StormOptions};
+    let all = [Front::Session, Front::Watch];
+    let fronts: Vec<Front> = match only {
+        None => all.to_vec(),
+        Some(n) => vec![all.into_iter().find(|f| f.name() == n).ok_or_else(|| {
+            let names: Vec<&str> = all.iter().map(|f| f.name()).collect();
+            anyhow::anyhow!(
+                "unknown front end '{n}': expected one of {}{}",
+                names.join(", "),
+                caustic::error::suggest(n, names.iter().copied())
+            )
+        })?],
+    };
+    if saves == 0 || !(seconds > 0.0) {
+        anyhow::bail!("--saves and --seconds must be positive");
+    }
+    let exe = std::env::current_exe().ok();
+    let opts = StormOptions { saves, seconds, seed, exe, ..Default::default() };
+    let mut failed = false;
+    for f in fronts {
+        let rep = run(f, &opts);
+        println!("{:<8} {rep}", f.name());
+        failed |= !rep.passed();
     }
     Ok(if failed { 1 } else { 0 })
 }

@@ -20,6 +20,7 @@
 //! | [`raybench`] | meshes and ray sets of the ray-kernel benchmark (`cargo bench --bench rays`) and the BVH tests |
 //! | [`stress`] | scale invariance, light leaks, furnaces, hostile input, strategy agreement |
 //! | [`fuzz`] | mutation fuzzing of every reader (`caustic fuzz`) |
+//! | [`storm`] | a storm of valid and broken saves under a live session (`caustic storm`) |
 
 pub mod compare;
 pub mod equal_time;
@@ -36,5 +37,6 @@ pub mod report;
 pub mod row;
 pub mod settings;
 pub mod size;
+pub mod storm;
 pub mod stress;
 pub mod variant;

@@ -82,7 +82,7 @@ impl TextureCache {
             let mut c = self.inner.lock().unwrap();
             c.used.push((key.clone(), now));
             if let Some((stamp, t)) = c.map.get(&(key.clone(), encoding)) {
-                if *stamp == now {
+                if Stamp::still(stamp, &key) {
                     return Ok(t.clone());
                 }
             }

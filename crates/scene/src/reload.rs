@@ -361,7 +361,7 @@ impl Reloader {
         }
         if !force {
             if let Some(g) = &self.good {
-                if g.stamps.iter().all(|(p, s)| Stamp::of(p) == *s) {
+                if g.stamps.iter().all(|(p, s)| Stamp::still(s, p)) {
                     return Ok(None);
                 }
             }
@@ -379,7 +379,7 @@ impl Reloader {
             g.stamps
                 .iter()
                 .filter(|(p, _)| !scene_files_before.iter().any(|(q, _)| q == p))
-                .any(|(p, s)| Stamp::of(p) != *s)
+                .any(|(p, s)| !Stamp::still(s, p))
         });
         let old = self.good.as_ref().map(|g| &g.applied);
         if !force && !deps_changed && old == Some(&applied) {

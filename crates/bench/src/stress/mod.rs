@@ -4,8 +4,8 @@
 //!
 //! | check | what must hold |
 //! |---|---|
-//! | [`Check::Scale`] | a box scene scaled by 1e-3 and 1e3 (and moved far from the origin) renders the scale-1 image within noise |
-//! | [`Check::Leak`] | a closed box (one wall, or two walls 1e-4 apart) around a bright light leaves the outside exactly black |
+//! | [`Check::Scale`] | a box scene scaled by 1e-5 to 1e5 and moved up to 1e6 from the origin renders the scale-1 image within noise; a camera 1e6 away sees what one 1e4 away sees; rays grazing a plane never hit it again |
+//! | [`Check::Leak`] | a closed box (one wall, or two walls 1e-4 or 1e-6 apart) around a bright light leaves the outside exactly black |
 //! | [`Check::Furnace`] | in a uniform emitter of radiance 1: diffuse Kd 0.5 shows 0.5, a mirror Ks 0.9 shows 0.9, glass Ni 1.5 vanishes (1.0) |
 //! | [`Check::Hostile`] | NaN/Inf/degenerate geometry, normals, radiance, colours, textures, empty scenes...: rendered without NaN, or rejected with a message naming the file; never a panic |
 //! | [`Check::DatasetNan`] | no NaN/Inf sample on any scene of the datasets folder |

@@ -97,7 +97,7 @@ impl MaterialStage {
             geometry_id: geo.id,
         };
         if let Some((k, m)) = &self.last {
-            if *k == key && m.files.iter().all(|(p, s)| Stamp::of(p) == *s) {
+            if *k == key && m.files.iter().all(|(p, s)| Stamp::still(s, p)) {
                 return Ok(m.clone());
             }
         }

@@ -91,7 +91,7 @@ impl ObjStage {
         self.meshes.retain(|k, _| keys.contains(k));
         for key in keys {
             let stamp = Stamp::of(&key.path);
-            if self.meshes.get(&key).is_some_and(|c| c.stamp.is_some() && c.stamp == stamp) {
+            if self.meshes.get(&key).is_some_and(|c| c.stamp.is_some() && Stamp::still(&c.stamp, &key.path)) {
                 continue;
             }
             let mesh = load_mesh(&key)?;
@@ -103,9 +103,11 @@ impl ObjStage {
         for path in paths {
             let stamp = Stamp::of(path);
             if let Some(c) = self.objs.get_mut(path) {
-                if c.stamp.is_some() && c.stamp == stamp {
-                    let now: Vec<Option<Stamp>> = c.mesh.mtllibs.iter().map(|f| Stamp::of(f)).collect();
-                    if now == c.mtl_stamps {
+                if c.stamp.is_some() && Stamp::still(&c.stamp, path) {
+                    let libs = &c.mesh.mtllibs;
+                    if libs.len() == c.mtl_stamps.len()
+                        && libs.iter().zip(&c.mtl_stamps).all(|(f, s)| Stamp::still(s, f))
+                    {
                         continue;
                     }
                     // Only the MTL changed: keep the mesh if the material
