@@ -16,6 +16,7 @@ fn no_reader_panics_or_hangs_on_mutated_inputs() {
         let rep = run(r, &s, 1500, 7, None);
         assert_eq!(rep.inputs, 1500, "{}", r.name());
         assert!(rep.failures.is_empty(), "{}: {:?}", r.name(), rep.failures);
+        assert!(rep.passed(), "{}: peak resident memory {} KiB", r.name(), rep.peak_rss_kib);
         // The mutations reach past the first check: some inputs still read.
         assert!(rep.rejected < rep.inputs, "{}: every input was rejected", r.name());
     }

@@ -101,6 +101,49 @@ fn syntax_errors_missing_files_and_include_cycles() {
     assert!(e.contains("unknownfield.ron:3:") && e.contains("lihgts"), "{e}");
 }
 
+/// The readers' hard limits (caustic_scene::limits): each is an error
+/// naming the file (and the line, where there is one), before the work it
+/// bounds; none of these inputs may overflow the stack or allocate what the
+/// file claims.
+#[test]
+fn nesting_file_sizes_and_mesh_headers_have_hard_limits() {
+    let deep = |n: usize| "<a>".repeat(n) + &"</a>".repeat(n);
+    // 100,000 levels overflow the XML parser's stack without the check.
+    for (name, text) in [
+        ("deep-native.xml", format!("<camera>\n{}</camera>\n", deep(100_000))),
+        ("deep-mitsuba.xml", format!("<scene version=\"3.0.0\">\n{}</scene>\n", deep(100_000))),
+    ] {
+        let e = read_desc(&tmp(name, &text)).err().unwrap().to_string();
+        assert!(e.contains(&format!("{name}:2:")) && e.contains("nested more than 256 deep"), "{e}");
+    }
+    let ron = format!(
+        "(\n    {CAM}\n    integrator: (type: \"path\", params: {{\"x\": {}{}}}),\n)\n",
+        "[".repeat(5000),
+        "]".repeat(5000)
+    );
+    let e = read_desc(&tmp("deep.ron", &ron)).err().unwrap().to_string();
+    assert!(e.contains("deep.ron:3:") && e.contains("nested more than 256 deep"), "{e}");
+
+    // A sparse 300 MB scene file: refused from its size, not read.
+    let big = tmp("big.ron", "");
+    std::fs::File::options().write(true).open(&big).unwrap().set_len(300 << 20).unwrap();
+    let e = read_desc(&big).err().unwrap().to_string();
+    assert!(e.contains("big.ron") && e.contains("too large for a scene file"), "{e}");
+    std::fs::remove_file(&big).unwrap();
+
+    // A PLY whose header claims 4e9 vertices in 200 bytes (the PLY reader
+    // reserves what the header says: 288 GB).
+    let ply = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n\
+               property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    let ply_path = tmp("huge.ply", ply);
+    let scene = tmp(
+        "huge-ply.xml",
+        &format!("<scene version=\"3.0.0\">\n<sensor type=\"perspective\"/>\n<shape type=\"ply\"><string name=\"filename\" value=\"{}\"/></shape>\n</scene>\n", ply_path.display()),
+    );
+    let e = build_scene(&read_desc(&scene).unwrap()).err().unwrap().to_string();
+    assert!(e.contains("huge.ply") && e.contains("4000000000 'vertex' elements"), "{e}");
+}
+
 #[test]
 fn includes_merge_materials_from_another_file() {
     let lib = tmp(

@@ -103,13 +103,14 @@ pub enum Command {
         #[arg(long = "check", value_name = "NAME")]
         checks: Vec<String>,
     },
-    /// Mutation-fuzzes the readers (scene files, OBJ, MTL, images) from seed
-    /// files; exits 1 if any input panics or takes over a second.
+    /// Mutation-fuzzes the readers (scene files, OBJ, MTL, images, PLY and
+    /// .serialized meshes) from seed files; exits 1 if any input panics,
+    /// takes over a second, or the reader's peak memory passes 1 GiB.
     Fuzz {
         /// Inputs per reader.
         #[arg(long, default_value_t = 100_000)]
         inputs: u64,
-        /// Only this reader (scene, obj, mtl, image) [default: all].
+        /// Only this reader (scene, obj, mtl, image, mesh) [default: all].
         #[arg(long)]
         reader: Option<String>,
         /// Seed of the mutations.

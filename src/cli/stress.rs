@@ -40,19 +40,23 @@ pub fn fuzz(inputs: u64, only: Option<&str>, seed: u64, keep: &std::path::Path) 
         let s = seeds(r, &root, shared.as_deref());
         let rep = run(r, &s, inputs, seed, Some(keep));
         println!(
-            "{:<6} {} seeds, {} inputs ({} rejected), {} failures, slowest {:.1} ms, {:.1} s",
+            "{:<6} {} seeds, {} inputs ({} rejected), {} failures, slowest {:.1} ms, {:.1} s, peak RSS {:.0} MiB",
             r.name(),
             s.len(),
             rep.inputs,
             rep.rejected,
             rep.failures.len(),
             rep.slowest.as_secs_f64() * 1e3,
-            rep.elapsed.as_secs_f64()
+            rep.elapsed.as_secs_f64(),
+            rep.peak_rss_kib as f64 / 1024.0
         );
         for (name, what) in rep.failures.iter().take(20) {
             println!("  {name}: {what} (kept in {})", keep.display());
         }
-        failed |= !rep.failures.is_empty();
+        if rep.peak_rss_kib > caustic::bench::fuzz::MAX_RSS_KIB {
+            println!("  the peak resident memory passed {} MiB", caustic::bench::fuzz::MAX_RSS_KIB / 1024);
+        }
+        failed |= !rep.passed();
     }
     Ok(if failed { 1 } else { 0 })
 }

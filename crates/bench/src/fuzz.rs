@@ -34,10 +34,12 @@ pub enum Reader {
     Mtl,
     /// Images (PNG, JPEG, EXR, HDR) through the texture loader.
     Image,
+    /// Mitsuba's mesh files: PLY (ASCII and binary) and `.serialized`.
+    Mesh,
 }
 
 impl Reader {
-    pub const ALL: [Reader; 4] = [Reader::Scene, Reader::Obj, Reader::Mtl, Reader::Image];
+    pub const ALL: [Reader; 5] = [Reader::Scene, Reader::Obj, Reader::Mtl, Reader::Image, Reader::Mesh];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -45,6 +47,7 @@ impl Reader {
             Reader::Obj => "obj",
             Reader::Mtl => "mtl",
             Reader::Image => "image",
+            Reader::Mesh => "mesh",
         }
     }
 
@@ -58,6 +61,10 @@ impl Reader {
                 return lib.error.map_or(Ok(()), Err);
             }
             Reader::Image => caustic_scene::images::load_image(path, caustic_core::texture::Encoding::Srgb).map(drop),
+            Reader::Mesh if path.extension().is_some_and(|e| e == "ply") => {
+                caustic_scene::mitsuba::ply::load_ply(path, false).map(drop)
+            }
+            Reader::Mesh => caustic_scene::mitsuba::serialized::load_serialized(path, 0, false).map(drop),
         };
         r.map_err(|e| e.to_string())
     }
@@ -80,6 +87,28 @@ pub struct FuzzReport {
     pub failures: Vec<(String, String)>,
     pub slowest: Duration,
     pub elapsed: Duration,
+    /// The process's peak resident set during the run, KiB (0 without
+    /// /proc).
+    pub peak_rss_kib: u64,
+}
+
+/// A reader's run may not need more memory than this.
+pub const MAX_RSS_KIB: u64 = 1 << 20;
+
+impl FuzzReport {
+    pub fn passed(&self) -> bool {
+        self.failures.is_empty() && self.peak_rss_kib <= MAX_RSS_KIB
+    }
+}
+
+/// The peak resident set of this process since it started or since the
+/// last reset, KiB.
+pub fn peak_rss_kib() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or(0)
 }
 
 /// The seeds of `reader`: files of the repository (`root`) and, where
@@ -99,6 +128,7 @@ pub fn seeds(reader: Reader, root: &Path, shared: Option<&Path>) -> Vec<Seed> {
         Reader::Obj => &["obj"],
         Reader::Mtl => &["mtl"],
         Reader::Image => &["png", "jpg", "jpeg", "exr", "hdr"],
+        Reader::Mesh => &["ply", "serialized"],
     };
     for d in dirs {
         let mut found: Vec<PathBuf> = walk(&d, 2)
@@ -122,6 +152,9 @@ pub fn seeds(reader: Reader, root: &Path, shared: Option<&Path>) -> Vec<Seed> {
     if reader == Reader::Image {
         v.extend(generated_images());
     }
+    if reader == Reader::Mesh {
+        v.extend(generated_plys());
+    }
     v
 }
 
@@ -142,6 +175,44 @@ fn walk(dir: &Path, depth: u32) -> Vec<PathBuf> {
 }
 
 /// Small images of every format the texture loader reads.
+/// A square with normals and UVs as ASCII and binary PLY (the shared
+/// references hold `.serialized` meshes only).
+fn generated_plys() -> Vec<Seed> {
+    let header = |format: &str| {
+        format!(
+            "ply\nformat {format} 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+             property float nx\nproperty float ny\nproperty float nz\nproperty float u\nproperty float v\n\
+             element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+        )
+    };
+    let verts: [[f32; 8]; 4] = [
+        [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0],
+    ];
+    let faces: [[i32; 3]; 2] = [[0, 1, 2], [0, 2, 3]];
+    let mut ascii = header("ascii");
+    for v in &verts {
+        ascii += &(v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ") + "\n");
+    }
+    for f in &faces {
+        ascii += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
+    }
+    let mut binary = header("binary_little_endian").into_bytes();
+    for v in &verts {
+        binary.extend(v.iter().flat_map(|x| x.to_le_bytes()));
+    }
+    for f in &faces {
+        binary.push(3);
+        binary.extend(f.iter().flat_map(|i| i.to_le_bytes()));
+    }
+    vec![
+        Seed { name: "square-ascii.ply".into(), bytes: ascii.into_bytes() },
+        Seed { name: "square-binary.ply".into(), bytes: binary },
+    ]
+}
+
 fn generated_images() -> Vec<Seed> {
     use image::{ImageFormat, Rgb32FImage, RgbImage};
     let rgb = RgbImage::from_fn(5, 3, |x, y| image::Rgb([(x * 50) as u8, (y * 80) as u8, 7]));
@@ -274,6 +345,9 @@ fn mutate(rng: &mut Pcg32, seed: &[u8]) -> Vec<u8> {
 pub fn run(reader: Reader, seeds: &[Seed], inputs: u64, rng_seed: u64, keep: Option<&Path>) -> FuzzReport {
     let start = Instant::now();
     let mut report = FuzzReport::default();
+    // Linux: "5" resets the process's peak resident set (VmHWM), so the
+    // peak read at the end is this run's.
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
     if seeds.is_empty() {
         return report;
     }
@@ -313,6 +387,7 @@ pub fn run(reader: Reader, seeds: &[Seed], inputs: u64, rng_seed: u64, keep: Opt
         }
     }
     report.elapsed = start.elapsed();
+    report.peak_rss_kib = peak_rss_kib();
     report
 }
 

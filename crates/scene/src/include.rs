@@ -34,7 +34,7 @@ pub fn read_file_with(path: &Path, stack: &mut Vec<PathBuf>, options: &ReadOptio
         }
     };
     if xml {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::limits::read_text(path, "a scene file")?;
         if crate::mitsuba::is_mitsuba(&text) {
             return crate::mitsuba::read_mitsuba_file(path, &options.defines);
         }

@@ -9,6 +9,7 @@
 //! | [`obj`], [`mtl`] | Wavefront OBJ through tobj, and the MTL rules |
 //! | [`images`] | image textures from files, decoded once and cached |
 //! | [`image_io`] | PNG, EXR and PFM in and out, tone mapping |
+//! | [`limits`] | hard limits on file sizes, nesting and triangle counts |
 //! | [`build`] | SceneDesc -> Scene through the registries, in stages that keep what did not change |
 //! | [`reload`], [`live`] | file watching, the reload diff, and the live render session |
 
@@ -17,6 +18,7 @@ pub mod desc;
 pub mod image_io;
 pub mod images;
 pub mod include;
+pub mod limits;
 pub mod live;
 pub mod mitsuba;
 pub mod mtl;

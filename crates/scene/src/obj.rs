@@ -80,7 +80,7 @@ pub use caustic_core::scene::NONE;
 /// (`Kd 0.5` is `Kd 0.5 0.5 0.5`); two are an error naming the line.
 /// Errors name the file.
 pub fn load_mtl(path: &Path) -> std::result::Result<Vec<tobj::Material>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = crate::limits::read_text(path, "an MTL file").map_err(|e| e.to_string())?;
     let mut fixed = String::with_capacity(text.len());
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
@@ -126,6 +126,7 @@ pub fn load_obj(path: &Path) -> Result<(ObjMesh, MtlLib)> {
     // Each MTL's stamp is taken before it is read, so that a save during
     // the read is seen as a change later.
     let mtllibs = std::cell::RefCell::new(Vec::new());
+    crate::limits::check_size(path, crate::limits::MAX_MESH_BYTES, "an OBJ file")?;
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mtl_error = std::cell::RefCell::new(None);
     let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

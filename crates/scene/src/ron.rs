@@ -12,7 +12,7 @@ use caustic_core::error::{Error, Location, Origin, Result};
 use std::path::{Path, PathBuf};
 
 pub fn read_ron_file(path: &Path) -> Result<FileDesc> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::limits::read_text(path, "a scene file")?;
     parse_ron(&text, path)
 }
 
@@ -23,9 +23,16 @@ pub fn parse_ron(text: &str, path: &Path) -> Result<FileDesc> {
         .with_default_extension(
             ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_NEWTYPES,
         )
+        .with_recursion_limit(crate::limits::MAX_NESTING)
         .from_str(text)
         .map_err(|e| {
-            Error::at(Location::new(path, e.position.line as u32, e.position.col as u32), format!("{}", e.code))
+            let what = match e.code {
+                ron::Error::ExceededRecursionLimit => {
+                    format!("values are nested more than {} deep here", crate::limits::MAX_NESTING)
+                }
+                code => format!("{code}"),
+            };
+            Error::at(Location::new(path, e.position.line as u32, e.position.col as u32), what)
         })?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     locate_items(&mut desc, text, path);

@@ -33,7 +33,7 @@ const TOP_LEVEL: [&str; 9] =
 const ROOT_OPEN: &str = "<caustic-root>";
 
 pub fn read_xml_file(path: &Path) -> Result<FileDesc> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::limits::read_text(path, "a scene file")?;
     parse_xml(&text, path)
 }
 
@@ -43,6 +43,7 @@ pub fn parse_xml(text: &str, path: &Path) -> Result<FileDesc> {
     // The files have several top-level elements: wrap them in a root. The
     // root's opening tag goes right after the XML declaration, on its line,
     // so every later line keeps its number.
+    crate::limits::check_xml_nesting(text, path)?;
     let (decl_end, wrapped) = wrap(text);
     let doc = Document::parse(&wrapped).map_err(|e| {
         let p = e.pos();

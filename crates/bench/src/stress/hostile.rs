@@ -214,6 +214,8 @@ pub fn cases() -> Vec<Case> {
         cam("xml: fovy 179.999 degrees", eye, "width=\"16\" height=\"16\" fovy=\"179.999\""),
         cam("xml: width 0", eye, "width=\"0\" height=\"16\" fovy=\"45\""),
         xml("xml: malformed XML", "<camera width=\"16\"><eye x=\"0\"/>\n".into()),
+        // 100,000 levels overflow the XML parser's stack without a limit.
+        xml("xml: elements nested 100000 deep", "<a>".repeat(100_000) + &"</a>".repeat(100_000)),
         xml("xml: no camera", "<light mtlname=\"Light\" radiance=\"5, 5, 5\"/>\n".into()),
         // Colours and other material values (MTL).
         mat("mtl: NaN Kd", "Kd nan nan nan"),

@@ -88,13 +88,25 @@ impl GeometryStage {
         ids: &mut Ids,
         counters: &mut BuildCounters,
         fresh_warnings: &mut Vec<String>,
-    ) -> Arc<RawGeometry> {
+    ) -> caustic_core::Result<Arc<RawGeometry>> {
         let key: Vec<ShapeKey> = desc.shapes.iter().map(|s| ShapeKey::new(s, objs)).collect();
         if let Some((k, g)) = &self.last {
             if *k == key {
-                return g.clone();
+                return Ok(g.clone());
             }
         }
+        // Meshes are counted before anything is gathered; analytic shapes
+        // are a few thousand triangles each.
+        let meshes: usize = desc
+            .shapes
+            .iter()
+            .map(|s| match s {
+                ShapeDesc::Obj { path, .. } => objs.objs[path].mesh.tris.len(),
+                ShapeDesc::Mesh { .. } => objs.meshes[&MeshKey::of(s).unwrap()].mesh.tris.len(),
+                _ => 0,
+            })
+            .sum();
+        crate::limits::check_triangles(meshes)?;
         counters.geometry_builds += 1;
         let mut geo = Geometry::default();
         let mut shape_slots = Vec::with_capacity(desc.shapes.len());
@@ -203,7 +215,7 @@ impl GeometryStage {
             warnings,
         });
         self.last = Some((key, g.clone()));
-        g
+        Ok(g)
     }
 }
 

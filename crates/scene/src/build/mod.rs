@@ -160,7 +160,7 @@ impl SceneCache {
         let sampler = build_sampler(desc, registries)?;
         let mut fresh_warnings = Vec::new();
         self.objs.read(desc, &mut self.ids, &mut self.counters)?;
-        let geo = self.geometry.run(desc, &self.objs, &mut self.ids, &mut self.counters, &mut fresh_warnings);
+        let geo = self.geometry.run(desc, &self.objs, &mut self.ids, &mut self.counters, &mut fresh_warnings)?;
         let mats = self.materials.run(
             desc,
             registries,

@@ -10,7 +10,7 @@ use crate::obj::ObjMesh;
 use caustic_core::error::{Error, ErrorKind, Location, Result};
 use caustic_core::math::{Vec2, Vec3};
 use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{DefaultElement, Property};
+use ply_rs_bw::ply::{DefaultElement, Encoding, Header, Property, PropertyType, ScalarType};
 use std::path::Path;
 
 fn scalar(p: &Property) -> Option<f64> {
@@ -39,6 +39,46 @@ fn list(p: &Property) -> Option<Vec<i64>> {
     })
 }
 
+/// The header's element counts must fit in the file (the reader reserves
+/// memory for them before reading: a 200-byte file claiming 4e9 vertices
+/// would ask for 288 GB), and the faces in [`crate::limits::MAX_TRIANGLES`].
+/// Each element takes at least its scalars' and list lengths' bytes in a
+/// binary file, and a character and a separator per property in an ASCII
+/// one.
+fn check_counts(header: &Header, size: u64) -> std::result::Result<(), String> {
+    let bytes = |t: &ScalarType| match t {
+        ScalarType::Char | ScalarType::UChar => 1u64,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    };
+    let mut need = 0u64;
+    for (name, e) in &header.elements {
+        let each: u64 = match header.encoding {
+            Encoding::Ascii => 2 * e.properties.len() as u64,
+            _ => e
+                .properties
+                .values()
+                .map(|p| match &p.data_type {
+                    PropertyType::Scalar(t) => bytes(t),
+                    PropertyType::List(n, _) => bytes(n),
+                })
+                .sum(),
+        };
+        need = need.saturating_add((e.count as u64).saturating_mul(each.max(1)));
+        if need > size {
+            return Err(format!(
+                "the header declares {} '{name}' elements, more than the file's {size} bytes can hold",
+                e.count
+            ));
+        }
+        if name == "face" && e.count > crate::limits::MAX_TRIANGLES {
+            return Err(format!("{} faces: at most {} triangles are rendered", e.count, crate::limits::MAX_TRIANGLES));
+        }
+    }
+    Ok(())
+}
+
 fn get(e: &DefaultElement, names: &[&str]) -> Option<f32> {
     names.iter().find_map(|n| e.get(*n)).and_then(scalar).map(|x| x as f32)
 }
@@ -46,12 +86,17 @@ fn get(e: &DefaultElement, names: &[&str]) -> Option<f32> {
 /// Reads a PLY file into a single-material mesh.
 pub fn load_ply(path: &Path, face_normals: bool) -> Result<ObjMesh> {
     let bad = |msg: String| Error::new(ErrorKind::Syntax, msg).or_at(Location::file(path));
+    crate::limits::check_size(path, crate::limits::MAX_MESH_BYTES, "a PLY file")?;
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut std::io::BufReader::new(file))
-        .map_err(|e| bad(format!("not a readable PLY file: {e}")))?;
-    let vertices = ply.payload.get("vertex").ok_or_else(|| bad("no 'vertex' element".into()))?;
-    let faces = ply.payload.get("face").ok_or_else(|| bad("no 'face' element".into()))?;
+    let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    let parser = Parser::<DefaultElement>::new();
+    let mut reader = std::io::BufReader::new(file);
+    let header = parser.read_header(&mut reader).map_err(|e| bad(format!("not a readable PLY file: {e}")))?;
+    check_counts(&header, size).map_err(bad)?;
+    let payload =
+        parser.read_payload(&mut reader, &header).map_err(|e| bad(format!("not a readable PLY file: {e}")))?;
+    let vertices = payload.get("vertex").ok_or_else(|| bad("no 'vertex' element".into()))?;
+    let faces = payload.get("face").ok_or_else(|| bad("no 'face' element".into()))?;
     let mut positions = Vec::with_capacity(vertices.len());
     for (i, v) in vertices.iter().enumerate() {
         match (get(v, &["x"]), get(v, &["y"]), get(v, &["z"])) {

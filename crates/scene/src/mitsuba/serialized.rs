@@ -31,6 +31,7 @@ const DOUBLE: u32 = 0x2000;
 
 /// Reads shape `shape_index` of a `.serialized` file.
 pub fn load_serialized(path: &Path, shape_index: u32, face_normals: bool) -> Result<ObjMesh> {
+    crate::limits::check_size(path, crate::limits::MAX_MESH_BYTES, "a .serialized file")?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     parse_serialized(&bytes, shape_index, face_normals, path)
 }

@@ -161,12 +161,13 @@ impl<'d> Parser<'d> {
     }
 
     fn file(&mut self, path: &Path) -> Result<Vec<Rc<Obj>>> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::limits::read_text(path, "a scene file")?;
         let canon = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         if let Some(i) = self.stack.iter().position(|p| *p == canon) {
             let cycle: Vec<String> = self.stack[i..].iter().chain([&canon]).map(|p| p.display().to_string()).collect();
             return Err(Error::at(Location::file(path), format!("include cycle: {}", cycle.join(" -> "))));
         }
+        crate::limits::check_xml_nesting(&text, path)?;
         let doc = Document::parse(text.trim_start_matches('\u{feff}')).map_err(|e| {
             let p = e.pos();
             Error::at(Location::new(path, p.row, p.col), format!("malformed XML: {e}"))
@@ -428,7 +429,7 @@ impl<'d> Parser<'d> {
         let loc = f.attr_loc(el, if el.attribute("filename").is_some() { "filename" } else { "value" });
         let pairs: Vec<(f64, f64)> = if let Some(file) = self.opt_attr(f, el, "filename")? {
             let p = f.dir().join(&file);
-            let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e).or_at(loc.clone()))?;
+            let text = crate::limits::read_text(&p, "a spectrum file").map_err(|e| e.or_at(loc.clone()))?;
             let mut v = Vec::new();
             for (i, line) in text.lines().enumerate() {
                 let l = line.trim();
