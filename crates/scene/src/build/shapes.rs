@@ -72,7 +72,14 @@ pub(crate) fn tessellate_sphere(c: Vec3, r: f32) -> Vec<([Vec3; 3], [Vec3; 3], [
     for j in 0..RINGS {
         for i in 0..SEG {
             let corners = [(i, j), (i, j + 1), (i + 1, j + 1), (i + 1, j)];
-            for tri in [[0, 1, 2], [0, 2, 3]] {
+            // At the poles one of the two is a sliver with two corners on
+            // the pole: left out, not made and dropped with a warning.
+            let tris: &[[usize; 3]] = match j {
+                0 => &[[0, 1, 2]],
+                j if j == RINGS - 1 => &[[0, 2, 3]],
+                _ => &[[0, 1, 2], [0, 2, 3]],
+            };
+            for &tri in tris {
                 let d = tri.map(|k| dir(corners[k].0, corners[k].1));
                 let t = tri.map(|k| uv(corners[k].0, corners[k].1));
                 out.push((d.map(|d| c + d * r), d, t));
