@@ -6,7 +6,7 @@
 //!   and light-only and BSDF-only are compared against MIS with
 //!   [`super::stats::agreement`].
 
-use super::stats::agreement;
+use super::stats::{agreement, Agreement};
 use super::{bad_pixels, fit, guarded, load, path_tracer, render_scene, Check, Rendered, Row, Settings};
 use caustic_core::integrator::{PathIntegrator, Strategy};
 use std::path::{Path, PathBuf};
@@ -102,40 +102,76 @@ pub fn run_strategies(s: &Settings, dir: Option<&Path>, sink: &mut dyn FnMut(Row
     }
 }
 
+/// `into`, the mean of `n` renders, becomes the mean of those and `more`.
+fn average_in(into: &mut Rendered, more: &Rendered, n: u32) {
+    let (a, b) = (n as f32 / (n + 1) as f32, 1.0 / (n + 1) as f32);
+    for (p, q) in into.image.pixels.iter_mut().zip(&more.image.pixels) {
+        *p = *p * a + *q * b;
+    }
+    into.nonfinite += more.nonfinite;
+    into.samples += more.samples;
+}
+
 /// Two rows for one scene: light-only against MIS, BSDF-only against MIS.
+/// A side that leaves the comparison unable to see a 5% change gets more
+/// renders, up to `strategy_rounds` (the noise decides, not the
+/// difference: the rounds stop on the sensitivity alone).
 pub fn strategies_on(xml: &Path, s: &Settings) -> Vec<Row> {
     let name = label(xml);
-    let rendered = guarded(|| -> Result<[[Rendered; 2]; 3], String> {
+    // Each compared side: its two renders, its rounds, the comparison.
+    type Side = (&'static str, [Rendered; 2], u32, Result<Agreement, String>);
+    let rendered = guarded(|| -> Result<([Rendered; 2], Vec<Side>), String> {
         let (scene, _) = load(xml, film_size(xml, Some(s.strategy_size))?)?;
         let pt = path_tracer(&scene);
         // Distinct seeds for every render: the sides must be independent.
-        let pair = |strategy: Strategy, seed: u64| {
+        let mut next_seed = 1u64;
+        let mut pair = |strategy: Strategy| {
             let i = PathIntegrator { strategy, ..pt.clone() };
+            let seed = next_seed;
+            next_seed += 2;
             [render_scene(&scene, &i, s.strategy_spp, seed), render_scene(&scene, &i, s.strategy_spp, seed + 1)]
         };
-        Ok([pair(Strategy::Mis, 1), pair(Strategy::Light, 3), pair(Strategy::Bsdf, 5)])
+        let mis = pair(Strategy::Mis);
+        let mut rows = Vec::new();
+        for (which, strategy) in [("light", Strategy::Light), ("bsdf", Strategy::Bsdf)] {
+            let mut side = pair(strategy);
+            let mut rounds = 1;
+            let g = loop {
+                let g = agreement([&side[0].image, &side[1].image], [&mis[0].image, &mis[1].image], s.strategy_block);
+                let underpowered = matches!(&g, Ok(g) if !g.sensitive_enough());
+                if !underpowered || rounds >= s.strategy_rounds.max(1) {
+                    break g;
+                }
+                let more = pair(strategy);
+                for (into, m) in side.iter_mut().zip(&more) {
+                    average_in(into, m, rounds);
+                }
+                rounds += 1;
+            };
+            rows.push((which, side, rounds, g));
+        }
+        Ok((mis, rows))
     });
-    let [mis, light, bsdf] = match rendered.and_then(|r| r) {
+    let (mis, sides) = match rendered.and_then(|r| r) {
         Ok(r) => r,
         Err(e) => return vec![Row::error(Check::Strategies, format!("{name}: strategies"), e)],
     };
-    [("light", &light), ("bsdf", &bsdf)]
+    sides
         .into_iter()
-        .map(|(which, side)| {
+        .map(|(which, side, rounds, g)| {
             let input = format!("{name}: {which} vs mis");
-            let g = match agreement([&side[0].image, &side[1].image], [&mis[0].image, &mis[1].image], s.strategy_block)
-            {
+            let g = match g {
                 Ok(g) => g,
                 Err(e) => return Row::error(Check::Strategies, input, e),
             };
             let nonfinite: u64 = side.iter().chain(mis.iter()).map(|r| r.nonfinite).sum();
-            let mut msg = format!(
-                "{}x{}, {} spp x 2 seeds each: {}",
-                mis[0].image.width,
-                mis[0].image.height,
-                s.strategy_spp,
-                g.message()
-            );
+            let spp = if rounds > 1 {
+                format!("{} spp ({} on the {which} side: {rounds} rounds)", s.strategy_spp, s.strategy_spp * rounds)
+            } else {
+                format!("{} spp", s.strategy_spp)
+            };
+            let mut msg =
+                format!("{}x{}, {spp} x 2 seeds each: {}", mis[0].image.width, mis[0].image.height, g.message());
             if nonfinite > 0 {
                 msg += &format!("; FAIL: {nonfinite} NaN/Inf samples");
             }

@@ -111,6 +111,11 @@ pub struct Settings {
     pub strategy_spp: u32,
     pub strategy_block: u32,
     pub strategy_scenes: Vec<String>,
+    /// A side whose comparison cannot see a 5% change gets two more renders
+    /// at `strategy_spp` (new seeds, averaged in), up to this many rounds in
+    /// all: heavy-tailed estimators (light sampling of Phong lobes with
+    /// exponents of 1e4-1e5) need many times the samples of the others.
+    pub strategy_rounds: u32,
 }
 
 impl Settings {
@@ -132,11 +137,12 @@ impl Settings {
             // for both strategies with margin. Light-only sampling of the
             // staircase's and the veach-mis scenes' glossy surfaces is
             // heavy-tailed: it needs the full settings (and veach-mis-cg21,
-            // with Phong exponents of 1e4 and 1e5, more than those).
+            // with Phong exponents of 1e4 and 1e5, several rounds of them).
             strategy_size: 64,
             strategy_spp: 384,
             strategy_block: 4,
             strategy_scenes: vec!["cornell-box-walls".into(), "cornell-box-cg21".into()],
+            strategy_rounds: 1,
         }
     }
 
@@ -158,6 +164,7 @@ impl Settings {
             strategy_spp: 1024,
             strategy_block: 8,
             strategy_scenes: Vec::new(),
+            strategy_rounds: 16,
         }
     }
 }
