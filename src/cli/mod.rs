@@ -102,6 +102,10 @@ pub enum Command {
         /// nan, strategies); repeat for several [default: all].
         #[arg(long = "check", value_name = "NAME")]
         checks: Vec<String>,
+        /// Run the strategy rows on this dataset scene only (a folder name
+        /// of the datasets, e.g. veach-mis-cg21); repeatable.
+        #[arg(long = "scene", value_name = "NAME")]
+        scenes: Vec<String>,
     },
     /// Mutation-fuzzes the readers (scene files, OBJ, MTL, images, PLY and
     /// .serialized meshes) from seed files; exits 1 if any input panics,
@@ -148,7 +152,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::View { scene, size, plugins } => view::run(scene, size, &plugins),
         Command::Plugins { plugins } => plugins::run(&plugins),
         Command::Bench(a) => bench::run(a),
-        Command::Stress { fast, datasets, checks } => stress::run(fast, datasets, &checks),
+        Command::Stress { fast, datasets, checks, scenes } => stress::run(fast, datasets, &checks, scenes),
         Command::Fuzz { inputs, reader, seed, keep } => stress::fuzz(inputs, reader.as_deref(), seed, &keep),
         Command::Storm { saves, seconds, seed, front } => stress::storm(saves, seconds, seed, front.as_deref()),
         Command::Convert { input, output, defines } => convert::run(&input, &output, &defines),

@@ -5,9 +5,12 @@
 use anyhow::Result;
 use std::path::PathBuf;
 
-pub fn run(fast: bool, datasets: Option<PathBuf>, checks: &[String]) -> Result<i32> {
+pub fn run(fast: bool, datasets: Option<PathBuf>, checks: &[String], scenes: Vec<String>) -> Result<i32> {
     use caustic::stress::{run, Check, StressOptions};
     let mut opts = if fast { StressOptions::fast() } else { StressOptions::full() };
+    if !scenes.is_empty() {
+        opts.settings.strategy_scenes = scenes;
+    }
     opts.checks =
         checks.iter().map(|c| c.parse::<Check>()).collect::<Result<_, String>>().map_err(anyhow::Error::msg)?;
     opts.datasets = datasets.or_else(|| Some(PathBuf::from("../shared/datasets")).filter(|p| p.is_dir()));

@@ -95,6 +95,14 @@ pub fn run_strategies(s: &Settings, dir: Option<&Path>, sink: &mut dyn FnMut(Row
         Ok(v) => v,
         Err(row) => return sink(row),
     };
+    let labels: Vec<String> = scenes.iter().map(|x| label(x)).collect();
+    for missing in s.strategy_scenes.iter().filter(|n| !labels.contains(n)) {
+        let why = format!(
+            "no dataset scene '{missing}'{}",
+            caustic_core::error::suggest(missing, labels.iter().map(String::as_str))
+        );
+        sink(Row::error(Check::Strategies, format!("{missing}: strategies"), why));
+    }
     for xml in scenes.iter().filter(|x| s.strategy_scenes.is_empty() || s.strategy_scenes.contains(&label(x))) {
         for row in strategies_on(xml, s) {
             sink(row);
@@ -115,7 +123,8 @@ fn average_in(into: &mut Rendered, more: &Rendered, n: u32) {
 /// Two rows for one scene: light-only against MIS, BSDF-only against MIS.
 /// A side that leaves the comparison unable to see a 5% change gets more
 /// renders, up to `strategy_rounds` (the noise decides, not the
-/// difference: the rounds stop on the sensitivity alone).
+/// difference: the rounds stop on the sensitivity alone); a heavy-tailed
+/// one must then see 10% (see [`super::stats`]).
 pub fn strategies_on(xml: &Path, s: &Settings) -> Vec<Row> {
     let name = label(xml);
     // Each compared side: its two renders, its rounds, the comparison.
@@ -138,7 +147,9 @@ pub fn strategies_on(xml: &Path, s: &Settings) -> Vec<Row> {
             let mut rounds = 1;
             let g = loop {
                 let g = agreement([&side[0].image, &side[1].image], [&mis[0].image, &mis[1].image], s.strategy_block);
-                let underpowered = matches!(&g, Ok(g) if !g.sensitive_enough());
+                // Rounds until a 5% change shows, even where a heavy tail
+                // would pass with less.
+                let underpowered = matches!(&g, Ok(g) if !g.at_full_power());
                 if !underpowered || rounds >= s.strategy_rounds.max(1) {
                     break g;
                 }

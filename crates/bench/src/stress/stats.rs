@@ -27,7 +27,12 @@
 //! - **sensitivity**: the smallest uniform brightness change the mean test
 //!   would catch with margin ((t + 2) s over the weighted brightness). A
 //!   check whose sensitivity is worse than [`REQUIRED_SENSITIVITY`] fails as
-//!   underpowered instead of passing vacuously.
+//!   underpowered instead of passing vacuously. A heavy-tailed side (the
+//!   noise in fewer than [`HEAVY_TAIL_SHARE`] of the blocks) must reach
+//!   [`HEAVY_TAIL_SENSITIVITY`] instead: its sensitivity improves far more
+//!   slowly than 1/sqrt(samples) (light sampling of veach-mis-cg21's Phong
+//!   exponents of 1e4-1e5: 11.9% at 1024 spp, 7.4% at 16384, about
+//!   samples^-0.17), so 5% would take some 160 times the samples.
 //!
 //! A firefly in one render enters both e_i and that side's n_i with the
 //! same weight, so it widens the bound instead of failing the check. What
@@ -41,6 +46,11 @@ use caustic_scene::image_io::RgbImage;
 
 /// A check must be able to see a uniform brightness change of this size.
 pub const REQUIRED_SENSITIVITY: f64 = 0.05;
+/// A comparison whose noise sits in fewer than this share of its blocks is
+/// of a heavy-tailed estimator...
+pub const HEAVY_TAIL_SHARE: f64 = 0.1;
+/// ...and must see a uniform change of this size.
+pub const HEAVY_TAIL_SENSITIVITY: f64 = 0.10;
 
 /// The mean test's tail, in normal standard deviations (two-sided p of
 /// about 7e-6 per row).
@@ -81,7 +91,27 @@ impl Agreement {
         self.ratio <= self.ratio_bound && self.mean_diff.abs() <= self.mean_t * self.mean_sigma
     }
 
+    /// The noise sits in a few blocks (see [`HEAVY_TAIL_SHARE`]).
+    pub fn heavy_tailed(&self) -> bool {
+        self.effective_blocks < HEAVY_TAIL_SHARE * self.blocks as f64
+    }
+
+    /// The sensitivity this comparison must reach.
+    pub fn required_sensitivity(&self) -> f64 {
+        if self.heavy_tailed() {
+            HEAVY_TAIL_SENSITIVITY
+        } else {
+            REQUIRED_SENSITIVITY
+        }
+    }
+
     pub fn sensitive_enough(&self) -> bool {
+        self.sensitivity <= self.required_sensitivity()
+    }
+
+    /// Sees a 5% change, heavy tail or not (more samples would not add
+    /// power).
+    pub fn at_full_power(&self) -> bool {
         self.sensitivity <= REQUIRED_SENSITIVITY
     }
 
@@ -115,11 +145,18 @@ impl Agreement {
         if !self.sensitive_enough() {
             m += &format!(
                 "; FAIL: underpowered (needs <= {:.0}%): more samples or pixels",
+                100.0 * self.required_sensitivity()
+            );
+        }
+        if self.heavy_tailed() && !self.at_full_power() {
+            m += &format!(
+                "; heavy-tailed (the noise sits in a few blocks), so {:.0}% is required, not {:.0}%",
+                100.0 * HEAVY_TAIL_SENSITIVITY,
                 100.0 * REQUIRED_SENSITIVITY
             );
         }
-        if !self.passes() && self.effective_blocks < 0.1 * self.blocks as f64 {
-            m += "; the noise sits in a few blocks: a heavy-tailed estimator looks dark and quiet until its rare samples are drawn";
+        if !self.passes() && self.heavy_tailed() {
+            m += "; a heavy-tailed estimator looks dark and quiet until its rare samples are drawn";
         }
         m
     }
@@ -230,6 +267,24 @@ mod tests {
         let (b1, b2) = (noisy(16, 16, 0.5, 0.5, 3), noisy(16, 16, 0.5, 0.5, 4));
         let g = agreement([&a1, &a2], [&b1, &b2], 8).unwrap();
         assert!(g.agrees() && !g.sensitive_enough() && !g.passes(), "{g:?}");
+    }
+
+    #[test]
+    fn a_heavy_tailed_comparison_needs_ten_percent_and_others_five() {
+        let (a1, a2) = (noisy(16, 16, 0.5, 0.05, 1), noisy(16, 16, 0.5, 0.05, 2));
+        let (b1, b2) = (noisy(16, 16, 0.5, 0.05, 3), noisy(16, 16, 0.5, 0.05, 4));
+        let mut g = agreement([&a1, &a2], [&b1, &b2], 4).unwrap();
+        assert!(!g.heavy_tailed() && g.required_sensitivity() == REQUIRED_SENSITIVITY, "{g:?}");
+        // A firefly in one block of one render: that block carries the noise.
+        let mut f = a1.clone();
+        f.pixels[0] = Rgb::splat(400.0);
+        let h = agreement([&f, &a2], [&b1, &b2], 4).unwrap();
+        assert!(h.heavy_tailed() && h.required_sensitivity() == HEAVY_TAIL_SENSITIVITY, "{h:?}");
+        // Between the two requirements: only a heavy-tailed side passes.
+        g.sensitivity = 0.07;
+        assert!(!g.sensitive_enough());
+        let h = Agreement { sensitivity: 0.07, ..h };
+        assert!(h.sensitive_enough() && !h.at_full_power());
     }
 
     #[test]
