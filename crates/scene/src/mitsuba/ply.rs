@@ -91,10 +91,19 @@ pub fn load_ply(path: &Path, face_normals: bool) -> Result<ObjMesh> {
     let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
     let parser = Parser::<DefaultElement>::new();
     let mut reader = std::io::BufReader::new(file);
-    let header = parser.read_header(&mut reader).map_err(|e| bad(format!("not a readable PLY file: {e}")))?;
+    // ply-rs is a dependency, compiled with us: a panic of its own (found
+    // by fuzzing: 2.0.3 unwraps a count that overflows, as in "element
+    // vertex 99999999999999999999") becomes an error naming the file.
+    fn contained<T>(f: impl FnOnce() -> std::io::Result<T>) -> std::result::Result<T, String> {
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+            Ok(Ok(v)) => Ok(v),
+            Ok(Err(e)) => Err(format!("not a readable PLY file: {e}")),
+            Err(_) => Err("the PLY reader failed on this file".into()),
+        }
+    }
+    let header = contained(|| parser.read_header(&mut reader)).map_err(bad)?;
     check_counts(&header, size).map_err(bad)?;
-    let payload =
-        parser.read_payload(&mut reader, &header).map_err(|e| bad(format!("not a readable PLY file: {e}")))?;
+    let payload = contained(|| parser.read_payload(&mut reader, &header)).map_err(bad)?;
     let vertices = payload.get("vertex").ok_or_else(|| bad("no 'vertex' element".into()))?;
     let faces = payload.get("face").ok_or_else(|| bad("no 'face' element".into()))?;
     let mut positions = Vec::with_capacity(vertices.len());

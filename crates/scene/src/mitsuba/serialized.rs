@@ -146,7 +146,9 @@ fn decode(data: &[u8], version: u16, face_normals: bool, path: &Path) -> std::re
     if flags & HAS_COLORS != 0 {
         c.reals(nv * 3, double)?;
     }
-    let mut indices = Vec::with_capacity(nt.min(1 << 26) * 3);
+    // No more than the data can hold (12 bytes a triangle): the count is
+    // the file's word.
+    let mut indices = Vec::with_capacity(nt.min((data.len() - c.at) / 12) * 3);
     for _ in 0..nt.checked_mul(3).ok_or("too many triangles")? {
         let i = c.u32()? as usize;
         if i >= nv {
