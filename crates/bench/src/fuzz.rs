@@ -104,11 +104,7 @@ impl FuzzReport {
 /// The peak resident set of this process since it started or since the
 /// last reset, KiB.
 pub fn peak_rss_kib() -> u64 {
-    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    s.lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .unwrap_or(0)
+    crate::memory::status_kib("self", "VmHWM")
 }
 
 /// The seeds of `reader`: files of the repository (`root`) and, where

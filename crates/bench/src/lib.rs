@@ -5,6 +5,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`memory`] | a process's resident memory from /proc |
 //! | [`metrics`] | relMSE, RMSE, MAE, block averages |
 //! | [`flip`] | mean LDR-FLIP (NVIDIA's reference implementation), and how HDR renders are displayed for it |
 //! | [`size`] | refusing mismatched sizes, box-downsampling an integer multiple |
@@ -28,6 +29,7 @@ pub mod error_image;
 pub mod flip;
 pub mod fuzz;
 pub mod harness;
+pub mod memory;
 pub mod metrics;
 pub mod plot;
 pub mod progress;

@@ -242,14 +242,9 @@ fn save(path: &Path, bytes: &[u8], how: Save, rng: &mut Pcg32) -> std::io::Resul
     }
 }
 
-/// The resident set of process `pid` (`self` for this one), KiB; 0 where
-/// /proc is absent.
-pub fn rss_kib(pid: &str) -> u64 {
-    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
-    s.lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .unwrap_or(0)
+/// The resident set of process `pid` (`self` for this one), KiB.
+fn rss_kib(pid: &str) -> u64 {
+    crate::memory::status_kib(pid, "VmRSS")
 }
 
 /// The storm itself: returns the report with the storm's counts, after

@@ -1,9 +1,10 @@
-//! Stanford PLY meshes (ASCII and binary, through `ply-rs-bw`) for
-//! Mitsuba's `ply` shape: `vertex` elements with `x`, `y`, `z`, optional
-//! `nx`, `ny`, `nz` and `u`/`v` (or `s`/`t`, `texture_u`/`texture_v`),
-//! and `face` elements with a `vertex_indices` (or `vertex_index`) list;
-//! polygons are fanned from their first corner. Without normals the mesh
-//! gets Mitsuba's smooth ones (see [`super::serialized::indexed_mesh`]).
+//! Stanford PLY meshes (ASCII and binary; the header through `ply-rs-bw`,
+//! the payload by our own `Payload` reader) for Mitsuba's `ply` shape:
+//! `vertex` elements with `x`, `y`, `z`, optional `nx`, `ny`, `nz` and
+//! `u`/`v` (or `s`/`t`, `texture_u`/`texture_v`), and `face` elements with
+//! a `vertex_indices` (or `vertex_index`) list; polygons are fanned from
+//! their first corner. Without normals the mesh gets Mitsuba's smooth ones
+//! (see [`super::serialized::indexed_mesh`]).
 
 use super::serialized::indexed_mesh;
 use crate::obj::ObjMesh;
