@@ -5,7 +5,8 @@
 //! duplicated and truncated ranges), written to a temporary folder under
 //! the seed's name and read by the reader a user's file goes through. A
 //! reader may reject an input; it must not panic, and no input may take
-//! more than [`SLOW`].
+//! more than [`SLOW`] (twice: an input over it is timed again, so that a
+//! loaded machine's scheduling is not taken for a slow reader).
 //!
 //! No nightly compiler is needed (cargo-fuzz's libFuzzer is not
 //! coverage-blind, but needs one, and none is installed here): this is a
@@ -361,7 +362,15 @@ pub fn run(reader: Reader, seeds: &[Seed], inputs: u64, rng_seed: u64, keep: Opt
         }
         let t = Instant::now();
         let outcome = std::panic::catch_unwind(|| reader.read(&path));
-        let took = t.elapsed();
+        let mut took = t.elapsed();
+        if took > SLOW {
+            // Timed again: a campaign runs niced beside other work, and a
+            // descheduled reader is not a slow one (a loaded machine made
+            // hundreds of inputs that read in 0.1 s take over a second).
+            let t = Instant::now();
+            let _ = std::panic::catch_unwind(|| reader.read(&path));
+            took = took.min(t.elapsed());
+        }
         report.inputs += 1;
         report.slowest = report.slowest.max(took);
         let failure = match outcome {
