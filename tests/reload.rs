@@ -120,7 +120,7 @@ impl Drop for Fixture {
 fn render_pixels(scene: &Scene) -> Vec<[f32; 3]> {
     let mut film = Film::new(scene.camera.width, scene.camera.height);
     let cancel = AtomicBool::new(false);
-    let ctx = PassContext { first_sample: 0, spp: 2, seed: 7, cancel: &cancel, progress: &|_| {} };
+    let ctx = PassContext::new(0, 2, 7, &cancel, &|_| {});
     PathIntegrator::default().render_pass(scene, &mut film, &ctx);
     film.image().iter().map(|p| p.0).collect()
 }

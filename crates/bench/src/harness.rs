@@ -78,7 +78,7 @@ impl<'a> ProgressiveRender<'a> {
     /// One pass of `spp` more samples per pixel; false if it was cancelled
     /// (the film then holds a partial pass and must not be measured).
     pub fn pass(&mut self, spp: u32, cancel: &AtomicBool, progress: &(dyn Fn(u64) + Sync)) -> bool {
-        let ctx = PassContext { first_sample: self.spp, spp, seed: self.seed, cancel, progress };
+        let ctx = PassContext::new(self.spp, spp, self.seed, cancel, progress);
         let start = Instant::now();
         let s = self.integrator.render_pass(self.scene, &mut self.film, &ctx);
         self.elapsed += start.elapsed();

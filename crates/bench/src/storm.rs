@@ -323,7 +323,7 @@ fn fresh(xml: &Path, opts: &StormOptions, registries: &Registries) -> Result<(u3
     let (scene, _) = caustic_scene::build_scene_with(&desc, registries).map_err(|e| e.to_string())?;
     let mut film = caustic_core::film::Film::new(scene.camera.width, scene.camera.height);
     let cancel = AtomicBool::new(false);
-    let ctx = PassContext { first_sample: 0, spp: scene.spp, seed: scene.seed, cancel: &cancel, progress: &|_| {} };
+    let ctx = PassContext::new(0, scene.spp, scene.seed, &cancel, &|_| {});
     integrator.render_pass(&scene, &mut film, &ctx);
     Ok((film.width, film.height, film.image()))
 }

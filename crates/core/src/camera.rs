@@ -53,6 +53,43 @@ impl PixelFilter {
             }
         }
     }
+
+    /// How far from the pixel's centre `offset` can place a sample, pixels.
+    pub fn radius(self) -> f32 {
+        match self {
+            PixelFilter::Box => 0.5,
+            PixelFilter::Tent { radius } => radius,
+            PixelFilter::Gaussian { stddev } => 4.0 * stddev,
+        }
+    }
+
+    /// The density of `offset`'s positions at (dx, dy) from the pixel's
+    /// corner (it integrates to 1 over the plane): the weight a splat at
+    /// that offset gets in the pixel.
+    pub fn density(self, dx: f32, dy: f32) -> f32 {
+        match self {
+            PixelFilter::Box => {
+                if (0.0..1.0).contains(&dx) && (0.0..1.0).contains(&dy) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            PixelFilter::Tent { radius } => {
+                let t = |d: f32| ((radius - (d - 0.5).abs()) / (radius * radius)).max(0.0);
+                t(dx) * t(dy)
+            }
+            PixelFilter::Gaussian { stddev } => {
+                let r2 = (dx - 0.5) * (dx - 0.5) + (dy - 0.5) * (dy - 0.5);
+                let v = stddev * stddev;
+                if r2 >= 16.0 * v {
+                    return 0.0;
+                }
+                let norm = 2.0 * std::f32::consts::PI * v * (1.0 - (-8.0f32).exp());
+                (-r2 / (2.0 * v)).exp() / norm
+            }
+        }
+    }
 }
 
 /// Where a camera is and where it looks.
@@ -149,6 +186,117 @@ impl Camera {
     }
 }
 
+/// The camera seen from a point in the scene (light tracing, BDPT's t = 1
+/// strategies).
+#[derive(Clone, Copy, Debug)]
+pub struct CameraSample {
+    /// The point on the lens (the eye for a pinhole).
+    pub p: Vec3,
+    /// Unit direction from the reference point to `p`.
+    pub wi: Vec3,
+    pub dist: f32,
+    /// Importance arriving along `-wi` ([`Camera::we`]).
+    pub we: f32,
+    /// Solid-angle pdf of `wi` at the reference point (the lens point's
+    /// area density converted; for a pinhole, whose lens is a point, the
+    /// same conversion of a unit "area", as pbrt does).
+    pub pdf: f32,
+    pub raster: [f32; 2],
+}
+
+/// Importance (pbrt-v4 section 5.4, Veach 1997 section 8.1): the camera's
+/// sensitivity to light arriving through the lens point `o` from the
+/// direction `-w` (`w` points into the scene, like a camera ray's), with
+/// the density of camera rays it matches, such that a camera ray's
+/// `we * cos / (pdf_pos * pdf_dir)` is 1. With A the area of the image
+/// plane at distance 1 and L the lens area (1 for a pinhole):
+/// `we = 1 / (A L cos^4)`, `pdf_pos = 1 / L`, `pdf_dir = 1 / (A cos^3)`.
+impl Camera {
+    fn image_plane_area(&self) -> f32 {
+        let aspect = self.width as f32 / self.height as f32;
+        4.0 * self.tan_half * self.tan_half * aspect
+    }
+
+    fn lens_area(&self) -> f32 {
+        if self.aperture > 0.0 {
+            std::f32::consts::PI * self.aperture * self.aperture
+        } else {
+            1.0
+        }
+    }
+
+    /// The view direction.
+    pub fn forward(&self) -> Vec3 {
+        self.forward
+    }
+
+    /// Whether the lens is a point (no aperture).
+    pub fn is_pinhole(&self) -> bool {
+        self.aperture <= 0.0
+    }
+
+    /// Where a camera ray from lens point `o` along `w` came from on the
+    /// film, in raster coordinates; `None` off the film or behind.
+    pub fn raster(&self, o: Vec3, w: Vec3) -> Option<[f32; 2]> {
+        let cos = w.dot(self.forward);
+        if !(cos > 0.0) {
+            return None;
+        }
+        // The point the ray crosses the plane in focus at, seen from the eye,
+        // scaled to the plane at distance 1 (a pinhole ray's own direction).
+        let d = if self.aperture > 0.0 {
+            let focus = o + w * (self.focus_distance / cos);
+            (focus - self.eye) / self.focus_distance
+        } else {
+            w / cos
+        };
+        let aspect = self.width as f32 / self.height as f32;
+        let x = (d.dot(self.right) / (self.tan_half * aspect) + 1.0) * 0.5 * self.width as f32;
+        let y = (1.0 - d.dot(self.up) / self.tan_half) * 0.5 * self.height as f32;
+        let inside = (0.0..self.width as f32).contains(&x) && (0.0..self.height as f32).contains(&y);
+        inside.then_some([x, y])
+    }
+
+    /// Importance of a camera ray from `o` along `w`, and where it lands.
+    pub fn we(&self, o: Vec3, w: Vec3) -> Option<(f32, [f32; 2])> {
+        let raster = self.raster(o, w)?;
+        let cos = w.dot(self.forward);
+        let c2 = cos * cos;
+        Some((1.0 / (self.image_plane_area() * self.lens_area() * c2 * c2), raster))
+    }
+
+    /// Densities (lens area, solid angle) of the camera ray from `o` along
+    /// `w`; zero off the film.
+    pub fn pdf_we(&self, o: Vec3, w: Vec3) -> (f32, f32) {
+        if self.raster(o, w).is_none() {
+            return (0.0, 0.0);
+        }
+        let cos = w.dot(self.forward);
+        (1.0 / self.lens_area(), 1.0 / (self.image_plane_area() * cos * cos * cos))
+    }
+
+    /// Samples a point on the lens seen from `p_ref` (`u` picks it; a
+    /// pinhole has one). `None` when the camera cannot see `p_ref`.
+    pub fn sample_wi(&self, p_ref: Vec3, u: [f32; 2]) -> Option<CameraSample> {
+        let p = if self.aperture > 0.0 {
+            let l = warp::concentric_disk(u[0], u[1]) * self.aperture;
+            self.eye + self.right * l.x + self.up * l.y
+        } else {
+            self.eye
+        };
+        let to = p - p_ref;
+        let dist = to.length();
+        if !(dist > 0.0) {
+            return None;
+        }
+        let wi = to / dist;
+        let (we, raster) = self.we(p, -wi)?;
+        let cos_lens = self.forward.dot(-wi);
+        let pdf = dist * dist / (cos_lens * self.lens_area());
+        pdf.is_finite().then_some(CameraSample { p, wi, dist, we, pdf, raster })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,6 +318,53 @@ mod tests {
             assert!(m.abs() < 0.01 && (v - var).abs() < 0.01 * var.max(0.1), "{f:?}: mean {m}, variance {v}");
         }
         assert_eq!(PixelFilter::Box.offset([0.25, 0.75]), [0.25, 0.75]);
+    }
+
+    #[test]
+    fn importance_inverts_ray_generation_and_integrates_to_one() {
+        let d = CameraParams {
+            pose: CameraPose::LookAt { eye: Vec3::new(1.0, 2.0, 3.0), look_at: Vec3::new(0.5, 1.5, -4.0), up: Vec3::Y },
+            fovy: 50.0,
+            aperture: 0.0,
+            focus_distance: None,
+            filter: PixelFilter::Box,
+        };
+        for aperture in [0.0, 0.2] {
+            let c = Camera::new(&CameraParams { aperture, focus_distance: Some(3.0), ..d }, 48, 32);
+            let mut rng = crate::math::Pcg32::new(3, 9);
+            // Every camera ray maps back to the film position it was made for,
+            // and its weight we cos / (pdf_pos pdf_dir) is 1.
+            for _ in 0..1000 {
+                let (x, y) = (rng.next_f32() * 48.0, rng.next_f32() * 32.0);
+                let r = c.generate_ray_lens(x, y, rng.next_2d());
+                let (we, raster) = c.we(r.o, r.d).unwrap();
+                assert!((raster[0] - x).abs() < 1e-3 && (raster[1] - y).abs() < 1e-3, "{raster:?} vs {x} {y}");
+                let (pp, pd) = c.pdf_we(r.o, r.d);
+                let cos = r.d.dot(c.forward());
+                assert!((we * cos / (pp * pd) - 1.0).abs() < 1e-4);
+            }
+            // Sampling the lens from a point in view lands where a camera ray
+            // through that point comes from.
+            let target = c.generate_ray(10.5, 20.5).at(3.0);
+            let s = c.sample_wi(target, [0.5, 0.5]).unwrap();
+            assert!((s.raster[0] - 10.5).abs() < 1e-2 && (s.raster[1] - 20.5).abs() < 1e-2, "{:?}", s.raster);
+            assert!(c.raster(c.eye, -c.forward()).is_none());
+        }
+    }
+
+    #[test]
+    fn filter_densities_integrate_to_one() {
+        for f in [PixelFilter::Box, PixelFilter::Tent { radius: 1.0 }, PixelFilter::Gaussian { stddev: 0.5 }] {
+            let (n, lo, hi) = (400, -2.0f32, 3.0f32);
+            let h = (hi - lo) / n as f32;
+            let mut sum = 0.0f64;
+            for i in 0..n {
+                for j in 0..n {
+                    sum += f.density(lo + (i as f32 + 0.5) * h, lo + (j as f32 + 0.5) * h) as f64 * (h * h) as f64;
+                }
+            }
+            assert!((sum - 1.0).abs() < 2e-3, "{f:?}: {sum}");
+        }
     }
 
     #[test]

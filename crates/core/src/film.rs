@@ -1,7 +1,20 @@
 //! The film: per-pixel sums of radiance samples with a box filter (each
 //! sample counts for the pixel it falls in, weight 1), as Mitsuba's `box`.
 //! Sums are f64 so that long renders do not lose small contributions.
+//!
+//! **Splats** (light tracing, BDPT's t = 1 strategies) are kept apart from
+//! the per-pixel samples: a light path may add to any pixel, so its
+//! contributions are not averaged over the pixel's own sample count but
+//! over the light paths traced for the whole film. The image is
+//! `sum / count + splat * (width * height) / light_paths`: a splat's
+//! estimate is per light path, and a pass of `spp` samples per pixel that
+//! traces one light path per sample adds `width * height * spp` paths.
+//! Splats are collected per tile ([`Splats`]) and merged in tile order
+//! with the tile, so the image is the same bit for bit on any thread
+//! count, and a cancelled pass counts only the light paths of the tiles
+//! it finished.
 
+use crate::camera::PixelFilter;
 use crate::math::Rgb;
 
 #[derive(Clone, Debug)]
@@ -10,6 +23,58 @@ pub struct Film {
     pub height: u32,
     sum: Vec<[f64; 3]>,
     count: Vec<u32>,
+    /// Sums of splats (empty until the first one).
+    splat: Vec<[f64; 3]>,
+    /// Light paths traced for the splats, over the whole film.
+    light_paths: u64,
+}
+
+/// Contributions to any pixel, made while rendering one tile: film
+/// positions are raster coordinates ((0, 0) the top-left corner), and a
+/// contribution is spread over the pixels the camera's filter gives it
+/// weight in, with the weight the filter gives a camera sample there, so
+/// that splats and camera samples estimate the same filtered image.
+#[derive(Clone, Debug)]
+pub struct Splats {
+    width: u32,
+    height: u32,
+    filter: PixelFilter,
+    list: Vec<(u32, [f32; 3])>,
+    /// Light paths these splats came from.
+    pub light_paths: u64,
+}
+
+impl Splats {
+    pub fn new(width: u32, height: u32, filter: PixelFilter) -> Splats {
+        Splats { width, height, filter, list: Vec::new(), light_paths: 0 }
+    }
+
+    /// Adds `l` (a light path's estimate, not yet divided by the number of
+    /// paths) at raster position `raster`.
+    pub fn add(&mut self, raster: [f32; 2], l: Rgb) {
+        if !l.is_finite() || l.is_black() {
+            return;
+        }
+        let (w, h) = (self.width as i64, self.height as i64);
+        let r = self.filter.radius();
+        // Pixel (px, py) sees a sample at offset raster - (px, py) from its corner.
+        let x0 = (raster[0] - 0.5 - r).floor() as i64;
+        let x1 = (raster[0] - 0.5 + r).floor() as i64 + 1;
+        let y0 = (raster[1] - 0.5 - r).floor() as i64;
+        let y1 = (raster[1] - 0.5 + r).floor() as i64 + 1;
+        for py in y0.max(0)..=y1.min(h - 1) {
+            for px in x0.max(0)..=x1.min(w - 1) {
+                let wgt = self.filter.density(raster[0] - px as f32, raster[1] - py as f32);
+                if wgt > 0.0 {
+                    self.list.push(((py * w + px) as u32, (l * wgt).0));
+                }
+            }
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty() && self.light_paths == 0
+    }
 }
 
 /// A rectangle of the film, rendered by one task and merged afterwards.
@@ -44,7 +109,29 @@ impl Tile {
 impl Film {
     pub fn new(width: u32, height: u32) -> Film {
         let n = (width * height) as usize;
-        Film { width, height, sum: vec![[0.0; 3]; n], count: vec![0; n] }
+        Film { width, height, sum: vec![[0.0; 3]; n], count: vec![0; n], splat: Vec::new(), light_paths: 0 }
+    }
+
+    /// Adds a tile's splats (in the order they were made).
+    pub fn merge_splats(&mut self, s: &Splats) {
+        if s.is_empty() {
+            return;
+        }
+        if self.splat.is_empty() {
+            self.splat = vec![[0.0; 3]; (self.width * self.height) as usize];
+        }
+        for (i, l) in &s.list {
+            let d = &mut self.splat[*i as usize];
+            for c in 0..3 {
+                d[c] += l[c] as f64;
+            }
+        }
+        self.light_paths += s.light_paths;
+    }
+
+    /// Light paths traced for splats so far.
+    pub fn light_paths(&self) -> u64 {
+        self.light_paths
     }
 
     /// Square tiles of `size` pixels covering the film, in scanline order.
@@ -85,7 +172,14 @@ impl Film {
         let i = (y * self.width + x) as usize;
         let n = self.count[i].max(1) as f64;
         let s = self.sum[i];
-        Rgb([(s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32])
+        let mut v = [s[0] / n, s[1] / n, s[2] / n];
+        if self.light_paths > 0 && !self.splat.is_empty() {
+            let scale = (self.width as f64 * self.height as f64) / self.light_paths as f64;
+            for (c, v) in v.iter_mut().enumerate() {
+                *v += self.splat[i][c] * scale;
+            }
+        }
+        Rgb(v.map(|c| c as f32))
     }
 
     /// The mean image, row by row from the top.
@@ -96,5 +190,7 @@ impl Film {
     pub fn clear(&mut self) {
         self.sum.iter_mut().for_each(|s| *s = [0.0; 3]);
         self.count.iter_mut().for_each(|c| *c = 0);
+        self.splat = Vec::new();
+        self.light_paths = 0;
     }
 }

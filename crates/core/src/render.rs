@@ -39,7 +39,7 @@ pub fn render(
     let pass_spp = settings.pass_spp.max(1);
     while done < settings.spp && !cancel.load(Ordering::Relaxed) {
         let spp = pass_spp.min(settings.spp - done);
-        let ctx = PassContext { first_sample: done, spp, seed: settings.seed, cancel, progress };
+        let ctx = PassContext::new(done, spp, settings.seed, cancel, progress);
         let s = integrator.render_pass(scene, &mut film, &ctx);
         stats.add(&s);
         if s.cancelled {

@@ -501,8 +501,7 @@ impl RenderThread {
                 small.camera.width = w.div_ceil(f);
                 small.camera.height = h.div_ceil(f);
                 let mut film = Film::new(small.camera.width, small.camera.height);
-                let ctx =
-                    PassContext { first_sample: 0, spp: 1, seed: scene.seed, cancel: &self.cancel, progress: &noop };
+                let ctx = PassContext::new(0, 1, scene.seed, &self.cancel, &noop);
                 let s = job.integrator.render_pass(&small, &mut film, &ctx);
                 if s.cancelled {
                     if let Some(n) = self.after_cancel() {
@@ -526,8 +525,7 @@ impl RenderThread {
                 None => {}
             }
             let n = pass.min(target - spp);
-            let ctx =
-                PassContext { first_sample: spp, spp: n, seed: scene.seed, cancel: &self.cancel, progress: &noop };
+            let ctx = PassContext::new(spp, n, scene.seed, &self.cancel, &noop);
             let s = job.integrator.render_pass(scene, &mut film, &ctx);
             if s.cancelled {
                 // Paused for a reload: the partial pass is dropped.

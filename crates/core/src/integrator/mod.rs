@@ -31,12 +31,26 @@ pub struct IntegratorContext {
     pub max_depth: Option<u32>,
 }
 
-use crate::film::Film;
+use crate::film::{Film, Splats, Tile};
 use crate::math::{Ray, Rgb};
 use crate::sampler::{layout, Sampler};
 use crate::scene::Scene;
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// Runs `f(0..n)` in parallel. The host's is [`host_parallel_for`]: a
+/// plugin compiled with its own copy of rayon must not start that copy's
+/// pool (DESIGN.md: the host owns parallelism), so an integrator runs its
+/// parallel work through the function its pass context carries, and a
+/// function pointer made by the host runs in the host's pool.
+pub type ParallelFor = fn(n: usize, f: &(dyn Fn(usize) + Sync));
+
+/// The host's [`ParallelFor`]: rayon's pool of the copy of the core this
+/// is compiled into.
+pub fn host_parallel_for(n: usize, f: &(dyn Fn(usize) + Sync)) {
+    use rayon::prelude::*;
+    (0..n).into_par_iter().for_each(f);
+}
 
 /// One pass of `spp` samples per pixel, numbered from `first_sample`.
 pub struct PassContext<'a> {
@@ -46,6 +60,22 @@ pub struct PassContext<'a> {
     pub cancel: &'a AtomicBool,
     /// Called with a count of samples as they complete (progress bars).
     pub progress: &'a (dyn Fn(u64) + Sync),
+    /// Where the pass's parallel work runs.
+    pub parallel: ParallelFor,
+}
+
+impl<'a> PassContext<'a> {
+    /// A pass run on the pool of the caller's copy of the core (the host's,
+    /// when the host makes it).
+    pub fn new(
+        first_sample: u32,
+        spp: u32,
+        seed: u64,
+        cancel: &'a AtomicBool,
+        progress: &'a (dyn Fn(u64) + Sync),
+    ) -> Self {
+        PassContext { first_sample, spp, seed, cancel, progress, parallel: host_parallel_for }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -73,9 +103,18 @@ pub trait Integrator: Send + Sync {
 
 /// Radiance along one camera ray; `rays` counts the rays traced.
 pub trait PixelIntegrator: Send + Sync {
+    /// Whether `li_splat` traces one light path per camera sample whose
+    /// contributions it splats (the film then counts them: `film`).
+    const SPLATS: bool = false;
     /// `sampler` has drawn the film position and lens point (dimensions
     /// 0..4, `sampler::layout`); `li` draws from `layout::bounce` on.
     fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb;
+    /// `li`, with splats to any pixel (light tracing). Integrators that
+    /// set `SPLATS` implement this; the default is `li`.
+    fn li_splat(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64, splats: &mut Splats) -> Rgb {
+        let _ = splats;
+        self.li(scene, ray, sampler, rays)
+    }
 }
 
 const TILE: u32 = 16;
@@ -83,7 +122,13 @@ const TILE: u32 = 16;
 /// Renders a pass of a per-pixel integrator over tiles in parallel. Each
 /// sample's values depend only on (seed, pixel, sample index, dimension)
 /// (`sampler`), so the image is the same bit for bit whatever the thread
-/// count, and samples N..M equal those of a longer render.
+/// count, and samples N..M equal those of a longer render. Splats are
+/// collected per tile and merged with it, in tile order.
+///
+/// A panic in a tile is caught here, in the copy of the core the
+/// integrator was compiled with (a plugin's panic cannot cross the host's
+/// pool), and raised again once the pool is done, for the integrator's
+/// guard to report.
 pub fn render_pixel_pass<I: PixelIntegrator>(
     integrator: &I,
     scene: &Scene,
@@ -94,45 +139,65 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);
     let cam = &scene.camera;
-    let done: Vec<Option<crate::film::Tile>> = tiles
-        .into_par_iter()
-        .map(|mut tile| {
-            if ctx.cancel.load(Ordering::Relaxed) {
-                return None;
-            }
-            let (mut r, mut bad) = (0u64, 0u64);
-            let mut sampler: Sampler = scene.sampler.with_seed(ctx.seed);
-            for y in tile.y0..tile.y0 + tile.h {
-                for x in tile.x0..tile.x0 + tile.w {
-                    for s in ctx.first_sample..ctx.first_sample + ctx.spp {
-                        sampler.start_pixel_sample([x, y], s);
-                        let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
-                        let ray = if cam.aperture > 0.0 {
-                            sampler.set_dimension(layout::LENS);
-                            cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())
-                        } else {
-                            cam.generate_ray(x as f32 + jx, y as f32 + jy)
-                        };
-                        let l = integrator.li(scene, ray, &mut sampler, &mut r);
-                        if l.is_finite() {
-                            tile.add_sample(x, y, l);
-                        } else {
-                            bad += 1;
-                        }
+    let (fw, fh) = (film.width, film.height);
+    let slots: Vec<Mutex<Option<(Tile, Splats)>>> = tiles.iter().map(|_| Mutex::new(None)).collect();
+    let panic: Mutex<Option<Box<dyn std::any::Any + Send>>> = Mutex::new(None);
+    let failed = AtomicBool::new(false);
+    let render_tile = |i: usize| {
+        if ctx.cancel.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
+            return;
+        }
+        let mut tile = tiles[i].clone();
+        let mut splats = Splats::new(fw, fh, cam.filter);
+        let (mut r, mut bad) = (0u64, 0u64);
+        let mut sampler: Sampler = scene.sampler.with_seed(ctx.seed);
+        for y in tile.y0..tile.y0 + tile.h {
+            for x in tile.x0..tile.x0 + tile.w {
+                for s in ctx.first_sample..ctx.first_sample + ctx.spp {
+                    sampler.start_pixel_sample([x, y], s);
+                    let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
+                    let ray = if cam.aperture > 0.0 {
+                        sampler.set_dimension(layout::LENS);
+                        cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())
+                    } else {
+                        cam.generate_ray(x as f32 + jx, y as f32 + jy)
+                    };
+                    let l = if I::SPLATS {
+                        integrator.li_splat(scene, ray, &mut sampler, &mut r, &mut splats)
+                    } else {
+                        integrator.li(scene, ray, &mut sampler, &mut r)
+                    };
+                    if l.is_finite() {
+                        tile.add_sample(x, y, l);
+                    } else {
+                        bad += 1;
                     }
                 }
             }
-            rays.fetch_add(r, Ordering::Relaxed);
-            nonfinite.fetch_add(bad, Ordering::Relaxed);
-            (ctx.progress)((tile.w * tile.h * ctx.spp) as u64);
-            Some(tile)
-        })
-        .collect();
+        }
+        if I::SPLATS {
+            splats.light_paths = (tile.w * tile.h * ctx.spp) as u64;
+        }
+        rays.fetch_add(r, Ordering::Relaxed);
+        nonfinite.fetch_add(bad, Ordering::Relaxed);
+        (ctx.progress)((tile.w * tile.h * ctx.spp) as u64);
+        *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some((tile, splats));
+    };
+    (ctx.parallel)(tiles.len(), &|i| {
+        if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| render_tile(i))) {
+            failed.store(true, Ordering::Relaxed);
+            panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(p);
+        }
+    });
+    if let Some(p) = panic.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        std::panic::resume_unwind(p);
+    }
     let mut stats = PassStats { rays: rays.into_inner(), nonfinite: nonfinite.into_inner(), ..Default::default() };
-    for t in done.iter() {
-        match t {
-            Some(t) => {
-                film.merge(t);
+    for slot in slots {
+        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some((t, splats)) => {
+                film.merge(&t);
+                film.merge_splats(&splats);
                 stats.samples += (t.w * t.h * ctx.spp) as u64;
             }
             None => stats.cancelled = true,

@@ -3,9 +3,9 @@
 //! the side its emission normal faces, or on both sides, and is sampled
 //! uniformly by area, converted to solid angle at the reference point.
 
-use super::{LightFlags, LightHit, LightModel, LightSample, SceneSphere};
+use super::{EmissionSample, LightFlags, LightHit, LightModel, LightSample, SceneSphere};
 use crate::geometry::{barycentric_point, intersect_triangle, Aabb, RayPrecomp};
-use crate::math::{warp, Rgb, Vec3, PI};
+use crate::math::{warp, Frame, Rgb, Vec3, INV_PI, PI};
 
 #[derive(Clone, Copy, Debug)]
 pub struct AreaLight {
@@ -116,6 +116,31 @@ impl LightModel for AreaLight {
 
     fn flags(&self) -> LightFlags {
         LightFlags::default()
+    }
+
+    /// A uniform point and a cosine-weighted direction on the emitting side
+    /// (a two-sided light picks its side with probability 1/2, from the
+    /// first half or the second of `u_dir[0]`).
+    fn sample_le(&self, u_pos: [f32; 2], u_dir: [f32; 2], _: &SceneSphere) -> Option<EmissionSample> {
+        let (b1, b2) = warp::uniform_triangle(u_pos[0], u_pos[1]);
+        let (p, p_err) = barycentric_point(&self.v, b1, b2);
+        let (n, u0, side) = match self.two_sided {
+            false => (self.n, u_dir[0], 1.0),
+            true if u_dir[0] < 0.5 => (self.n, 2.0 * u_dir[0], 0.5),
+            true => (-self.n, (2.0 * u_dir[0] - 1.0).min(1.0), 0.5),
+        };
+        let local = warp::cosine_hemisphere(u0, u_dir[1]);
+        if !(local.z > 0.0) || !(self.area > 0.0) {
+            return None;
+        }
+        let w = Frame::from_z(n).to_world(local).normalize();
+        Some(EmissionSample { p, p_err, w, n, radiance: self.radiance, pdf_pos: 1.0 / self.area, pdf_dir: side * local.z * INV_PI })
+    }
+
+    fn pdf_le(&self, _: &LightHit, _: Vec3, w: Vec3, _: &SceneSphere) -> (f32, f32) {
+        let cos = self.n.dot(w);
+        let pdf_dir = if self.two_sided { 0.5 * cos.abs() * INV_PI } else { cos.max(0.0) * INV_PI };
+        (1.0 / self.area, pdf_dir)
     }
 }
 

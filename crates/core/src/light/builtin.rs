@@ -87,6 +87,23 @@ macro_rules! builtin_lights {
                     Light::Plugin(l) => guarded(l.guarded_bounds(), None),
                 }
             }
+            fn sample_le(&self, u_pos: [f32; 2], u_dir: [f32; 2], sphere: &SceneSphere) -> Option<EmissionSample> {
+                match self {
+                    $(Light::$svariant(l) => l.sample_le(u_pos, u_dir, sphere),)*
+                    $(Light::$variant(l) => l.sample_le(u_pos, u_dir, sphere),)+
+                    // Through this enum's sample_li, which guards the call.
+                    Light::Plugin(_) if self.flags().infinite => infinite_sample_le(self, u_pos, u_dir, sphere),
+                    Light::Plugin(_) => None,
+                }
+            }
+            fn pdf_le(&self, at: &LightHit, n: Vec3, w: Vec3, sphere: &SceneSphere) -> (f32, f32) {
+                match self {
+                    $(Light::$svariant(l) => l.pdf_le(at, n, w, sphere),)*
+                    $(Light::$variant(l) => l.pdf_le(at, n, w, sphere),)+
+                    Light::Plugin(_) if self.flags().infinite => infinite_pdf_le(self, w, sphere),
+                    Light::Plugin(_) => (0.0, 0.0),
+                }
+            }
             #[inline]
             fn flags(&self) -> LightFlags {
                 match self {

@@ -9,6 +9,7 @@
 //! | `consistency` | a sample's pdf and radiance equal `pdf_li` and `radiance` where `intersect` finds the light along it (what MIS on emitter hits relies on) |
 //! | `power` | `power` equals the flux through a sphere around the light (the scene's sphere for lights at infinity), integrated from `sample_li` |
 //! | `finite` | finite, non-negative outputs at awkward reference points (on the light, in its plane, far away) |
+//! | `emission` | `sample_le`'s rays carry `power` (the flux, estimated from their radiance over their densities), and `pdf_le` gives each ray's densities (the non-delta ones); a light that emits no rays (a plugin's finite light) skips it |
 //!
 //! Delta lights have no density: they skip the first three.
 
@@ -171,7 +172,48 @@ pub fn check(case: &LightCase) -> Vec<String> {
     if let Err(why) = finite(light, &mut rng_for(name, "finite")) {
         fail("finite", "awkward points", why);
     }
+    if let Err(why) = emission(light, &mut rng_for(name, "emission")) {
+        fail("emission", "sample_le", why);
+    }
     failures
+}
+
+/// The flux of `sample_le`'s rays, and their densities against `pdf_le`.
+fn emission(light: &Light, rng: &mut Pcg32) -> Result<(), String> {
+    const N: usize = 200_000;
+    let flags = light.flags();
+    let (mut sum, mut sum_sq, mut made) = (0.0f64, 0.0f64, 0usize);
+    for _ in 0..N {
+        let Some(e) = light.sample_le(rng.next_2d(), rng.next_2d(), &SPHERE) else { continue };
+        made += 1;
+        let cos = if e.n == Vec3::ZERO || flags.infinite { 1.0 } else { e.n.dot(e.w).abs() };
+        let ok = e.pdf_pos > 0.0 && e.pdf_dir > 0.0 && e.radiance.is_finite() && (e.w.length() - 1.0).abs() < 1e-4;
+        if !ok {
+            return Err(format!("a bad sample: {e:?}"));
+        }
+        let flux = (e.radiance.luminance() * cos / (e.pdf_pos * e.pdf_dir)) as f64;
+        sum += flux;
+        sum_sq += flux * flux;
+        let at = if flags.infinite { LightHit::Infinite { dir: -e.w } } else { LightHit::Surface { p: e.p } };
+        let (pos, dir) = light.pdf_le(&at, e.n, e.w, &SPHERE);
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-3 * a.abs().max(b.abs()) + 1e-12;
+        // A delta's density is 1 in a sample and 0 from pdf_le.
+        let pos_ok = if flags.delta && pos == 0.0 { e.pdf_pos == 1.0 } else { close(pos, e.pdf_pos) };
+        let dir_ok = if flags.delta && dir == 0.0 { e.pdf_dir == 1.0 } else { close(dir, e.pdf_dir) };
+        if !pos_ok || !dir_ok {
+            return Err(format!("sample densities ({}, {}), pdf_le ({pos}, {dir})", e.pdf_pos, e.pdf_dir));
+        }
+    }
+    if made == 0 {
+        return Ok(());
+    }
+    let (mean, var) = (sum / N as f64, (sum_sq / N as f64 - (sum / N as f64).powi(2)).max(0.0));
+    let sem = (var / N as f64).sqrt();
+    let want = light.power(&SPHERE) as f64;
+    if !((mean - want).abs() <= 4.0 * sem + 0.01 * want.abs() + 1e-9) {
+        return Err(format!("power() = {want:.6}, the emitted rays carry {mean:.6} ± {sem:.2e}"));
+    }
+    Ok(())
 }
 
 fn consistency(light: &Light, p: Vec3, rng: &mut Pcg32) -> Result<(), String> {
@@ -314,7 +356,13 @@ mod tests {
         }
         let off = Light::Plugin(std::sync::Arc::new(Off(EnvironmentLight { radiance: Rgb::WHITE })));
         let failures = check(&LightCase { name: "off".into(), light: off });
-        assert!(failures.len() == 1 && failures[0].starts_with("power | off @ sphere"), "{failures:?}");
+        // Both checks that measure the flux see it: from sample_li and from sample_le.
+        assert!(
+            failures.len() == 2
+                && failures[0].starts_with("power | off @ sphere")
+                && failures[1].starts_with("emission | off"),
+            "{failures:?}"
+        );
         let mut r = LightRegistry::new("light");
         r.register("caseless", light_entry("", vec![], |_, _| Ok(Off(EnvironmentLight { radiance: Rgb::WHITE }))))
             .unwrap();

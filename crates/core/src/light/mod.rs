@@ -17,10 +17,12 @@
 #[macro_use]
 mod builtin;
 pub mod conformance;
+pub mod emission;
 mod plugin;
 mod power;
 
 pub use builtin::BuiltinLight;
+pub use emission::{infinite_pdf_le, infinite_sample_le, EmissionSample};
 pub use plugin::{light_entry, PluginLight};
 pub use power::PowerLightSampler;
 
@@ -62,6 +64,26 @@ pub trait LightModel {
     /// Where the light is (`None` at infinity).
     fn bounds(&self) -> Option<Aabb>;
     fn flags(&self) -> LightFlags;
+    /// Samples a ray of emitted light ([`emission`]): `u_pos` the point,
+    /// `u_dir` the direction. The default serves lights at infinity and
+    /// emits nothing from others.
+    fn sample_le(&self, u_pos: [f32; 2], u_dir: [f32; 2], sphere: &SceneSphere) -> Option<EmissionSample> {
+        if self.flags().infinite {
+            infinite_sample_le(self, u_pos, u_dir, sphere)
+        } else {
+            None
+        }
+    }
+    /// Densities (area, solid angle) with which `sample_le` makes light
+    /// leaving `at` (with surface normal `n`) along `w`; 0 for a delta.
+    fn pdf_le(&self, at: &LightHit, n: Vec3, w: Vec3, sphere: &SceneSphere) -> (f32, f32) {
+        let _ = (at, n);
+        if self.flags().infinite {
+            infinite_pdf_le(self, w, sphere)
+        } else {
+            (0.0, 0.0)
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

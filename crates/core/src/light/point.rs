@@ -6,10 +6,10 @@
 //! | `position` | vector | (0, 0, 0) | where it is |
 //! | `intensity` | rgb >= 0 | (1, 1, 1) | radiant intensity, W/sr |
 
-use super::{BuiltinLight, LightFlags, LightHit, LightModel, LightSample, SceneSphere};
+use super::{BuiltinLight, EmissionSample, LightFlags, LightHit, LightModel, LightSample, SceneSphere};
 use crate::context::BuildContext;
 use crate::geometry::Aabb;
-use crate::math::{Rgb, Vec3, PI};
+use crate::math::{warp, Rgb, Vec3, PI};
 use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
 use crate::Result;
 
@@ -41,6 +41,14 @@ impl LightModel for PointLight {
     }
     fn flags(&self) -> LightFlags {
         LightFlags { delta: true, infinite: false }
+    }
+    /// A uniform direction.
+    fn sample_le(&self, _: [f32; 2], u: [f32; 2], _: &SceneSphere) -> Option<EmissionSample> {
+        let w = warp::uniform_sphere(u[0], u[1]);
+        Some(EmissionSample { p: self.p, p_err: Vec3::ZERO, w, n: Vec3::ZERO, radiance: self.intensity, pdf_pos: 1.0, pdf_dir: warp::UNIFORM_SPHERE_PDF })
+    }
+    fn pdf_le(&self, _: &LightHit, _: Vec3, _: Vec3, _: &SceneSphere) -> (f32, f32) {
+        (0.0, warp::UNIFORM_SPHERE_PDF)
     }
 }
 

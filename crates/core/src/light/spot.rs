@@ -11,11 +11,11 @@
 //! | `falloff_start` | float in [0, 90] | 25 | half-angle where the falloff begins, degrees (at most `cutoff`) |
 
 use super::point::delta_sample;
-use super::{BuiltinLight, LightFlags, LightHit, LightModel, LightSample, SceneSphere};
+use super::{BuiltinLight, EmissionSample, LightFlags, LightHit, LightModel, LightSample, SceneSphere};
 use crate::context::BuildContext;
 use crate::error::{Error, ErrorKind};
 use crate::geometry::Aabb;
-use crate::math::{Rgb, Vec3, PI};
+use crate::math::{warp, Frame, Rgb, Vec3, PI};
 use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
 use crate::Result;
 
@@ -66,6 +66,21 @@ impl LightModel for SpotLight {
     }
     fn flags(&self) -> LightFlags {
         LightFlags { delta: true, infinite: false }
+    }
+    /// A uniform direction in the cutoff cone.
+    fn sample_le(&self, _: [f32; 2], u: [f32; 2], _: &SceneSphere) -> Option<EmissionSample> {
+        let w = Frame::from_z(self.axis).to_world(warp::uniform_cone(u[0], u[1], self.cos_cutoff)).normalize();
+        let radiance = self.intensity * self.falloff(self.axis.dot(w));
+        let pdf_dir = warp::uniform_cone_pdf(self.cos_cutoff);
+        // A cone too narrow for f32 has no density to sample it by.
+        if !pdf_dir.is_finite() {
+            return None;
+        }
+        Some(EmissionSample { p: self.p, p_err: Vec3::ZERO, w, n: Vec3::ZERO, radiance, pdf_pos: 1.0, pdf_dir })
+    }
+    fn pdf_le(&self, _: &LightHit, _: Vec3, w: Vec3, _: &SceneSphere) -> (f32, f32) {
+        let inside = self.axis.dot(w) >= self.cos_cutoff;
+        (0.0, if inside { warp::uniform_cone_pdf(self.cos_cutoff) } else { 0.0 })
     }
 }
 
