@@ -45,7 +45,9 @@ const AGREEMENT: &str = r#"(
 
 /// Built-ins, plus the in-tree plugins linked into this test binary.
 fn registries() -> Registries {
-    Registries::with_builtins()
+    let mut r = Registries::with_builtins();
+    caustic::plugin::add_plugin(&bdpt::BdptPlugin, &mut r).unwrap_or_else(|e| panic!("{e}"));
+    r
 }
 
 fn image(scene: &Scene, integrator: &dyn Integrator, spp: u32, seed: u64) -> Vec<f64> {

@@ -60,6 +60,8 @@ fn plugin_dir() -> &'static Path {
             "-p",
             "gradient_sky",
             "-p",
+            "bdpt",
+            "-p",
             "test_panic",
             "-p",
             "test_bad_abi",
@@ -388,4 +390,31 @@ fn a_white_sphere_under_a_uniform_plugin_sky_renders_exactly_one() {
     let worst = v.iter().map(|x| (x - 1.0).abs()).fold(0.0, f64::max);
     // Background pixels are exactly 1; on the sphere each is 1 within noise.
     assert!((mean - 1.0).abs() < 4.0 * se + 1e-4 && worst < 0.25, "mean {mean} ± {se}, worst pixel off by {worst}");
+}
+
+#[test]
+fn bdpt_from_its_library_renders_what_the_linked_plugin_renders() {
+    let mut r = Registries::with_builtins();
+    let loaded = load("bdpt", &mut r);
+    assert_eq!(loaded.registered, vec![("integrator", "bdpt".to_string())]);
+    let mut linked = Registries::with_builtins();
+    caustic::plugin::add_plugin(&bdpt::BdptPlugin, &mut linked).unwrap_or_else(|e| panic!("{e}"));
+    let scene = cornell_with(24, "", None);
+    let settings = RenderSettings { spp: 4, seed: 3, pass_spp: 2 };
+    let ctx = Default::default();
+    let images: Vec<_> = [&r, &linked]
+        .iter()
+        .map(|r| {
+            let i = r
+                .integrators
+                .create("bdpt", &Params::new(), &ctx, &Location::default())
+                .unwrap_or_else(|e| panic!("{e}"));
+            let out = render(&scene, &*i, &settings, &AtomicBool::new(false), &|_| {});
+            // One light path per camera sample, all of them counted for the splats.
+            assert_eq!(out.film.light_paths(), 24 * 24 * 4);
+            out.film.image()
+        })
+        .collect();
+    assert!(images[0].iter().any(|p| p.luminance() > 0.0));
+    assert_eq!(images[0], images[1], "the library's bdpt and the linked one differ");
 }

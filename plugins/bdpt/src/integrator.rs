@@ -1,0 +1,611 @@
+//! The bidirectional path tracer.
+//!
+//! Per camera sample: one light subpath (a light chosen by the scene's
+//! light sampler, a ray from `sample_le`), every vertex of it connected to
+//! the camera (t = 1, splatted onto the film) and stored; then the camera
+//! subpath, whose every vertex takes the emission it hits (s = 0), a light
+//! sample (s = 1) and a connection to each stored light vertex (s >= 2).
+//!
+//! **MIS in O(1) per connection.** The weight of strategy (s, t) of a path
+//! is `1 / sum_i (p_i / p_s)^b` (b = 1 balance, 2 power) over the
+//! strategies that could have made the path. The sum splits into the
+//! strategies with more light vertices and those with more camera vertices,
+//! and each half is carried along its subpath as two numbers per vertex
+//! (`d_vcm`, `d_vc`, Georgiev 2012 without the merging terms), updated in
+//! O(1) per bounce, so a connection costs one evaluation of each end's
+//! BSDF both ways. A delta BSDF sets `d_vcm` to 0 (no connection can end
+//! there) and a delta light `d_vc` (no camera path can hit it), so
+//! strategies that cannot make a path get weight 0. The pdfs that convert
+//! between solid angle and area use geometric normals; throughput uses
+//! shading normals, with pbrt's correction of the adjoint in importance
+//! transport (Veach 1997, section 5.3).
+//!
+//! Russian roulette is not in the weights: a strategy's estimate divides
+//! by its survival probabilities, and any weights that sum to one over the
+//! strategies keep the sum unbiased.
+//!
+//! The camera's importance is the film's: a light path's splat is its
+//! estimate for the whole film, divided by the light paths traced
+//! (`caustic_core::film`), and the camera's pdf is per unit area of the
+//! whole image plane (pbrt's convention), so the camera strategies and
+//! light tracing weigh against each other with one light path per camera
+//! sample.
+
+use crate::mis::{weight, Emission, Heuristic, MisState};
+use caustic_plugin::bxdf::{BxdfFlags, BxdfModel, TransportMode};
+use caustic_plugin::film::{Film, Splats};
+use caustic_plugin::integrator::{render_pixel_pass, Integrator, PassContext, PassStats, PixelIntegrator};
+use caustic_plugin::light::{LightHit, LightModel};
+use caustic_plugin::math::{offset_ray_origin, Frame, Ray, Rgb, Vec2, Vec3};
+use caustic_plugin::sampler::layout::{bounce, Slot};
+use caustic_plugin::sampler::Sampler;
+use caustic_plugin::scene::{Scene, SurfaceHit, NONE};
+use std::cell::RefCell;
+
+#[derive(Clone, Debug)]
+pub struct Bdpt {
+    pub max_depth: u32,
+    pub rr_depth: u32,
+    pub mis: Heuristic,
+    /// The t = 1 strategies.
+    pub light_tracing: bool,
+    /// Only these (s, t) strategies (debugging); `None`: all.
+    pub only: Option<Vec<(u32, u32)>>,
+    /// With `only`: each strategy without its MIS weight.
+    pub unweighted: bool,
+}
+
+impl Default for Bdpt {
+    fn default() -> Self {
+        Bdpt { max_depth: 5, rr_depth: 3, mis: Heuristic::Power, light_tracing: true, only: None, unweighted: false }
+    }
+}
+
+/// `s,t;s,t...` to pairs; empty is `None` (every strategy).
+pub fn parse_strategies(text: &str) -> Result<Option<Vec<(u32, u32)>>, String> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    let mut v = Vec::new();
+    for pair in text.split(';') {
+        let nums: Vec<&str> = pair.split(',').map(str::trim).collect();
+        let parsed = match nums.as_slice() {
+            [s, t] => s.parse::<u32>().ok().zip(t.parse::<u32>().ok()),
+            _ => None,
+        };
+        match parsed {
+            Some((s, t)) if t >= 1 && s + t >= 2 => v.push((s, t)),
+            _ => {
+                return Err(format!(
+                    "'{pair}' is not a strategy: expected two numbers `s,t` with t >= 1 and s + t >= 2"
+                ))
+            }
+        }
+    }
+    Ok(Some(v))
+}
+
+impl Integrator for Bdpt {
+    fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
+        render_pixel_pass(self, scene, film, ctx)
+    }
+}
+
+impl PixelIntegrator for Bdpt {
+    const SPLATS: bool = true;
+
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
+        // Without a film to splat on, light tracing's share is lost; only
+        // `li_splat` is called by the pass.
+        let w = scene.camera.width;
+        let h = scene.camera.height;
+        self.li_splat(scene, ray, sampler, rays, &mut Splats::new(w, h, scene.camera.filter))
+    }
+
+    fn li_splat(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64, splats: &mut Splats) -> Rgb {
+        LIGHT_PATH.with(|path| {
+            let mut path = path.borrow_mut();
+            path.clear();
+            if scene.has_lights() {
+                self.light_subpath(scene, sampler, rays, splats, &mut path);
+            }
+            self.camera_subpath(scene, ray, sampler, rays, &path)
+        })
+    }
+}
+
+thread_local! {
+    /// The light subpath of the current sample (kept per thread so that
+    /// nothing is allocated per sample).
+    static LIGHT_PATH: RefCell<Vec<LightVertex>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Sample dimensions: camera vertex d draws from bounce 2d, the light's
+/// emission from bounce 1 and light vertex d from bounce 2d + 3 (disjoint).
+fn camera_dim(depth: u32, slot: Slot) -> u32 {
+    bounce(2 * depth, slot)
+}
+fn light_dim(depth: u32, slot: Slot) -> u32 {
+    bounce(2 * depth + 3, slot)
+}
+const EMISSION: u32 = 1;
+
+/// A surface point as both subpaths see it.
+#[derive(Clone, Copy, Debug)]
+struct Surface {
+    p: Vec3,
+    p_err: Vec3,
+    /// Geometric normal; for an opaque surface on the side of the
+    /// direction the vertex was reached from (as the path tracer has it).
+    ng: Vec3,
+    frame: Frame,
+    material: u32,
+    uv: Vec2,
+    flags: BxdfFlags,
+}
+
+/// A BSDF evaluated between two world directions.
+struct Eval {
+    f: Rgb,
+    /// pdf of sampling `wi` given `wo`.
+    fwd: f32,
+    /// pdf of sampling `wo` given `wi`.
+    rev: f32,
+}
+
+impl Surface {
+    /// `wo` points back along the ray that reached `hit`.
+    fn new(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Surface {
+        let flags = scene.materials[hit.material as usize].bxdf(hit.uv).flags();
+        let (ng, ns) = if !flags.transmission && hit.ng.dot(wo) < 0.0 { (-hit.ng, -hit.ns) } else { (hit.ng, hit.ns) };
+        let ns = if !flags.transmission && ns.dot(wo) <= 0.0 { ng } else { ns };
+        Surface { p: hit.p, p_err: hit.p_err, ng, frame: Frame::from_z(ns), material: hit.material, uv: hit.uv, flags }
+    }
+
+    /// Connections and light samples can end here (a lobe that is not a delta).
+    fn connectible(&self) -> bool {
+        !self.flags.specular_only
+    }
+
+    /// |cos| of world direction `w` with the geometric normal.
+    fn cos_g(&self, w: Vec3) -> f32 {
+        self.ng.dot(w).abs()
+    }
+
+    /// |cos| with the shading normal.
+    fn cos_s(&self, w: Vec3) -> f32 {
+        self.frame.z.dot(w).abs()
+    }
+
+    /// A ray's origin leaving toward `w`.
+    fn origin(&self, w: Vec3) -> Vec3 {
+        offset_ray_origin(self.p, self.p_err, if self.ng.dot(w) > 0.0 { self.ng } else { -self.ng })
+    }
+
+    /// The BSDF between world directions `wo` (the way the subpath came)
+    /// and `wi`, in `mode`; in importance mode with the shading-normal
+    /// correction (pbrt-v3 `CorrectShadingNormal`).
+    fn eval(&self, scene: &Scene, wo: Vec3, wi: Vec3, mode: TransportMode) -> Eval {
+        let none = Eval { f: Rgb::BLACK, fwd: 0.0, rev: 0.0 };
+        let (co, ci) = (self.ng.dot(wo), self.ng.dot(wi));
+        if co == 0.0 || ci == 0.0 {
+            return none;
+        }
+        let allowed = if co * ci > 0.0 { self.flags.reflection } else { self.flags.transmission };
+        if !allowed {
+            return none;
+        }
+        let bxdf = scene.materials[self.material as usize].bxdf(self.uv);
+        let (lo, li) = (self.frame.to_local(wo), self.frame.to_local(wi));
+        let mut f = bxdf.f(lo, li, mode);
+        if mode == TransportMode::Importance {
+            f *= self.shading_correction(wo, wi);
+        }
+        Eval { f, fwd: bxdf.pdf(lo, li, mode), rev: bxdf.pdf(li, lo, other(mode)) }
+    }
+
+    fn shading_correction(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let den = self.cos_g(wo) * self.cos_s(wi);
+        if den == 0.0 {
+            0.0
+        } else {
+            self.cos_s(wo) * self.cos_g(wi) / den
+        }
+    }
+}
+
+fn other(mode: TransportMode) -> TransportMode {
+    match mode {
+        TransportMode::Radiance => TransportMode::Importance,
+        TransportMode::Importance => TransportMode::Radiance,
+    }
+}
+
+/// A stored vertex of the light subpath.
+#[derive(Clone, Copy, Debug)]
+struct LightVertex {
+    surf: Surface,
+    /// Toward the previous vertex (the way light came).
+    wo: Vec3,
+    beta: Rgb,
+    mis: MisState,
+    /// Segments from the light: s = len + 1.
+    len: u32,
+}
+
+/// What both subpaths carry between vertices.
+struct Walk {
+    ray: Ray,
+    beta: Rgb,
+    mis: MisState,
+    /// Segments traced so far.
+    len: u32,
+    /// The emitter a light walk started on is at infinity (no distance
+    /// in its first conversion).
+    from_infinity: bool,
+    eta_scale: f32,
+}
+
+impl Bdpt {
+    fn wanted(&self, s: u32, t: u32) -> bool {
+        self.only.as_ref().is_none_or(|v| v.contains(&(s, t)))
+    }
+
+    /// 1 / (1 + others), or 1 when debugging a strategy unweighted.
+    #[inline]
+    fn weight(&self, others: f32) -> f32 {
+        if self.unweighted {
+            1.0
+        } else {
+            weight(others)
+        }
+    }
+
+    /// A walk reached `surf` over `dist`.
+    fn arrive(&self, w: &mut Walk, surf: &Surface, dist: f32) {
+        self.mis.arrive(&mut w.mis, surf.cos_g(w.ray.d), dist, w.len == 1 && w.from_infinity);
+    }
+
+    /// Samples the BSDF at `surf` to continue a walk; updates the MIS
+    /// quantities and throughput, and plays Russian roulette. `depth` is
+    /// the vertex's scattering index on its subpath.
+    fn scatter(
+        &self,
+        scene: &Scene,
+        w: &mut Walk,
+        surf: &Surface,
+        mode: TransportMode,
+        dims: impl Fn(Slot) -> u32,
+        sampler: &mut Sampler,
+    ) -> bool {
+        let wo = -w.ray.d;
+        let bxdf = scene.materials[surf.material as usize].bxdf(surf.uv);
+        let lo = surf.frame.to_local(wo);
+        sampler.set_dimension(dims(Slot::Lobe));
+        let uc = sampler.next_1d();
+        let u = sampler.next_2d();
+        let Some(bs) = bxdf.sample_f(lo, uc, u, mode) else { return false };
+        let wi = surf.frame.to_world(bs.wi);
+        let (co, ci) = (surf.ng.dot(wo), surf.ng.dot(wi));
+        if (bs.wi.z * lo.z > 0.0) != (co * ci > 0.0) || ci == 0.0 || !(bs.pdf > 0.0) {
+            return false;
+        }
+        let rev = if bs.delta { bs.pdf } else { bxdf.pdf(bs.wi, lo, other(mode)) };
+        self.mis.scatter(&mut w.mis, surf.cos_g(wi), bs.pdf, rev, bs.delta);
+        let mut f = bs.f * (bs.wi.z.abs() / bs.pdf);
+        if mode == TransportMode::Importance {
+            f *= surf.shading_correction(wo, wi);
+        }
+        w.beta *= f;
+        if !(w.beta.max_component() > 0.0) {
+            return false;
+        }
+        if bs.wi.z * lo.z < 0.0 {
+            w.eta_scale *= bs.eta * bs.eta;
+        }
+        w.ray = Ray::new(surf.origin(wi), wi);
+        true
+    }
+
+    /// Russian roulette after a vertex's scattering; `rr` the throughput
+    /// relative to the walk's start.
+    fn survive(&self, depth: u32, rr: f32, beta: &mut Rgb, sampler: &mut Sampler, dim: u32) -> bool {
+        if depth + 1 < self.rr_depth || rr >= 1.0 {
+            return true;
+        }
+        let q = (1.0 - rr).max(0.0);
+        sampler.set_dimension(dim);
+        if sampler.next_1d() < q {
+            return false;
+        }
+        *beta = *beta / (1.0 - q);
+        true
+    }
+
+    fn light_subpath(
+        &self,
+        scene: &Scene,
+        sampler: &mut Sampler,
+        rays: &mut u64,
+        splats: &mut Splats,
+        path: &mut Vec<LightVertex>,
+    ) {
+        sampler.set_dimension(bounce(EMISSION, Slot::LightChoice));
+        let Some((li, pmf)) = scene.light_sampler.sample(sampler.next_1d()) else { return };
+        let u_pos = sampler.next_2d();
+        sampler.set_dimension(bounce(EMISSION, Slot::Bsdf));
+        let u_dir = sampler.next_2d();
+        let light = &scene.lights[li];
+        let Some(e) = light.sample_le(u_pos, u_dir, &scene.sphere) else { return };
+        let flags = light.flags();
+        let emission_pdf = pmf * e.pdf_pos * e.pdf_dir;
+        if !(emission_pdf > 0.0) || e.radiance.is_black() {
+            return;
+        }
+        // The emission's cosine (a point light's and a light at infinity's is 1).
+        let cos_light = if e.n == Vec3::ZERO || flags.infinite { 1.0 } else { e.n.dot(e.w).abs() };
+        let beta0 = e.radiance * (cos_light / emission_pdf);
+        let mis = self.mis.light_start(&Emission {
+            pmf,
+            pdf_pos: e.pdf_pos,
+            pdf_dir: e.pdf_dir,
+            cos: cos_light,
+            delta: flags.delta,
+            infinite: flags.infinite,
+        });
+        let origin = if e.n == Vec3::ZERO || flags.infinite { e.p } else { offset_ray_origin(e.p, e.p_err, e.n) };
+        let mut w = Walk {
+            ray: Ray::new(origin, e.w),
+            beta: beta0,
+            mis,
+            len: 0,
+            from_infinity: flags.infinite,
+            eta_scale: 1.0,
+        };
+        let scale0 = beta0.max_component();
+        for depth in 0..self.max_depth {
+            *rays += 1;
+            let Some(hit) = scene.intersect(&w.ray) else { return };
+            w.len += 1;
+            let surf = Surface::new(scene, &hit, -w.ray.d);
+            let dist = hit.t * w.ray.d.length();
+            self.arrive(&mut w, &surf, dist);
+            if surf.connectible() {
+                let v = LightVertex { surf, wo: -w.ray.d, beta: w.beta, mis: w.mis, len: w.len };
+                if self.light_tracing && self.wanted(w.len + 1, 1) {
+                    sampler.set_dimension(light_dim(depth, Slot::Light));
+                    self.connect_to_camera(scene, &v, sampler.next_2d(), rays, splats);
+                }
+                path.push(v);
+            }
+            if w.len >= self.max_depth {
+                return;
+            }
+            if !self.scatter(scene, &mut w, &surf, TransportMode::Importance, |s| light_dim(depth, s), sampler) {
+                return;
+            }
+            let rr = w.beta.max_component() / scale0;
+            if !self.survive(depth, rr, &mut w.beta, sampler, light_dim(depth, Slot::Roulette)) {
+                return;
+            }
+        }
+    }
+
+    /// t = 1: light vertex `v` seen by the camera, splatted where it lands.
+    fn connect_to_camera(&self, scene: &Scene, v: &LightVertex, u: [f32; 2], rays: &mut u64, splats: &mut Splats) {
+        let cam = &scene.camera;
+        let Some(cs) = cam.sample_wi(v.surf.p, u) else { return };
+        let e = v.surf.eval(scene, v.wo, cs.wi, TransportMode::Importance);
+        if e.f.is_black() {
+            return;
+        }
+        // The camera's pdf of making this vertex, per unit area there.
+        let (_, pdf_dir) = cam.pdf_we(cs.p, -cs.wi);
+        let camera_pdf_a = pdf_dir * v.surf.cos_g(cs.wi) / (cs.dist * cs.dist);
+        let others = self.mis.to_camera(&v.mis, camera_pdf_a, e.rev);
+        let l = v.beta * e.f * (v.surf.cos_s(cs.wi) * cs.we / cs.pdf) * self.weight(others);
+        if l.is_black() {
+            return;
+        }
+        let o = v.surf.origin(cs.wi);
+        let to = cs.p - o;
+        let len = to.length();
+        *rays += 1;
+        if len > 0.0 && !scene.occluded(&Ray { o, d: to / len, t_max: len }) {
+            splats.add(cs.raster, l);
+        }
+    }
+
+    fn camera_subpath(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut Sampler,
+        rays: &mut u64,
+        path: &[LightVertex],
+    ) -> Rgb {
+        let (_, cam_pdf) = scene.camera.pdf_we(ray.o, ray.d);
+        // The t = 1 strategies against this camera sample (none off the film,
+        // where light tracing cannot land, or without light tracing).
+        let mis = self.mis.camera_start(cam_pdf, self.light_tracing);
+        let mut w = Walk { ray, beta: Rgb::WHITE, mis, len: 0, from_infinity: false, eta_scale: 1.0 };
+        let mut l = Rgb::BLACK;
+        for depth in 0.. {
+            *rays += 1;
+            let Some(hit) = scene.intersect(&w.ray) else {
+                l += w.beta * self.escaped(scene, &w);
+                break;
+            };
+            w.len += 1;
+            let surf = Surface::new(scene, &hit, -w.ray.d);
+            let dist = hit.t * w.ray.d.length();
+            self.arrive(&mut w, &surf, dist);
+            if hit.light != NONE && self.wanted(0, w.len + 1) {
+                l += w.beta * self.emitted(scene, &w, &hit);
+            }
+            if w.len > self.max_depth {
+                break;
+            }
+            if surf.connectible() {
+                if self.wanted(1, w.len + 1) {
+                    l += w.beta * self.light_sample(scene, &w, &surf, depth, sampler, rays);
+                }
+                for v in path {
+                    if w.len + v.len <= self.max_depth && self.wanted(v.len + 1, w.len + 1) {
+                        l += self.connect(scene, &w, &surf, v, rays);
+                    }
+                }
+            }
+            if !self.scatter(scene, &mut w, &surf, TransportMode::Radiance, |s| camera_dim(depth, s), sampler) {
+                break;
+            }
+            let rr = w.beta.max_component() * w.eta_scale;
+            if !self.survive(depth, rr, &mut w.beta, sampler, camera_dim(depth, Slot::Roulette)) {
+                break;
+            }
+        }
+        l
+    }
+
+    /// s = 0 at an emitting surface.
+    fn emitted(&self, scene: &Scene, w: &Walk, hit: &SurfaceHit) -> Rgb {
+        let light = &scene.lights[hit.light as usize];
+        let at = LightHit::Surface { p: hit.p };
+        let le = light.radiance(&at, -w.ray.d);
+        if le.is_black() || w.len == 1 {
+            return le;
+        }
+        let pmf = scene.light_sampler.pmf(hit.light as usize);
+        let (pdf_pos, pdf_dir) = light.pdf_le(&at, hit.ng, -w.ray.d, &scene.sphere);
+        le * self.weight(self.mis.emitted(&w.mis, pmf * pdf_pos, pmf * pdf_pos * pdf_dir))
+    }
+
+    /// s = 0 for a walk that left the scene: the lights at infinity.
+    fn escaped(&self, scene: &Scene, w: &Walk) -> Rgb {
+        let mut l = Rgb::BLACK;
+        // The walk's segment that escaped would be segment len + 1.
+        let len = w.len + 1;
+        if len > self.max_depth + 1 || !self.wanted(0, len + 1) {
+            return l;
+        }
+        for &i in &scene.infinite_lights {
+            let light = &scene.lights[i as usize];
+            let at = LightHit::Infinite { dir: w.ray.d };
+            let le = light.radiance(&at, -w.ray.d);
+            if le.is_black() {
+                continue;
+            }
+            if len == 1 {
+                l += le;
+                continue;
+            }
+            let pmf = scene.light_sampler.pmf(i as usize);
+            let direct = pmf * light.pdf_li(w.ray.o, &at);
+            let (pdf_pos, pdf_dir) = light.pdf_le(&at, Vec3::ZERO, -w.ray.d, &scene.sphere);
+            l += le * self.weight(self.mis.emitted(&w.mis, direct, pmf * pdf_pos * pdf_dir));
+        }
+        l
+    }
+
+    /// s = 1: a light sample at the camera vertex `surf`.
+    fn light_sample(
+        &self,
+        scene: &Scene,
+        w: &Walk,
+        surf: &Surface,
+        depth: u32,
+        sampler: &mut Sampler,
+        rays: &mut u64,
+    ) -> Rgb {
+        sampler.set_dimension(camera_dim(depth, Slot::LightChoice));
+        let Some((li, pmf)) = scene.light_sampler.sample(sampler.next_1d()) else { return Rgb::BLACK };
+        let u = sampler.next_2d();
+        let light = &scene.lights[li];
+        let Some(ls) = light.sample_li(surf.p, u, &scene.sphere) else { return Rgb::BLACK };
+        let wo = -w.ray.d;
+        let e = surf.eval(scene, wo, ls.wi, TransportMode::Radiance);
+        if e.f.is_black() || !(ls.pdf > 0.0) {
+            return Rgb::BLACK;
+        }
+        let flags = light.flags();
+        let direct = pmf * ls.pdf;
+        // BSDF sampling (s = 0) could have found it unless it is a delta.
+        let bsdf = if flags.delta { 0.0 } else { e.fwd };
+        // The light's emission making this vertex (s = 2 and beyond).
+        let emit_dir = |w: Vec3| {
+            let at = if ls.infinite { LightHit::Infinite { dir: ls.wi } } else { LightHit::Surface { p: ls.p } };
+            let (pos, dir) = light.pdf_le(&at, ls.n, w, &scene.sphere);
+            (pos, if flags.delta && dir == 0.0 { 1.0 } else { dir })
+        };
+        let cos_here = surf.cos_g(ls.wi);
+        let ratio = if ls.infinite {
+            let (pdf_pos, pdf_dir) = emit_dir(-ls.wi);
+            // Emission needs its direction pdf to make the path at all.
+            if pdf_dir > 0.0 {
+                pdf_pos * cos_here
+            } else {
+                0.0
+            }
+        } else {
+            let (_, pdf_dir) = emit_dir(-ls.wi);
+            pdf_dir * cos_here / (ls.dist * ls.dist)
+        };
+        let others = self.mis.light_sample(&w.mis, bsdf, direct, ratio, e.rev);
+        let contrib = e.f * ls.radiance * (surf.cos_s(ls.wi) / direct) * self.weight(others);
+        if contrib.is_black() {
+            return Rgb::BLACK;
+        }
+        let origin = surf.origin(ls.wi);
+        let shadow = if ls.infinite {
+            Ray { o: origin, d: ls.wi, t_max: f32::INFINITY }
+        } else {
+            let to = offset_ray_origin(ls.p, ls.p_err, ls.n) - origin;
+            let len = to.length();
+            if !(len > 0.0) {
+                return Rgb::BLACK;
+            }
+            Ray { o: origin, d: to / len, t_max: len }
+        };
+        *rays += 1;
+        if scene.occluded_toward(&shadow, light) {
+            return Rgb::BLACK;
+        }
+        contrib
+    }
+
+    /// s >= 2, t >= 2: camera vertex `surf` joined to light vertex `v`.
+    fn connect(&self, scene: &Scene, w: &Walk, surf: &Surface, v: &LightVertex, rays: &mut u64) -> Rgb {
+        let d = v.surf.p - surf.p;
+        let dist2 = d.length_squared();
+        if !(dist2 > 0.0) {
+            return Rgb::BLACK;
+        }
+        let dist = dist2.sqrt();
+        let dir = d / dist;
+        let ec = surf.eval(scene, -w.ray.d, dir, TransportMode::Radiance);
+        if ec.f.is_black() {
+            return Rgb::BLACK;
+        }
+        let el = v.surf.eval(scene, v.wo, -dir, TransportMode::Importance);
+        if el.f.is_black() {
+            return Rgb::BLACK;
+        }
+        let g = surf.cos_s(dir) * v.surf.cos_s(dir) / dist2;
+        let camera_pdf_a = ec.fwd * v.surf.cos_g(dir) / dist2;
+        let light_pdf_a = el.fwd * surf.cos_g(dir) / dist2;
+        let others = self.mis.connect(&w.mis, &v.mis, camera_pdf_a, light_pdf_a, ec.rev, el.rev);
+        let contrib = w.beta * ec.f * el.f * v.beta * (g * self.weight(others));
+        if contrib.is_black() {
+            return Rgb::BLACK;
+        }
+        let o = surf.origin(dir);
+        let to = v.surf.origin(-dir) - o;
+        let len = to.length();
+        *rays += 1;
+        if !(len > 0.0) || scene.occluded(&Ray { o, d: to / len, t_max: len }) {
+            return Rgb::BLACK;
+        }
+        contrib
+    }
+}

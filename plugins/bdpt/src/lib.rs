@@ -1,0 +1,118 @@
+//! Bidirectional path tracing as a caustic plugin: integrator `bdpt`
+//! (Veach 1997, chapter 10). Build it with `cargo build --release -p bdpt`,
+//! load it with `--plugin bdpt` and pick it with `--integrator bdpt` (or
+//! `integrator: (type: "bdpt")` in a scene).
+//!
+//! | parameter | type | default | meaning |
+//! |---|---|---|---|
+//! | `max_depth` | int | -1 | scattering events per path, as `path`'s (-1: the scene's render setting, else 5) |
+//! | `rr_depth` | int | 3 | scattering events of a subpath before Russian roulette may end it |
+//! | `mis` | string | `power` | `balance` or `power` heuristic over all strategies of a path length |
+//! | `light_tracing` | bool | true | the t = 1 strategies: light subpath vertices connected to the camera and splatted |
+//! | `debug_strategies` | string | "" | only these strategies, as `s,t` pairs separated by `;` (e.g. `1,2;2,2`); empty: all |
+//! | `debug_unweighted` | bool | false | with `debug_strategies`: each strategy alone, without its MIS weight |
+//!
+//! Strategies are numbered as Veach and pbrt number them: `s` light
+//! subpath vertices (the first on the light) and `t` camera subpath
+//! vertices (the first the lens point) make a path of `s + t - 2`
+//! scattering events. The MIS weights are computed in O(1) per connection
+//! by the recursive quantities of Georgiev's "Implementing Vertex
+//! Connection and Merging" (2012), restricted to connections
+//! ([`integrator`] has the details).
+
+pub mod integrator;
+pub mod mis;
+
+pub use integrator::Bdpt;
+pub use mis::Heuristic;
+
+use caustic_plugin::integrator::{Integrator, IntegratorContext, MAX_DEPTH_PARAM};
+use caustic_plugin::registries::Registries;
+use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
+use caustic_plugin::{Error, ErrorKind, Plugin};
+
+pub const NAME: &str = "bdpt";
+const HEURISTICS: [&str; 2] = ["power", "balance"];
+
+pub struct BdptPlugin;
+
+impl Plugin for BdptPlugin {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
+        let params = vec![
+            param(
+                MAX_DEPTH_PARAM,
+                ParamKind::Int,
+                ParamValue::Int(-1),
+                "scattering events per path (-1: the scene's render setting, else 5)",
+            )
+            .range(-1.0, 1e4),
+            param(
+                "rr_depth",
+                ParamKind::Int,
+                ParamValue::Int(3),
+                "scattering events of a subpath before Russian roulette may end it",
+            )
+            .range(0.0, 1e4),
+            param("mis", ParamKind::String, ParamValue::String("power".into()), "power or balance heuristic")
+                .choices(&HEURISTICS),
+            param(
+                "light_tracing",
+                ParamKind::Bool,
+                ParamValue::Bool(true),
+                "the t = 1 strategies: connect light subpaths to the camera and splat",
+            ),
+            param(
+                "debug_strategies",
+                ParamKind::String,
+                ParamValue::String(String::new()),
+                "only these strategies, `s,t` pairs separated by `;` (empty: all)",
+            ),
+            param(
+                "debug_unweighted",
+                ParamKind::Bool,
+                ParamValue::Bool(false),
+                "with debug_strategies: without the MIS weights",
+            ),
+        ];
+        let s = |v: &str| ParamValue::String(v.into());
+        let cases = vec![
+            Case::new("defaults", Default::default()),
+            Case::with("balance heuristic", &[("mis", s("balance"))]),
+            Case::with("no light tracing", &[("light_tracing", ParamValue::Bool(false))]),
+            Case::with("max_depth 2", &[(MAX_DEPTH_PARAM, ParamValue::Int(2))]),
+        ];
+        let entry = Entry::new(
+            "bidirectional path tracer: every connection strategy (s, t) with light tracing, MIS by the power or balance heuristic",
+            params,
+            |p, ctx: &IntegratorContext| {
+                let mis = match p.string("mis") {
+                    "balance" => Heuristic::Balance,
+                    _ => Heuristic::Power,
+                };
+                let max_depth = match p.int(MAX_DEPTH_PARAM) {
+                    d if d >= 0 => d as u32,
+                    _ => ctx.max_depth.unwrap_or(5),
+                };
+                let only = integrator::parse_strategies(p.string("debug_strategies"))
+                    .map_err(|e| Error::new(ErrorKind::BadValue, format!("bdpt: debug_strategies: {e}")))?;
+                let bdpt = Bdpt {
+                    max_depth,
+                    rr_depth: p.int("rr_depth").max(0) as u32,
+                    mis,
+                    light_tracing: p.bool("light_tracing"),
+                    only,
+                    unweighted: p.bool("debug_unweighted"),
+                };
+                Ok(Box::new(bdpt) as Box<dyn Integrator>)
+            },
+        )
+        .with_cases(cases);
+        r.integrators.register(NAME, entry)
+    }
+}
+
+caustic_plugin::export_plugin!(BdptPlugin);
