@@ -352,12 +352,20 @@ pub fn run(reader: Reader, seeds: &[Seed], inputs: u64, rng_seed: u64, keep: Opt
         report.failures.push(("(setup)".into(), "no temporary folder".into()));
         return report;
     };
+    // An allocation failure aborts the process, past any catch_unwind, and
+    // the folder's Drop never runs: the input that did it stays there, and
+    // `current` names it.
+    eprintln!(
+        "fuzz {}: inputs are written to {} (after an abort, `current` there names the input)",
+        reader.name(),
+        dir.path().display()
+    );
     let mut rng = Pcg32::new(rng_seed, 0x0f22);
     for i in 0..inputs {
         let seed = &seeds[(i % seeds.len() as u64) as usize];
         let bytes = mutate(&mut rng, &seed.bytes);
         let path = dir.path().join(&seed.name);
-        if std::fs::write(&path, &bytes).is_err() {
+        if std::fs::write(&path, &bytes).is_err() || std::fs::write(dir.path().join("current"), &seed.name).is_err() {
             continue;
         }
         let t = Instant::now();

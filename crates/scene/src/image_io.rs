@@ -58,6 +58,7 @@ pub fn write_exr(path: &Path, img: &RgbImage, comment: &str) -> Result<()> {
 
 pub fn read_exr(path: &Path) -> Result<RgbImage> {
     use exr::prelude::*;
+    crate::images::check_exr_header(path)?;
     let img = read_first_rgba_layer_from_file(
         path,
         |res, _| (res.width(), res.height(), vec![Rgb::BLACK; res.width() * res.height()]),

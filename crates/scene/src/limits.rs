@@ -11,7 +11,7 @@
 //! | XML element nesting | [`MAX_NESTING`] | by a scan before parsing (the XML parser recurses per level, and 100k levels overflow its stack) |
 //! | RON nesting | [`MAX_NESTING`] | by the RON parser's recursion limit |
 //! | triangles in a scene | [`MAX_TRIANGLES`] | before the geometry is gathered (a triangle's index is 32 bits) |
-//! | image side, decoding memory | `images::MAX_IMAGE_SIDE`, `images::MAX_IMAGE_BYTES` | from the image's header |
+//! | image side, pixels, decoding memory | `images::MAX_IMAGE_SIDE`, `images::MAX_IMAGE_PIXELS`, `images::MAX_PIXELS_PER_BYTE`, `images::MAX_IMAGE_BYTES` | from the image's header, before decoding; EXR tiles, chunks, layers and channels from its headers (`images::check_exr_header`) |
 //! | include depth | cycles are errors | `include` |
 
 use caustic_core::error::{Error, Location, Result};
