@@ -21,6 +21,7 @@ use caustic::registries::Registries;
 use caustic::registry::Conformance;
 use caustic::render::{render, RenderSettings};
 use caustic::scene::{build_scene, read_desc, Scene};
+use common::block_relmse;
 use common::furnace::furnace;
 use std::sync::atomic::AtomicBool;
 
@@ -68,30 +69,6 @@ fn furnace_value(scene: &Scene, integrator: &dyn Integrator) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt())
-}
-
-/// relMSE of k x k-pixel block means.
-fn block_relmse(a: &[f64], b: &[f64], w: usize, k: usize) -> f64 {
-    let h = a.len() / 3 / w;
-    let mut sum = 0.0;
-    let mut n = 0.0;
-    for by in 0..h / k {
-        for bx in 0..w / k {
-            for c in 0..3 {
-                let mean = |img: &[f64]| {
-                    (0..k)
-                        .flat_map(|y| (0..k).map(move |x| (x, y)))
-                        .map(|(x, y)| img[3 * ((by * k + y) * w + bx * k + x) + c])
-                        .sum::<f64>()
-                        / (k * k) as f64
-                };
-                let (x, r) = (mean(a), mean(b));
-                sum += (x - r).powi(2) / (r * r + 0.01);
-                n += 1.0;
-            }
-        }
-    }
-    sum / n
 }
 
 #[test]

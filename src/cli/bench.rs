@@ -11,7 +11,7 @@ pub struct BenchArgs {
     /// Scene files.
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
-    /// Integrator variants, comma-separated: path, path:light, path:bsdf.
+    /// Integrator variants, comma-separated: path, path:light, path:bsdf, or any registered integrator's name.
     #[arg(long, default_value = "path,path:light,path:bsdf")]
     pub integrators: String,
     /// spp ladder, comma-separated [default: 1,2,4,...,64].
@@ -32,12 +32,16 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
+    /// Plugin library to load (repeatable): its integrators can be benched by name (`--integrators path,bdpt --plugin bdpt`).
+    #[arg(long = "plugin")]
+    pub plugins: Vec<PathBuf>,
 }
 
 pub fn run(a: BenchArgs) -> Result<i32> {
     use caustic::bench::harness::{run_bench, BenchScene, BenchSettings, Ladder, ProgressEvent};
     use caustic::bench::variant::Variant;
-    let variants = Variant::parse_list(&a.integrators).map_err(|e| anyhow::anyhow!(e))?;
+    let registries = std::sync::Arc::new(super::registries(&a.plugins)?);
+    let variants = Variant::parse_list_in(&a.integrators, Some(&registries)).map_err(|e| anyhow::anyhow!(e))?;
     let ladder = match (&a.spp, &a.time) {
         (_, Some(t)) => Ladder::parse_seconds(t),
         (Some(s), None) => Ladder::parse_spp(s),

@@ -76,3 +76,27 @@ pub fn dataset_scenes() -> Vec<PathBuf> {
     v.sort();
     v
 }
+
+/// relMSE of k x k-pixel block means.
+pub fn block_relmse(a: &[f64], b: &[f64], w: usize, k: usize) -> f64 {
+    let h = a.len() / 3 / w;
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for by in 0..h / k {
+        for bx in 0..w / k {
+            for c in 0..3 {
+                let mean = |img: &[f64]| {
+                    (0..k)
+                        .flat_map(|y| (0..k).map(move |x| (x, y)))
+                        .map(|(x, y)| img[3 * ((by * k + y) * w + bx * k + x) + c])
+                        .sum::<f64>()
+                        / (k * k) as f64
+                };
+                let (x, r) = (mean(a), mean(b));
+                sum += (x - r).powi(2) / (r * r + 0.01);
+                n += 1.0;
+            }
+        }
+    }
+    sum / n
+}

@@ -2,10 +2,14 @@
 //! `path:mis`, `path:light` and `path:bsdf` (one technique alone). A
 //! variant is a name and a constructor from the built scene, so an
 //! integrator that is not built in (a plugin's) can be benched through
-//! [`Variant::new`] without changing the harness.
+//! [`Variant::new`] without changing the harness, or by its registry name
+//! ([`Variant::parse_list_in`]: `bdpt` once the plugin is loaded).
 
-use caustic_core::integrator::{Integrator, PathIntegrator, Strategy};
+use caustic_core::integrator::{Integrator, IntegratorContext, PathIntegrator, Strategy};
+use caustic_core::registries::Registries;
+use caustic_core::registry::Params;
 use caustic_scene::Scene;
+use std::sync::Arc;
 
 type MakeIntegrator = dyn Fn(&Scene) -> Box<dyn Integrator> + Send + Sync;
 
@@ -48,10 +52,43 @@ impl Variant {
         }
     }
 
+    /// An integrator of `registries` by name, at its default parameters
+    /// and the scene's `max_depth` (a plugin's: `bdpt`).
+    pub fn registered(name: &str, registries: &Arc<Registries>) -> Result<Variant, String> {
+        let make = |r: &Registries, max_depth| {
+            let ctx = IntegratorContext { max_depth };
+            r.integrators.create(name, &Params::new(), &ctx, &Default::default())
+        };
+        // Made once here, so that an unknown name or a failing factory is an
+        // error now rather than in the middle of a run.
+        make(registries, None).map_err(|e| e.to_string())?;
+        let (r, owned) = (registries.clone(), name.to_string());
+        Ok(Variant::new(name, move |scene: &Scene| {
+            let ctx = IntegratorContext { max_depth: Some(scene.max_depth) };
+            match r.integrators.create(&owned, &Params::new(), &ctx, &Default::default()) {
+                Ok(i) => i,
+                // It was made above with the same parameters; only the
+                // context's max_depth differs.
+                Err(e) => panic!("integrator '{owned}' could be made once and not again: {e}"),
+            }
+        }))
+    }
+
     /// A comma-separated list, e.g. "path,path:light,path:bsdf".
     pub fn parse_list(list: &str) -> Result<Vec<Variant>, String> {
+        Variant::parse_list_in(list, None)
+    }
+
+    /// Like [`Variant::parse_list`], with names that are not built-in
+    /// variants looked up in `registries` ([`Variant::registered`]).
+    pub fn parse_list_in(list: &str, registries: Option<&Arc<Registries>>) -> Result<Vec<Variant>, String> {
+        let one = |name: &str| match (Variant::parse(name), registries) {
+            (Ok(v), _) => Ok(v),
+            (Err(_), Some(r)) if r.integrators.get(name).is_some() => Variant::registered(name, r),
+            (Err(e), _) => Err(e),
+        };
         let v: Vec<Variant> =
-            list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(Variant::parse).collect::<Result<_, _>>()?;
+            list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(one).collect::<Result<_, _>>()?;
         if v.is_empty() {
             return Err("no integrator given".into());
         }

@@ -1,0 +1,126 @@
+//! The BDPT plugin (linked in; tests/plugins.rs loads the same crate from
+//! its shared library): unbiased against the path tracer on every scene we
+//! ship and every course dataset, under delta lights and a thin lens, and
+//! deterministic on any thread count with its splats.
+
+mod common;
+
+use caustic::integrator::{Integrator, PathIntegrator};
+use caustic::scene::{build_scene, read_desc, Scene};
+use common::*;
+use std::path::PathBuf;
+
+const W: u32 = 32;
+const H: u32 = 24;
+
+fn pixels(r: &Rendered) -> Vec<f64> {
+    r.image.pixels.iter().flat_map(|p| p.0).map(|c| c as f64).collect()
+}
+
+fn bdpt_for(scene: &Scene) -> bdpt::Bdpt {
+    bdpt::Bdpt { max_depth: scene.max_depth, ..Default::default() }
+}
+
+/// Block relMSE of a bdpt render against a path reference, and what the two
+/// renderers' own noise at these spp explains: each renderer's variance
+/// from the difference of two of its renders (half their relMSE), which
+/// holds with the heavy tails of caustics a path tracer finds by chance,
+/// where a scaling from another spp would not.
+fn agreement(scene: &Scene, path_spp: u32, bdpt_spp: u32) -> (f64, f64) {
+    let path = PathIntegrator { max_depth: scene.max_depth, ..Default::default() };
+    let bdpt = bdpt_for(scene);
+    let reference = pixels(&render_with(scene, &path, path_spp, 1));
+    let path_b = pixels(&render_with(scene, &path, path_spp, 2));
+    let (a, b) = (render_with(scene, &bdpt, bdpt_spp, 3), render_with(scene, &bdpt, bdpt_spp, 4));
+    assert_eq!(a.nonfinite, 0, "bdpt made NaN or Inf samples");
+    let (a, b) = (pixels(&a), pixels(&b));
+    let w = scene.camera.width as usize;
+    let k = 8;
+    let e = block_relmse(&a, &reference, w, k);
+    let path_noise = 0.5 * block_relmse(&path_b, &reference, w, k);
+    let own = 0.5 * block_relmse(&a, &b, w, k);
+    // e estimates own + path_noise; 3x that is the bound.
+    (e, 3.0 * (own + path_noise) + 1e-6)
+}
+
+fn shipped_scenes() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(repo("scenes"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron" || x == "xml"))
+        .collect();
+    v.push(repo("datasets/cornell-box/cornell-box.xml"));
+    v.extend(dataset_scenes());
+    v.sort();
+    v
+}
+
+#[test]
+fn bdpt_converges_to_path_on_every_shipped_scene_and_dataset() {
+    let scenes = shipped_scenes();
+    assert!(scenes.len() >= 7, "{scenes:?}");
+    let mut failures = Vec::new();
+    for path in &scenes {
+        let scene = load(path, Some((W, H)));
+        let (e, allowed) = agreement(&scene, 1024, 256);
+        println!("{}: block relMSE {e:.2e} (allowed {allowed:.2e})", path.display());
+        if !(e < allowed) {
+            failures.push(format!(
+                "{}: bdpt's block relMSE against path {e:.2e}, above the {allowed:.2e} noise explains",
+                path.display()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Point, spot and directional lights (deltas: only light sampling and
+/// light tracing reach them), a sky, glossy and diffuse surfaces, and a
+/// thin-lens camera (light tracing must find the lens point and pixel).
+const DELTA_LIGHTS: &str = r#"(
+    camera: (eye: (0.0, 2.0, 5.0), look_at: (0.0, 0.5, 0.0), fovy: 40.0, width: 32, height: 24, aperture: 0.15, focus_distance: Some(5.0)),
+    render: (max_depth: 4),
+    materials: [
+        (name: "floor", type: "diffuse", params: {"reflectance": 0.6}),
+        (name: "glossy", type: "phong", params: {"kd": 0.4, "ks": 0.4, "exponent": 20.0}),
+        (name: "red", type: "diffuse", params: {"reflectance": (0.7, 0.2, 0.1)}),
+    ],
+    shapes: [
+        Quad(material: "floor", transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: -90.0), Scale((3.0, 1.0, 3.0))]),
+        Sphere(center: (-0.8, 0.6, 0.0), radius: 0.6, material: "glossy"),
+        Sphere(center: (0.9, 0.5, 0.4), radius: 0.5, material: "red"),
+    ],
+    lights: [
+        Named((type: "point", params: {"position": (1.0, 2.5, 1.0), "intensity": (6.0, 6.0, 5.0)})),
+        Named((type: "spot", params: {"position": (-1.5, 3.0, 1.0), "look_at": (-0.6, 0.0, -0.5), "intensity": (20.0, 15.0, 10.0), "cutoff": 30.0, "falloff_start": 20.0})),
+        Named((type: "directional", params: {"direction": (-0.3, -1.0, -0.5), "irradiance": (0.8, 0.8, 1.0)})),
+        Named((type: "environment", params: {"radiance": (0.1, 0.12, 0.15)})),
+    ],
+)"#;
+
+fn delta_light_scene() -> Scene {
+    let dir = std::env::temp_dir().join(format!("caustic-bdpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("delta.ron");
+    std::fs::write(&file, DELTA_LIGHTS).unwrap();
+    build_scene(&read_desc(&file).unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}")).0
+}
+
+#[test]
+fn bdpt_agrees_with_path_under_delta_lights_through_a_thin_lens() {
+    let scene = delta_light_scene();
+    let (e, allowed) = agreement(&scene, 2048, 512);
+    println!("delta lights: block relMSE {e:.2e} (allowed {allowed:.2e})");
+    assert!(e < allowed, "bdpt's block relMSE against path {e:.2e}, above the {allowed:.2e} noise explains");
+}
+
+#[test]
+fn splats_make_the_same_image_on_one_thread_and_many() {
+    let scene = load(&repo("datasets/cornell-box/cornell-box.xml"), Some((W, H)));
+    let bdpt = bdpt_for(&scene);
+    let render = || render_with(&scene, &bdpt as &dyn Integrator, 8, 5);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(render);
+    let many = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(render);
+    assert_eq!(one.film.light_paths(), (W * H * 8) as u64);
+    assert_eq!(one.image.pixels, many.image.pixels);
+}
