@@ -6,7 +6,8 @@
 #
 #   scripts/bdpt-strategies.sh SCENE OUTDIR [DEPTH=3] [SPP=64] [SIZE=160x120]
 #
-# Writes OUTDIR/s<S>-t<T>-weighted.png and -unweighted.png, and
+# Writes OUTDIR/s<S>-t<T>-weighted.png and -unweighted.png (EXPOSURE=stops
+# brightens them), and
 # OUTDIR/strategies.md, a table of them (rows: path length, columns: s).
 # Each image is one render with `debug_strategies=S,T`; the weighted ones
 # of a depth sum to the bdpt image of exactly that depth. Uses the release
@@ -35,6 +36,7 @@ for d in $(seq 0 "$depth"); do
       "$bin" render "$scene" --plugin bdpt --integrator bdpt --max-depth "$d" --spp "$spp" --size "$size" \
         --set "debug_strategies=$s,$t" --set "debug_unweighted=$unweighted" \
         --exposure "${EXPOSURE:-0}" -o "$out/s$s-t$t-$mode.png" > /dev/null
+      rm -f "$out/s$s-t$t-$mode.exr"
     done
     row="$row ![s=$s t=$t](s$s-t$t-weighted.png) ![unweighted](s$s-t$t-unweighted.png) |"
   done

@@ -418,3 +418,19 @@ fn bdpt_from_its_library_renders_what_the_linked_plugin_renders() {
     assert!(images[0].iter().any(|p| p.luminance() > 0.0));
     assert_eq!(images[0], images[1], "the library's bdpt and the linked one differ");
 }
+
+#[test]
+fn caustic_plugins_lists_bdpt_with_its_parameters_from_the_library() {
+    let out = Command::new(env!("CARGO_BIN_EXE_caustic"))
+        .arg("plugins")
+        .arg("--plugin")
+        .arg(library("bdpt"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let at = text.find("  bdpt ").unwrap_or_else(|| panic!("no bdpt in:\n{text}"));
+    for p in ["max_depth", "rr_depth", "mis", "light_tracing", "debug_strategies", "debug_unweighted"] {
+        assert!(text[at..].contains(p), "bdpt's parameter {p} is not listed:\n{}", &text[at..]);
+    }
+}
