@@ -247,9 +247,9 @@ fn rss_kib(pid: &str) -> u64 {
     crate::memory::status_kib(pid, "VmRSS")
 }
 
-/// The storm itself: returns the report with the storm's counts, after
-/// restoring every file's last valid version. `idle` runs between saves
-/// (draining the session's events).
+/// The storm itself: fills `report` with the storm's counts, then restores
+/// every file's last valid version. `idle` runs between saves (draining
+/// the session's events).
 fn storm(
     files: &[PathBuf; 3],
     opts: &StormOptions,

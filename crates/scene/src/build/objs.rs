@@ -90,10 +90,12 @@ impl ObjStage {
         let keys: Vec<MeshKey> = desc.shapes.iter().filter_map(MeshKey::of).collect();
         self.meshes.retain(|k, _| keys.contains(k));
         for key in keys {
-            let stamp = Stamp::of(&key.path);
             if self.meshes.get(&key).is_some_and(|c| c.stamp.is_some() && Stamp::still(&c.stamp, &key.path)) {
                 continue;
             }
+            // Taken before the read, so that a save during it shows next time
+            // (and only here: a racy file's stamp hashes its contents).
+            let stamp = Stamp::of(&key.path);
             let mesh = load_mesh(&key)?;
             counters.obj_reads += 1;
             self.meshes.insert(key, CachedMesh { stamp, mesh_id: ids.fresh(), mesh: Arc::new(mesh) });
@@ -101,7 +103,6 @@ impl ObjStage {
         let paths: Vec<&PathBuf> = obj_paths(desc).collect();
         self.objs.retain(|p, _| paths.contains(&p));
         for path in paths {
-            let stamp = Stamp::of(path);
             if let Some(c) = self.objs.get_mut(path) {
                 if c.stamp.is_some() && Stamp::still(&c.stamp, path) {
                     let libs = &c.mesh.mtllibs;
@@ -123,6 +124,7 @@ impl ObjStage {
                     }
                 }
             }
+            let stamp = Stamp::of(path);
             let (mesh, lib) = load_obj(path)?;
             counters.obj_reads += 1;
             let mtl_stamps = lib.stamps.clone();

@@ -22,12 +22,7 @@ use std::path::Path;
 /// binary file, and a character and a separator per property in an ASCII
 /// one.
 fn check_counts(header: &Header, size: u64) -> std::result::Result<(), String> {
-    let bytes = |t: &ScalarType| match t {
-        ScalarType::Char | ScalarType::UChar => 1u64,
-        ScalarType::Short | ScalarType::UShort => 2,
-        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
-        ScalarType::Double => 8,
-    };
+    let bytes = |t: &ScalarType| bytes_of(t) as u64;
     let mut need = 0u64;
     for (name, e) in &header.elements {
         let each: u64 = match header.encoding {
