@@ -135,20 +135,22 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
     film: &mut Film,
     ctx: &PassContext,
 ) -> PassStats {
-    let tiles = film.tiles(TILE);
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);
     let cam = &scene.camera;
     let (fw, fh) = (film.width, film.height);
-    let slots: Vec<Mutex<Option<(Tile, Splats)>>> = tiles.iter().map(|_| Mutex::new(None)).collect();
+    // A tile, its splats and whether it was finished: one task renders it,
+    // under its slot's lock (which no other task takes).
+    let slots: Vec<Mutex<(Tile, Splats, bool)>> =
+        film.tiles(TILE).into_iter().map(|t| Mutex::new((t, Splats::new(fw, fh, cam.filter), false))).collect();
     let panic: Mutex<Option<Box<dyn std::any::Any + Send>>> = Mutex::new(None);
     let failed = AtomicBool::new(false);
     let render_tile = |i: usize| {
         if ctx.cancel.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
             return;
         }
-        let mut tile = tiles[i].clone();
-        let mut splats = Splats::new(fw, fh, cam.filter);
+        let mut slot = slots[i].lock().unwrap_or_else(|e| e.into_inner());
+        let (tile, splats, done) = &mut *slot;
         let (mut r, mut bad) = (0u64, 0u64);
         let mut sampler: Sampler = scene.sampler.with_seed(ctx.seed);
         for y in tile.y0..tile.y0 + tile.h {
@@ -163,7 +165,7 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
                         cam.generate_ray(x as f32 + jx, y as f32 + jy)
                     };
                     let l = if I::SPLATS {
-                        integrator.li_splat(scene, ray, &mut sampler, &mut r, &mut splats)
+                        integrator.li_splat(scene, ray, &mut sampler, &mut r, splats)
                     } else {
                         integrator.li(scene, ray, &mut sampler, &mut r)
                     };
@@ -181,9 +183,9 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
         rays.fetch_add(r, Ordering::Relaxed);
         nonfinite.fetch_add(bad, Ordering::Relaxed);
         (ctx.progress)((tile.w * tile.h * ctx.spp) as u64);
-        *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some((tile, splats));
+        *done = true;
     };
-    (ctx.parallel)(tiles.len(), &|i| {
+    (ctx.parallel)(slots.len(), &|i| {
         if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| render_tile(i))) {
             failed.store(true, Ordering::Relaxed);
             panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(p);
@@ -195,12 +197,12 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
     let mut stats = PassStats { rays: rays.into_inner(), nonfinite: nonfinite.into_inner(), ..Default::default() };
     for slot in slots {
         match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
-            Some((t, splats)) => {
+            (t, splats, true) => {
                 film.merge(&t);
                 film.merge_splats(&splats);
                 stats.samples += (t.w * t.h * ctx.spp) as u64;
             }
-            None => stats.cancelled = true,
+            _ => stats.cancelled = true,
         }
     }
     stats
