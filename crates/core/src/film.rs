@@ -29,18 +29,19 @@ pub struct Film {
     light_paths: u64,
 }
 
-/// Contributions to any pixel, made while rendering one tile: film
-/// positions are raster coordinates ((0, 0) the top-left corner), and a
-/// contribution is spread over the pixels the camera's filter gives it
-/// weight in, with the weight the filter gives a camera sample there, so
-/// that splats and camera samples estimate the same filtered image.
+/// Contributions to any film position, made while rendering one tile (or
+/// one Markov chain): raster positions ((0, 0) the top-left corner) and
+/// values as they were added. Merged into the film, a contribution is
+/// spread over the pixels the camera's filter gives it weight in, with the
+/// weight the filter gives a camera sample there, so that splats and camera
+/// samples estimate the same filtered image.
 #[derive(Clone, Debug)]
 pub struct Splats {
     width: u32,
     height: u32,
     filter: PixelFilter,
-    list: Vec<(u32, [f32; 3])>,
-    /// Light paths these splats came from.
+    list: Vec<([f32; 2], Rgb)>,
+    /// Light paths (or chain steps) these splats came from.
     pub light_paths: u64,
 }
 
@@ -50,30 +51,90 @@ impl Splats {
     }
 
     /// Adds `l` (a light path's estimate, not yet divided by the number of
-    /// paths) at raster position `raster`.
+    /// paths) at raster position `raster`. Black, non-finite and off-film
+    /// contributions are dropped.
     pub fn add(&mut self, raster: [f32; 2], l: Rgb) {
-        if !l.is_finite() || l.is_black() {
-            return;
+        let on_film = (0.0..self.width as f32).contains(&raster[0]) && (0.0..self.height as f32).contains(&raster[1]);
+        if on_film && l.is_finite() && !l.is_black() {
+            self.list.push((raster, l));
         }
-        let (w, h) = (self.width as i64, self.height as i64);
-        let r = self.filter.radius();
-        // Pixel (px, py) sees a sample at offset raster - (px, py) from its corner.
-        let x0 = (raster[0] - 0.5 - r).floor() as i64;
-        let x1 = (raster[0] - 0.5 + r).floor() as i64 + 1;
-        let y0 = (raster[1] - 0.5 - r).floor() as i64;
-        let y1 = (raster[1] - 0.5 + r).floor() as i64 + 1;
-        for py in y0.max(0)..=y1.min(h - 1) {
-            for px in x0.max(0)..=x1.min(w - 1) {
-                let wgt = self.filter.density(raster[0] - px as f32, raster[1] - py as f32);
-                if wgt > 0.0 {
-                    self.list.push(((py * w + px) as u32, (l * wgt).0));
-                }
-            }
-        }
+    }
+
+    /// What was added, in order.
+    pub fn entries(&self) -> &[([f32; 2], Rgb)] {
+        &self.list
+    }
+
+    /// Forgets the contributions (and keeps their memory).
+    pub fn clear(&mut self) {
+        self.list.clear();
     }
 
     pub fn is_empty(&self) -> bool {
         self.list.is_empty() && self.light_paths == 0
+    }
+
+    fn spread(&self, raster: [f32; 2], f: impl FnMut(usize, f32)) {
+        spread(self.filter, self.width, self.height, raster, f)
+    }
+}
+
+/// Splats summed in place, for a source of far more of them than a list
+/// should hold (a Markov chain): a film-sized sum, allocated at the first
+/// one, spread by the filter as it is added.
+#[derive(Clone, Debug)]
+pub struct SplatImage {
+    width: u32,
+    height: u32,
+    filter: PixelFilter,
+    sum: Vec<[f64; 3]>,
+    /// Light paths (or chain steps) these splats came from.
+    pub light_paths: u64,
+}
+
+impl SplatImage {
+    pub fn new(width: u32, height: u32, filter: PixelFilter) -> SplatImage {
+        SplatImage { width, height, filter, sum: Vec::new(), light_paths: 0 }
+    }
+
+    /// As [`Splats::add`].
+    pub fn add(&mut self, raster: [f32; 2], l: Rgb) {
+        let on_film = (0.0..self.width as f32).contains(&raster[0]) && (0.0..self.height as f32).contains(&raster[1]);
+        if !(on_film && l.is_finite() && !l.is_black()) {
+            return;
+        }
+        if self.sum.is_empty() {
+            self.sum = vec![[0.0; 3]; (self.width * self.height) as usize];
+        }
+        let sum = &mut self.sum;
+        spread(self.filter, self.width, self.height, raster, |i, wgt| add_weighted(&mut sum[i], l, wgt));
+    }
+}
+
+/// `d += l * wgt`, the product in f32 (as a camera sample's value is).
+#[inline]
+fn add_weighted(d: &mut [f64; 3], l: Rgb, wgt: f32) {
+    for (d, v) in d.iter_mut().zip(l.0) {
+        *d += (v * wgt) as f64;
+    }
+}
+
+/// Each pixel `filter` gives a sample at `raster` weight in, with that weight.
+fn spread(filter: PixelFilter, width: u32, height: u32, raster: [f32; 2], mut f: impl FnMut(usize, f32)) {
+    let (w, h) = (width as i64, height as i64);
+    let r = filter.radius();
+    // Pixel (px, py) sees a sample at offset raster - (px, py) from its corner.
+    let x0 = (raster[0] - 0.5 - r).floor() as i64;
+    let x1 = (raster[0] - 0.5 + r).floor() as i64 + 1;
+    let y0 = (raster[1] - 0.5 - r).floor() as i64;
+    let y1 = (raster[1] - 0.5 + r).floor() as i64 + 1;
+    for py in y0.max(0)..=y1.min(h - 1) {
+        for px in x0.max(0)..=x1.min(w - 1) {
+            let wgt = filter.density(raster[0] - px as f32, raster[1] - py as f32);
+            if wgt > 0.0 {
+                f((py * w + px) as usize, wgt);
+            }
+        }
     }
 }
 
@@ -120,10 +181,21 @@ impl Film {
         if self.splat.is_empty() {
             self.splat = vec![[0.0; 3]; (self.width * self.height) as usize];
         }
-        for (i, l) in &s.list {
-            let d = &mut self.splat[*i as usize];
+        let splat = &mut self.splat;
+        for (raster, l) in &s.list {
+            s.spread(*raster, |i, wgt| add_weighted(&mut splat[i], *l, wgt));
+        }
+        self.light_paths += s.light_paths;
+    }
+
+    /// Adds a chain's summed splats.
+    pub fn merge_splat_image(&mut self, s: &SplatImage) {
+        if self.splat.is_empty() && !s.sum.is_empty() {
+            self.splat = vec![[0.0; 3]; (self.width * self.height) as usize];
+        }
+        for (d, v) in self.splat.iter_mut().zip(&s.sum) {
             for c in 0..3 {
-                d[c] += l[c] as f64;
+                d[c] += v[c];
             }
         }
         self.light_paths += s.light_paths;

@@ -28,6 +28,7 @@
 pub mod independent;
 pub mod layout;
 mod owen;
+pub mod primary;
 pub mod sobol;
 
 #[cfg(test)]
@@ -35,6 +36,7 @@ pub(crate) mod tests;
 
 pub use independent::IndependentSampler;
 pub use owen::owen_scramble;
+pub use primary::PrimarySampler;
 pub use sobol::{sobol_2d, SobolSampler, DEFAULT_STRATIFIED_DIMS};
 
 use crate::error::Result;
@@ -48,6 +50,9 @@ pub const NAMES: [&str; 2] = ["sobol", "independent"];
 pub enum Sampler {
     Independent(IndependentSampler),
     Sobol(SobolSampler),
+    /// Values from a vector an integrator holds (Markov chains over sample
+    /// space); no pixel or index enters them.
+    Primary(PrimarySampler),
 }
 
 impl Sampler {
@@ -67,6 +72,7 @@ impl Sampler {
         match self {
             Sampler::Independent(_) => Sampler::independent(seed),
             Sampler::Sobol(s) => Sampler::sobol(seed, s.stratified_dims),
+            Sampler::Primary(p) => Sampler::Primary(PrimarySampler::new(p.values.clone(), seed)),
         }
     }
 
@@ -74,6 +80,7 @@ impl Sampler {
         match self {
             Sampler::Independent(_) => "independent",
             Sampler::Sobol(_) => "sobol",
+            Sampler::Primary(_) => "primary",
         }
     }
 
@@ -81,6 +88,7 @@ impl Sampler {
         match self {
             Sampler::Independent(s) => s.seed,
             Sampler::Sobol(s) => s.seed,
+            Sampler::Primary(p) => p.seed,
         }
     }
 
@@ -90,6 +98,7 @@ impl Sampler {
         match self {
             Sampler::Independent(s) => s.start_pixel_sample(pixel, index),
             Sampler::Sobol(s) => s.start_pixel_sample(pixel, index),
+            Sampler::Primary(p) => p.restart(),
         }
     }
 
@@ -107,6 +116,7 @@ impl Sampler {
         match self {
             Sampler::Independent(s) => s.next_1d(),
             Sampler::Sobol(s) => s.next_1d(),
+            Sampler::Primary(p) => p.next_1d(),
         }
     }
 
@@ -116,6 +126,7 @@ impl Sampler {
         match self {
             Sampler::Independent(s) => s.next_2d(),
             Sampler::Sobol(s) => s.next_2d(),
+            Sampler::Primary(p) => p.next_2d(),
         }
     }
 
@@ -125,6 +136,7 @@ impl Sampler {
         match self {
             Sampler::Independent(_) => {}
             Sampler::Sobol(s) => s.set_dimension(dim),
+            Sampler::Primary(p) => p.set_dimension(dim),
         }
     }
 }
