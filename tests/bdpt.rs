@@ -17,8 +17,8 @@ fn pixels(r: &Rendered) -> Vec<f64> {
     r.image.pixels.iter().flat_map(|p| p.0).map(|c| c as f64).collect()
 }
 
-fn bdpt_for(scene: &Scene) -> bdpt::Bdpt {
-    bdpt::Bdpt { max_depth: scene.max_depth, ..Default::default() }
+fn bdpt_for(scene: &Scene) -> bidir::Bdpt {
+    bidir::Bdpt { max_depth: scene.max_depth, ..Default::default() }
 }
 
 /// Block relMSE of a bdpt render against a path reference, and what the two
@@ -143,7 +143,7 @@ fn the_live_session_renders_bdpt_progressively_to_the_image_a_render_makes() {
     );
     std::fs::write(&file, text).unwrap();
     let mut registries = Registries::with_builtins();
-    caustic::plugin::add_plugin(&bdpt::BdptPlugin, &mut registries).unwrap_or_else(|e| panic!("{e}"));
+    caustic::plugin::add_plugin(&bidir::BdptPlugin, &mut registries).unwrap_or_else(|e| panic!("{e}"));
     let opts = SessionOptions {
         registries: Arc::new(registries),
         overrides: Overrides::default(),
@@ -170,4 +170,17 @@ fn the_live_session_renders_bdpt_progressively_to_the_image_a_render_makes() {
             assert!((a.0[c] - b.0[c]).abs() <= 1e-5 * b.0[c].abs().max(1e-3), "{a:?} vs {b:?}");
         }
     }
+}
+
+#[test]
+fn mlt_makes_the_same_image_on_one_thread_and_many_and_counts_every_step() {
+    let scene = load(&repo("datasets/cornell-box/cornell-box.xml"), Some((W, H)));
+    let mlt = bidir::Mlt::new(bdpt_for(&scene), 1.0, 0.3, 0.01, 4000, 5);
+    let render = || render_with(&scene, &mlt as &dyn Integrator, 8, 5);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(render);
+    let many = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(render);
+    // Every pass's steps (8 spp x 1 step per pixel) are counted.
+    assert_eq!(one.film.light_paths(), (W * H * 8) as u64);
+    assert!(one.image.pixels.iter().any(|p| p.luminance() > 0.0));
+    assert_eq!(one.image.pixels, many.image.pixels);
 }

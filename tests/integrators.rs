@@ -47,7 +47,8 @@ const AGREEMENT: &str = r#"(
 /// Built-ins, plus the in-tree plugins linked into this test binary.
 fn registries() -> Registries {
     let mut r = Registries::with_builtins();
-    caustic::plugin::add_plugin(&bdpt::BdptPlugin, &mut r).unwrap_or_else(|e| panic!("{e}"));
+    caustic::plugin::add_plugin(&bidir::BdptPlugin, &mut r).unwrap_or_else(|e| panic!("{e}"));
+    caustic::plugin::add_plugin(&bidir::MltPlugin, &mut r).unwrap_or_else(|e| panic!("{e}"));
     r
 }
 

@@ -62,6 +62,8 @@ fn plugin_dir() -> &'static Path {
             "-p",
             "bdpt",
             "-p",
+            "mlt",
+            "-p",
             "test_panic",
             "-p",
             "test_bad_abi",
@@ -392,31 +394,41 @@ fn a_white_sphere_under_a_uniform_plugin_sky_renders_exactly_one() {
     assert!((mean - 1.0).abs() < 4.0 * se + 1e-4 && worst < 0.25, "mean {mean} ± {se}, worst pixel off by {worst}");
 }
 
-#[test]
-fn bdpt_from_its_library_renders_what_the_linked_plugin_renders() {
+/// `package`'s library registers integrator `name` and renders the Cornell
+/// box bit for bit as the same code linked in (`plugin`) does, with one
+/// light path or chain step per camera sample counted for the splats.
+fn library_renders_as_linked(package: &str, name: &str, plugin: &dyn caustic::plugin::Plugin) {
     let mut r = Registries::with_builtins();
-    let loaded = load("bdpt", &mut r);
-    assert_eq!(loaded.registered, vec![("integrator", "bdpt".to_string())]);
+    let loaded = load(package, &mut r);
+    assert_eq!(loaded.registered, vec![("integrator", name.to_string())]);
     let mut linked = Registries::with_builtins();
-    caustic::plugin::add_plugin(&bdpt::BdptPlugin, &mut linked).unwrap_or_else(|e| panic!("{e}"));
+    caustic::plugin::add_plugin(plugin, &mut linked).unwrap_or_else(|e| panic!("{e}"));
     let scene = cornell_with(24, "", None);
     let settings = RenderSettings { spp: 4, seed: 3, pass_spp: 2 };
     let ctx = Default::default();
+    let params = Params::new().with("bootstrap_samples", ParamValue::Int(2000));
+    let params = if name == "mlt" { params } else { Params::new() };
     let images: Vec<_> = [&r, &linked]
         .iter()
         .map(|r| {
-            let i = r
-                .integrators
-                .create("bdpt", &Params::new(), &ctx, &Location::default())
-                .unwrap_or_else(|e| panic!("{e}"));
+            let i = r.integrators.create(name, &params, &ctx, &Location::default()).unwrap_or_else(|e| panic!("{e}"));
             let out = render(&scene, &*i, &settings, &AtomicBool::new(false), &|_| {});
-            // One light path per camera sample, all of them counted for the splats.
             assert_eq!(out.film.light_paths(), 24 * 24 * 4);
             out.film.image()
         })
         .collect();
     assert!(images[0].iter().any(|p| p.luminance() > 0.0));
-    assert_eq!(images[0], images[1], "the library's bdpt and the linked one differ");
+    assert_eq!(images[0], images[1], "the library's {name} and the linked one differ");
+}
+
+#[test]
+fn bdpt_from_its_library_renders_what_the_linked_plugin_renders() {
+    library_renders_as_linked("bdpt", "bdpt", &bidir::BdptPlugin);
+}
+
+#[test]
+fn mlt_from_its_library_renders_what_the_linked_plugin_renders() {
+    library_renders_as_linked("mlt", "mlt", &bidir::MltPlugin);
 }
 
 #[test]

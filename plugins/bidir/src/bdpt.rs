@@ -61,6 +61,14 @@ impl Default for Bdpt {
     }
 }
 
+impl Bdpt {
+    /// The sample dimensions one sample draws from (all below this): for
+    /// samplers that hold a sample as a vector (MLT).
+    pub fn dimensions(&self) -> u32 {
+        bounce(2 * self.max_depth + 2, Slot::LightChoice)
+    }
+}
+
 /// `s,t;s,t...` to pairs; empty is `None` (every strategy).
 pub fn parse_strategies(text: &str) -> Result<Option<Vec<(u32, u32)>>, String> {
     let text = text.trim();

@@ -1,31 +1,7 @@
-//! Bidirectional path tracing as a caustic plugin: integrator `bdpt`
-//! (Veach 1997, chapter 10). Build it with `cargo build --release -p bdpt`,
-//! load it with `--plugin bdpt` and pick it with `--integrator bdpt` (or
-//! `integrator: (type: "bdpt")` in a scene).
-//!
-//! | parameter | type | default | meaning |
-//! |---|---|---|---|
-//! | `max_depth` | int | -1 | scattering events per path, as `path`'s (-1: the scene's render setting, else 5) |
-//! | `rr_depth` | int | 3 | scattering events of a subpath before Russian roulette may end it |
-//! | `mis` | string | `power` | `balance` or `power` heuristic over all strategies of a path length |
-//! | `light_tracing` | bool | true | the t = 1 strategies: light subpath vertices connected to the camera and splatted |
-//! | `debug_strategies` | string | "" | only these strategies, as `s,t` pairs separated by `;` (e.g. `1,2;2,2`); empty: all |
-//! | `debug_unweighted` | bool | false | with `debug_strategies`: each strategy alone, without its MIS weight |
-//!
-//! Strategies are numbered as Veach and pbrt number them: `s` light
-//! subpath vertices (the first on the light) and `t` camera subpath
-//! vertices (the first the lens point) make a path of `s + t - 2`
-//! scattering events. The MIS weights are computed in O(1) per connection
-//! by the recursive quantities of Georgiev's "Implementing Vertex
-//! Connection and Merging" (2012), restricted to connections
-//! ([`integrator`] has the details).
+//! The `bdpt` registry entry: its parameters, cases and factory.
 
-pub mod integrator;
-pub mod mis;
-
-pub use integrator::Bdpt;
-pub use mis::Heuristic;
-
+use crate::bdpt::Bdpt;
+use crate::mis::Heuristic;
 use caustic_plugin::integrator::{Integrator, IntegratorContext, MAX_DEPTH_PARAM};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
@@ -97,7 +73,7 @@ impl Plugin for BdptPlugin {
                     d if d >= 0 => d as u32,
                     _ => ctx.max_depth.unwrap_or(5),
                 };
-                let only = integrator::parse_strategies(p.string("debug_strategies"))
+                let only = crate::bdpt::parse_strategies(p.string("debug_strategies"))
                     .map_err(|e| Error::new(ErrorKind::BadValue, format!("bdpt: debug_strategies: {e}")))?;
                 let bdpt = Bdpt {
                     max_depth,
@@ -114,5 +90,3 @@ impl Plugin for BdptPlugin {
         r.integrators.register(NAME, entry)
     }
 }
-
-caustic_plugin::export_plugin!(BdptPlugin);
