@@ -54,8 +54,7 @@ impl Splats {
     /// paths) at raster position `raster`. Black, non-finite and off-film
     /// contributions are dropped.
     pub fn add(&mut self, raster: [f32; 2], l: Rgb) {
-        let on_film = (0.0..self.width as f32).contains(&raster[0]) && (0.0..self.height as f32).contains(&raster[1]);
-        if on_film && l.is_finite() && !l.is_black() {
+        if counts(self.width, self.height, raster, l) {
             self.list.push((raster, l));
         }
     }
@@ -99,8 +98,7 @@ impl SplatImage {
 
     /// As [`Splats::add`].
     pub fn add(&mut self, raster: [f32; 2], l: Rgb) {
-        let on_film = (0.0..self.width as f32).contains(&raster[0]) && (0.0..self.height as f32).contains(&raster[1]);
-        if !(on_film && l.is_finite() && !l.is_black()) {
+        if !counts(self.width, self.height, raster, l) {
             return;
         }
         if self.sum.is_empty() {
@@ -109,6 +107,13 @@ impl SplatImage {
         let sum = &mut self.sum;
         spread(self.filter, self.width, self.height, raster, |i, wgt| add_weighted(&mut sum[i], l, wgt));
     }
+}
+
+/// A splat that adds something: on the film, finite and not black.
+#[inline]
+fn counts(width: u32, height: u32, raster: [f32; 2], l: Rgb) -> bool {
+    let on_film = (0.0..width as f32).contains(&raster[0]) && (0.0..height as f32).contains(&raster[1]);
+    on_film && l.is_finite() && !l.is_black()
 }
 
 /// `d += l * wgt`, the product in f32 (as a camera sample's value is).

@@ -2,7 +2,7 @@
 
 use crate::bdpt::Bdpt;
 use crate::mis::Heuristic;
-use caustic_plugin::integrator::{Integrator, IntegratorContext, MAX_DEPTH_PARAM};
+use caustic_plugin::integrator::{max_depth, max_depth_param, Integrator, IntegratorContext, MAX_DEPTH_PARAM};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
 use caustic_plugin::{Error, ErrorKind, Plugin};
@@ -19,13 +19,7 @@ impl Plugin for BdptPlugin {
 
     fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
         let params = vec![
-            param(
-                MAX_DEPTH_PARAM,
-                ParamKind::Int,
-                ParamValue::Int(-1),
-                "scattering events per path (-1: the scene's render setting, else 5)",
-            )
-            .range(-1.0, 1e4),
+            max_depth_param(),
             param(
                 "rr_depth",
                 ParamKind::Int,
@@ -69,10 +63,7 @@ impl Plugin for BdptPlugin {
                     "balance" => Heuristic::Balance,
                     _ => Heuristic::Power,
                 };
-                let max_depth = match p.int(MAX_DEPTH_PARAM) {
-                    d if d >= 0 => d as u32,
-                    _ => ctx.max_depth.unwrap_or(5),
-                };
+                let max_depth = max_depth(p, ctx);
                 let only = crate::bdpt::parse_strategies(p.string("debug_strategies"))
                     .map_err(|e| Error::new(ErrorKind::BadValue, format!("bdpt: debug_strategies: {e}")))?;
                 let bdpt = Bdpt {

@@ -42,7 +42,7 @@
 use crate::bdpt::Bdpt;
 use caustic_plugin::film::{Film, SplatImage, Splats};
 use caustic_plugin::integrator::{
-    Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator, MAX_DEPTH_PARAM,
+    max_depth, max_depth_param, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator,
 };
 use caustic_plugin::math::{hash_u64, Pcg32};
 use caustic_plugin::registries::Registries;
@@ -304,13 +304,7 @@ impl Plugin for MltPlugin {
 
     fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
         let params = vec![
-            param(
-                MAX_DEPTH_PARAM,
-                ParamKind::Int,
-                ParamValue::Int(-1),
-                "scattering events per path (-1: the scene's render setting, else 5)",
-            )
-            .range(-1.0, 1e4),
+            max_depth_param(),
             param(
                 "mutations_per_pixel",
                 ParamKind::Float,
@@ -347,10 +341,7 @@ impl Plugin for MltPlugin {
             "primary-sample-space Metropolis light transport (Kelemen et al. 2002) over BDPT samples",
             params,
             |p, ctx: &IntegratorContext| {
-                let max_depth = match p.int(MAX_DEPTH_PARAM) {
-                    d if d >= 0 => d as u32,
-                    _ => ctx.max_depth.unwrap_or(5),
-                };
+                let max_depth = max_depth(p, ctx);
                 let mlt = Mlt::new(
                     Bdpt { max_depth, ..Default::default() },
                     p.float("mutations_per_pixel") as f32,

@@ -22,6 +22,27 @@ builtin_integrators! {
 /// viewer and `--max-depth` set that one control for every integrator.
 pub const MAX_DEPTH_PARAM: &str = "max_depth";
 
+/// The spec of [`MAX_DEPTH_PARAM`], the same for every integrator.
+pub fn max_depth_param() -> crate::registry::ParamSpec {
+    use crate::registry::{param, ParamKind, ParamValue};
+    param(
+        MAX_DEPTH_PARAM,
+        ParamKind::Int,
+        ParamValue::Int(-1),
+        "scattering events per path (-1: the scene's render setting, else 5)",
+    )
+    .range(-1.0, 1e4)
+}
+
+/// The path length [`MAX_DEPTH_PARAM`] asks for: its value, or for -1 the
+/// scene's render setting, else 5.
+pub fn max_depth(p: &crate::registry::CheckedParams, ctx: &IntegratorContext) -> u32 {
+    match p.int(MAX_DEPTH_PARAM) {
+        d if d >= 0 => d as u32,
+        _ => ctx.max_depth.unwrap_or(5),
+    }
+}
+
 pub type IntegratorRegistry = Registry<Box<dyn Integrator>, IntegratorContext>;
 
 /// Settings an integrator factory may default to (the scene's render

@@ -12,7 +12,7 @@
 //! ray hits an emitting triangle, lights at infinity where it escapes), so
 //! a plugin's light is sampled and weighted like a built-in.
 
-use super::{render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, MAX_DEPTH_PARAM, PassStats, PixelIntegrator};
+use super::{max_depth, max_depth_param, render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::error::{suggest, Error, ErrorKind};
 use crate::film::Film;
@@ -70,8 +70,7 @@ impl BuiltinIntegrator for PathIntegrator {
 
     fn params() -> Vec<ParamSpec> {
         vec![
-            param(MAX_DEPTH_PARAM, ParamKind::Int, ParamValue::Int(-1), "scattering events per path (-1: the scene's render setting, else 5)")
-                .range(-1.0, 1e4),
+            max_depth_param(),
             param("strategy", ParamKind::String, ParamValue::String("mis".into()), "mis, light (light sampling only) or bsdf (BSDF sampling only)")
                 .choices(&STRATEGIES),
             param("rr_depth", ParamKind::Int, ParamValue::Int(3), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
@@ -85,10 +84,7 @@ impl BuiltinIntegrator for PathIntegrator {
 
     fn build(p: &CheckedParams, ctx: &IntegratorContext) -> Result<PathIntegrator> {
         let strategy = p.string("strategy").parse::<Strategy>().map_err(|e| Error::new(ErrorKind::BadValue, e))?;
-        let max_depth = match p.int(MAX_DEPTH_PARAM) {
-            d if d >= 0 => d as u32,
-            _ => ctx.max_depth.unwrap_or(5),
-        };
+        let max_depth = max_depth(p, ctx);
         Ok(PathIntegrator { max_depth, strategy, rr_depth: p.int("rr_depth").max(0) as u32 })
     }
 }
