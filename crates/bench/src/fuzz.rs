@@ -5,8 +5,12 @@
 //! duplicated and truncated ranges), written to a temporary folder under
 //! the seed's name and read by the reader a user's file goes through. A
 //! reader may reject an input; it must not panic, and no input may take
-//! more than [`SLOW`] (twice: an input over it is timed again, so that a
-//! loaded machine's scheduling is not taken for a slow reader).
+//! more than [`SLOW`]. An input's time is the smaller of its wall time and
+//! the process's CPU time over the read ([`Stopwatch`]): a campaign niced
+//! beside other work is starved for seconds at a time, and a reader that
+//! waited for the scheduler is not a slow one (a campaign beside benchmark
+//! runs kept six JPEGs as slow that decode in 0.01 s of CPU); a reader that
+//! loops burns CPU and is caught either way.
 //!
 //! No nightly compiler is needed (cargo-fuzz's libFuzzer is not
 //! coverage-blind, but needs one, and none is installed here): this is a
@@ -22,6 +26,41 @@ use std::time::{Duration, Instant};
 
 /// An input slower than this is a failure.
 pub const SLOW: Duration = Duration::from_secs(1);
+
+/// Times a read: the smaller of wall time and this process's CPU time
+/// (every thread's: decoders may use several), see the module doc.
+pub struct Stopwatch {
+    wall: Instant,
+    cpu: Option<Duration>,
+}
+
+impl Stopwatch {
+    pub fn start() -> Stopwatch {
+        Stopwatch { wall: Instant::now(), cpu: process_cpu_time() }
+    }
+
+    pub fn elapsed(&self) -> Duration {
+        let wall = self.wall.elapsed();
+        match (self.cpu, process_cpu_time()) {
+            (Some(a), Some(b)) => wall.min(b.saturating_sub(a)),
+            _ => wall,
+        }
+    }
+}
+
+/// CPU time of this process so far (`None` where it cannot be read).
+#[cfg(unix)]
+fn process_cpu_time() -> Option<Duration> {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime only writes the timespec it is given.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0;
+    ok.then(|| Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
+}
+
+#[cfg(not(unix))]
+fn process_cpu_time() -> Option<Duration> {
+    None
+}
 
 /// The readers fuzzed, by the kind of file they read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -368,17 +407,9 @@ pub fn run(reader: Reader, seeds: &[Seed], inputs: u64, rng_seed: u64, keep: Opt
         if std::fs::write(&path, &bytes).is_err() || std::fs::write(dir.path().join("current"), &seed.name).is_err() {
             continue;
         }
-        let t = Instant::now();
+        let t = Stopwatch::start();
         let outcome = std::panic::catch_unwind(|| reader.read(&path));
-        let mut took = t.elapsed();
-        if took > SLOW {
-            // Timed again: a campaign runs niced beside other work, and a
-            // descheduled reader is not a slow one (a loaded machine made
-            // hundreds of inputs that read in 0.1 s take over a second).
-            let t = Instant::now();
-            let _ = std::panic::catch_unwind(|| reader.read(&path));
-            took = took.min(t.elapsed());
-        }
+        let took = t.elapsed();
         report.inputs += 1;
         report.slowest = report.slowest.max(took);
         let failure = match outcome {
@@ -430,7 +461,7 @@ pub fn regressions(dir: &Path) -> Vec<(String, String)> {
         if std::fs::copy(e.path(), &path).is_err() {
             continue;
         }
-        let t = Instant::now();
+        let t = Stopwatch::start();
         match std::panic::catch_unwind(|| reader.read(&path)) {
             Err(p) => failures.push((name, format!("panicked: {}", panic_message(&p)))),
             Ok(_) if t.elapsed() > SLOW => failures.push((name, format!("took {:.2} s", t.elapsed().as_secs_f64()))),
@@ -438,4 +469,24 @@ pub fn regressions(dir: &Path) -> Vec<(String, String)> {
         }
     }
     failures
+}
+
+#[cfg(all(test, unix))]
+mod stopwatch_tests {
+    use super::*;
+
+    #[test]
+    fn waiting_is_not_counted_and_work_is() {
+        let t = Stopwatch::start();
+        std::thread::sleep(Duration::from_millis(300));
+        assert!(t.elapsed() < Duration::from_millis(100), "a sleep counted {:?}", t.elapsed());
+        let t = Stopwatch::start();
+        let spin = Instant::now();
+        let mut x = 0u64;
+        while spin.elapsed() < Duration::from_millis(200) {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        // The spin's CPU time, give or take the scheduler's share.
+        assert!(t.elapsed() > Duration::from_millis(20), "200 ms of work counted {:?}", t.elapsed());
+    }
 }
