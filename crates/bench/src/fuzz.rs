@@ -40,12 +40,15 @@ impl Stopwatch {
     }
 
     pub fn elapsed(&self) -> Duration {
-        let wall = self.wall.elapsed();
-        match (self.cpu, process_cpu_time()) {
-            (Some(a), Some(b)) => wall.min(b.saturating_sub(a)),
-            _ => wall,
-        }
+        let cpu = self.cpu.zip(process_cpu_time()).map(|(a, b)| b.saturating_sub(a));
+        read_time(self.wall.elapsed(), cpu)
     }
+}
+
+/// A read's time from its wall time and (where known) the CPU time spent
+/// over it.
+fn read_time(wall: Duration, cpu: Option<Duration>) -> Duration {
+    cpu.map_or(wall, |c| wall.min(c))
 }
 
 /// CPU time of this process so far (`None` where it cannot be read).
@@ -471,22 +474,32 @@ pub fn regressions(dir: &Path) -> Vec<(String, String)> {
     failures
 }
 
-#[cfg(all(test, unix))]
+#[cfg(test)]
 mod stopwatch_tests {
     use super::*;
 
     #[test]
-    fn waiting_is_not_counted_and_work_is() {
-        let t = Stopwatch::start();
-        std::thread::sleep(Duration::from_millis(300));
-        assert!(t.elapsed() < Duration::from_millis(100), "a sleep counted {:?}", t.elapsed());
-        let t = Stopwatch::start();
+    fn a_read_takes_the_smaller_of_wall_and_cpu_time() {
+        let ms = Duration::from_millis;
+        // Starved: seconds of wall time, milliseconds of work.
+        assert_eq!(read_time(ms(2000), Some(ms(10))), ms(10));
+        // Other threads' work over a short read does not make it slow.
+        assert_eq!(read_time(ms(5), Some(ms(900))), ms(5));
+        assert_eq!(read_time(ms(2000), None), ms(2000));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn the_process_cpu_clock_counts_work() {
+        // Other tests' threads only add to the process's clock, so this
+        // holds beside them.
+        let before = process_cpu_time().expect("clock_gettime works on unix");
         let spin = Instant::now();
         let mut x = 0u64;
         while spin.elapsed() < Duration::from_millis(200) {
             x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
         }
-        // The spin's CPU time, give or take the scheduler's share.
-        assert!(t.elapsed() > Duration::from_millis(20), "200 ms of work counted {:?}", t.elapsed());
+        let spent = process_cpu_time().unwrap().saturating_sub(before);
+        assert!(spent > Duration::from_millis(20), "200 ms of work counted {spent:?}");
     }
 }
