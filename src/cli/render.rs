@@ -74,26 +74,6 @@ pub struct RenderArgs {
     pub defines: Vec<String>,
 }
 
-/// `--set` values: int, float, bool, "r,g,b", else a string.
-fn parse_value(v: &str) -> ParamValue {
-    if let Ok(i) = v.parse::<i64>() {
-        return ParamValue::Int(i);
-    }
-    if let Ok(x) = v.parse::<f64>() {
-        return ParamValue::Float(x);
-    }
-    match v {
-        "true" => return ParamValue::Bool(true),
-        "false" => return ParamValue::Bool(false),
-        _ => {}
-    }
-    let parts: Vec<Option<f32>> = v.split(',').map(|t| t.trim().parse().ok()).collect();
-    if parts.len() == 3 && parts.iter().all(Option::is_some) {
-        return ParamValue::Rgb([parts[0].unwrap(), parts[1].unwrap(), parts[2].unwrap()]);
-    }
-    ParamValue::String(v.to_string())
-}
-
 /// The command line's changes to a scene's settings.
 pub(crate) fn overrides(a: &RenderArgs) -> Result<Overrides> {
     if a.spp == Some(0) {
@@ -102,7 +82,7 @@ pub(crate) fn overrides(a: &RenderArgs) -> Result<Overrides> {
     let mut set = Vec::new();
     for kv in &a.set {
         let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected NAME=VALUE"))?;
-        set.push((k.trim().to_string(), parse_value(v.trim())));
+        set.push((k.trim().to_string(), ParamValue::from_text(v.trim())));
     }
     if let Some(s) = &a.strategy {
         set.push(("strategy".into(), ParamValue::String(s.clone())));

@@ -564,16 +564,7 @@ impl Bdpt {
             return Rgb::BLACK;
         }
         let origin = surf.origin(ls.wi);
-        let shadow = if ls.infinite {
-            Ray { o: origin, d: ls.wi, t_max: f32::INFINITY }
-        } else {
-            let to = offset_ray_origin(ls.p, ls.p_err, ls.n) - origin;
-            let len = to.length();
-            if !(len > 0.0) {
-                return Rgb::BLACK;
-            }
-            Ray { o: origin, d: to / len, t_max: len }
-        };
+        let Some(shadow) = ls.shadow_ray(origin) else { return Rgb::BLACK };
         *rays += 1;
         if scene.occluded_toward(&shadow, light) {
             return Rgb::BLACK;

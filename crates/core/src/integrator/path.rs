@@ -21,7 +21,7 @@ use crate::math::{offset_ray_origin, power_heuristic, Frame, Ray, Rgb, Vec3};
 use crate::sampler::layout::{bounce, Slot};
 use crate::sampler::Sampler;
 use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamSpec, ParamValue};
-use crate::scene::{Scene, NONE};
+use crate::scene::{Scene, SurfaceHit, NONE};
 use crate::Result;
 
 const STRATEGIES: [&str; 3] = ["mis", "light", "bsdf"];
@@ -50,11 +50,18 @@ pub struct PathIntegrator {
     pub max_depth: u32,
     pub strategy: Strategy,
     pub rr_depth: u32,
+    /// Whether the path counts direct light at its first surface. An
+    /// integrator that estimates that light itself (ReSTIR DI) turns it
+    /// off and adds the rest: emitters seen directly, light through a
+    /// delta lobe of the first surface, and everything after the second
+    /// vertex. Off, there is no light sampling at the first hit, and an
+    /// emitter reached from it by a non-delta BSDF sample counts 0.
+    pub direct_at_first_hit: bool,
 }
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        PathIntegrator { max_depth: 5, strategy: Strategy::Mis, rr_depth: 3 }
+        PathIntegrator { max_depth: 5, strategy: Strategy::Mis, rr_depth: 3, direct_at_first_hit: true }
     }
 }
 
@@ -85,7 +92,7 @@ impl BuiltinIntegrator for PathIntegrator {
     fn build(p: &CheckedParams, ctx: &IntegratorContext) -> Result<PathIntegrator> {
         let strategy = p.string("strategy").parse::<Strategy>().map_err(|e| Error::new(ErrorKind::BadValue, e))?;
         let max_depth = max_depth(p, ctx);
-        Ok(PathIntegrator { max_depth, strategy, rr_depth: p.int("rr_depth").max(0) as u32 })
+        Ok(PathIntegrator { max_depth, strategy, rr_depth: p.int("rr_depth").max(0) as u32, direct_at_first_hit: true })
     }
 }
 
@@ -104,6 +111,8 @@ impl PathIntegrator {
         }
         let weight = if prev.depth == 0 || prev.delta {
             1.0
+        } else if prev.depth == 1 && !self.direct_at_first_hit {
+            0.0
         } else {
             match self.strategy {
                 Strategy::Bsdf => 1.0,
@@ -125,8 +134,40 @@ struct Previous {
     n: Vec3,
 }
 
+/// What a path did at its first surface, for an integrator that estimates
+/// that surface's direct light itself and would otherwise trace the same
+/// rays again (ReSTIR: the surface, and the BSDF sample as a candidate).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FirstBounce {
+    /// The camera ray's hit.
+    pub hit: Option<SurfaceHit>,
+    /// The BSDF sample the path left that hit by: world direction, pdf and
+    /// whether a delta lobe made it; `None` when it drew none, or one that
+    /// failed the side test (shading against geometric normal).
+    pub sample: Option<(Vec3, f32, bool)>,
+    /// Where that sample's ray went (`Some(None)`: it escaped); `None`
+    /// when the path ended before tracing it.
+    pub next: Option<Option<SurfaceHit>>,
+}
+
 impl PixelIntegrator for PathIntegrator {
-    fn li(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
+        self.li_observed(scene, ray, sampler, rays, None)
+    }
+}
+
+impl PathIntegrator {
+    /// [`PixelIntegrator::li`], recording what the path did at its first
+    /// surface into `first`.
+    #[inline]
+    pub fn li_observed(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        rays: &mut u64,
+        mut first: Option<&mut FirstBounce>,
+    ) -> Rgb {
         let mode = TransportMode::Radiance;
         let sample_lights = scene.has_lights() && self.strategy != Strategy::Bsdf;
         let mut l = Rgb::BLACK;
@@ -140,6 +181,13 @@ impl PixelIntegrator for PathIntegrator {
         loop {
             *rays += 1;
             let hit = scene.intersect(&ray);
+            if let Some(f) = first.as_deref_mut() {
+                match depth {
+                    0 => f.hit = hit,
+                    1 => f.next = Some(hit),
+                    _ => {}
+                }
+            }
             let prev = Previous { depth, delta: prev_delta, pdf: prev_pdf, p: prev_p, n: prev_n };
             match &hit {
                 Some(h) if h.light != NONE => {
@@ -171,7 +219,7 @@ impl PixelIntegrator for PathIntegrator {
 
             // Each draw has a fixed dimension per bounce, whether or not
             // this path made the draws before it (sampler::layout).
-            if sample_lights && !flags.specular_only {
+            if sample_lights && !flags.specular_only && (depth > 0 || self.direct_at_first_hit) {
                 sampler.set_dimension(bounce(depth, Slot::LightChoice));
                 if let Some((li, pmf)) = scene.light_sampler.sample(hit.p, ns, sampler.next_1d()) {
                     let u = sampler.next_2d();
@@ -187,17 +235,8 @@ impl PixelIntegrator for PathIntegrator {
                         let f = if allowed && cos_gi != 0.0 { bxdf.f(wo, wi, mode) } else { Rgb::BLACK };
                         if !f.is_black() {
                             let origin = offset_ray_origin(hit.p, hit.p_err, if cos_gi > 0.0 { ng } else { -ng });
-                            let shadow = if ls.infinite {
-                                Ray { o: origin, d: ls.wi, t_max: f32::INFINITY }
-                            } else {
-                                // Both ends offset past their error boxes;
-                                // the light's own triangle cannot block it.
-                                let to = offset_ray_origin(ls.p, ls.p_err, ls.n) - origin;
-                                let len = to.length();
-                                Ray { o: origin, d: to / len, t_max: len }
-                            };
                             *rays += 1;
-                            if !scene.occluded_toward(&shadow, light) {
+                            if ls.shadow_ray(origin).is_some_and(|shadow| !scene.occluded_toward(&shadow, light)) {
                                 let light_pdf = pmf * ls.pdf;
                                 let w = match self.strategy {
                                     Strategy::Mis if !light.flags().delta => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),
@@ -220,6 +259,11 @@ impl PixelIntegrator for PathIntegrator {
             // geometric normal.
             if (bs.wi.z * wo.z > 0.0) != (cos_gi * cos_go > 0.0) || cos_gi == 0.0 {
                 break;
+            }
+            if depth == 0 {
+                if let Some(f) = first.as_deref_mut() {
+                    f.sample = Some((wi_w, bs.pdf, bs.delta));
+                }
             }
             beta *= bs.f * (bs.wi.z.abs() / bs.pdf);
             if !(beta.max_component() > 0.0) {

@@ -125,6 +125,23 @@ pub struct LightSample {
     pub infinite: bool,
 }
 
+impl LightSample {
+    /// The shadow ray from `origin` (a point already offset off its
+    /// surface) to this sample: along `wi` without end for a light at
+    /// infinity, else to `p` offset past its error box along `n` (so the
+    /// light's own triangle cannot block it). `None` when the two ends
+    /// meet (no direction between them).
+    #[inline]
+    pub fn shadow_ray(&self, origin: Vec3) -> Option<crate::math::Ray> {
+        if self.infinite {
+            return Some(crate::math::Ray { o: origin, d: self.wi, t_max: f32::INFINITY });
+        }
+        let to = crate::math::offset_ray_origin(self.p, self.p_err, self.n) - origin;
+        let len = to.length();
+        (len > 0.0).then(|| crate::math::Ray { o: origin, d: to / len, t_max: len })
+    }
+}
+
 /// Where the scene is, for lights at infinity (their power, and where a
 /// directional light's rays start).
 #[derive(Clone, Copy, Debug)]

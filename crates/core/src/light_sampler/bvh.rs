@@ -454,27 +454,76 @@ impl BvhLightSampler {
         loop {
             let node = &self.nodes[i];
             let (weights, sum) = node.choice(p, n, i == 0)?;
-            // The lane u falls in (the last that can be chosen, should
-            // rounding leave u past the end).
-            let target = u * sum;
-            let (mut lane, mut start, mut acc) = (0, 0.0, 0.0);
-            for (k, &w) in weights.iter().enumerate() {
-                if w > 0.0 {
-                    (lane, start) = (k, acc);
-                    acc += w;
-                    if target < acc {
-                        break;
-                    }
-                }
-            }
+            let lane;
+            (lane, u) = pick(&weights, sum, u);
             let pk = weights[lane] / sum;
-            u = ((target - start) / weights[lane]).clamp(0.0, ONE_MINUS_EPSILON);
             pmf *= pk;
             let child = node.child[lane];
             if child & LEAF != 0 {
                 return Some(((child & !LEAF) as usize, pmf as f32));
             }
             i = child as usize;
+        }
+    }
+
+    /// `sample(p, n, us[j])` into `out[j]` for every j, bit for bit, in
+    /// one descent: the numbers are sorted and go down the tree together,
+    /// so a node's importance is computed once for all that pass it (many
+    /// candidates per point, as ReSTIR draws, cost a fraction of as many
+    /// descents).
+    pub fn sample_many(&self, p: Vec3, n: Vec3, us: &[f32], out: &mut [Option<(usize, f32)>]) {
+        assert_eq!(us.len(), out.len(), "one output per number");
+        out.fill(None);
+        if self.is_empty() {
+            return;
+        }
+        let (one, tree) = self.shares();
+        let p_inf = 1.0 - tree as f64;
+        let mut work: Vec<(f64, u32)> = Vec::with_capacity(us.len());
+        for (j, &u) in us.iter().enumerate() {
+            let u = u as f64;
+            if u < p_inf {
+                let k = self.infinite.len();
+                let i = ((u / p_inf * k as f64) as usize).min(k - 1);
+                out[j] = Some((self.infinite[i] as usize, one));
+            } else if !self.nodes.is_empty() {
+                work.push((((u - p_inf) / tree as f64).min(ONE_MINUS_EPSILON), j as u32));
+            }
+        }
+        work.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        self.descend(0, tree as f64, p, n, &mut work, out);
+    }
+
+    /// The numbers of `work` (sorted) below node `i`, reached with
+    /// probability `pmf`.
+    fn descend(&self, i: usize, pmf: f64, p: Vec3, n: Vec3, work: &mut [(f64, u32)], out: &mut [Option<(usize, f32)>]) {
+        let node = &self.nodes[i];
+        let Some((weights, sum)) = node.choice(p, n, i == 0) else { return };
+        // The lane is non-decreasing along sorted numbers and the rescaled
+        // numbers stay sorted within a lane, so each lane's numbers are one
+        // run that goes down together.
+        let mut counts = [0usize; 4];
+        for w in work.iter_mut() {
+            let lane;
+            (lane, w.0) = pick(&weights, sum, w.0);
+            counts[lane] += 1;
+        }
+        let mut rest = work;
+        for (lane, &count) in counts.iter().enumerate() {
+            let (run, tail) = std::mem::take(&mut rest).split_at_mut(count);
+            rest = tail;
+            if run.is_empty() {
+                continue;
+            }
+            let pmf = pmf * (weights[lane] / sum);
+            let child = node.child[lane];
+            if child & LEAF != 0 {
+                for &(_, j) in run.iter() {
+                    out[j as usize] = Some(((child & !LEAF) as usize, pmf as f32));
+                }
+            } else {
+                self.descend(child as usize, pmf, p, n, run, out);
+            }
         }
     }
 
@@ -504,6 +553,25 @@ impl BvhLightSampler {
             i = child as usize;
         }
     }
+}
+
+/// The lane a number in [0, 1) falls in by `weights` (summing to `sum`),
+/// and the number rescaled to [0, 1) within it; the last lane that can be
+/// chosen should rounding leave the number past the end.
+#[inline]
+fn pick(weights: &[f64; 4], sum: f64, u: f64) -> (usize, f64) {
+    let target = u * sum;
+    let (mut lane, mut start, mut acc) = (0, 0.0, 0.0);
+    for (k, &w) in weights.iter().enumerate() {
+        if w > 0.0 {
+            (lane, start) = (k, acc);
+            acc += w;
+            if target < acc {
+                break;
+            }
+        }
+    }
+    (lane, ((target - start) / weights[lane]).clamp(0.0, ONE_MINUS_EPSILON))
 }
 
 /// Builds the binary tree over `leaves` at the end of `nodes`; returns its

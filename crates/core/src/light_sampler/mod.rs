@@ -7,8 +7,9 @@
 //! same float operations in the same order): the path tracer's MIS weight
 //! on an emitter its BSDF sample hit uses the pmf the sampler would have
 //! used from the vertex the ray left. `p` is the shading point and `n` its
-//! shading normal, or zero where there is none (a point in a medium, or a
-//! caller with no point, which then gets the point-free `power` choice).
+//! shading normal, or zero where there is none (a point in a medium).
+//! Callers with no shading point at all (a light path's first vertex) use
+//! the point-free power choice, `Scene::emission_sampler`.
 //! The pmf over all lights sums to 1 at every point where any light can
 //! reach it, and is 0 for a light the sampler never picks there.
 //!
@@ -20,7 +21,7 @@
 //!
 //! `bvh` is the default because it was never measurably worse and often
 //! far better: at equal time it has 0.2x `power`'s relMSE on
-//! `scenes/many-lights.ron`, 0.6-0.8x on `veach-mis`, 0.86x on the
+//! `scenes/many-lights.ron`, 0.53-0.80x on `veach-mis`, 0.86x on the
 //! staircase, and the same within the machine's noise on the Cornell box
 //! (docs/many-lights.md).
 //!
@@ -43,12 +44,6 @@ use crate::light::{Light, SceneSphere};
 use crate::math::Vec3;
 use crate::registry::{builtin, Registry};
 
-/// Registry names of the built-ins, the default first.
-pub const NAMES: [&str; 3] = ["bvh", "power", "uniform"];
-
-/// The default when a scene names none.
-pub const DEFAULT: &str = NAMES[0];
-
 /// What a registry entry makes: the kind, built for a scene's lights by
 /// [`LightSampler::build`] (lights change on every rebuild, the choice of
 /// sampler only when the scene says so).
@@ -59,21 +54,48 @@ pub enum LightSamplerKind {
     Bvh,
 }
 
+impl LightSamplerKind {
+    /// Every built-in, the default first.
+    pub const ALL: [LightSamplerKind; 3] = [LightSamplerKind::Bvh, LightSamplerKind::Power, LightSamplerKind::Uniform];
+
+    /// Its registry name (the one place each is spelled).
+    pub const fn name(self) -> &'static str {
+        match self {
+            LightSamplerKind::Power => "power",
+            LightSamplerKind::Uniform => "uniform",
+            LightSamplerKind::Bvh => "bvh",
+        }
+    }
+
+    /// What `caustic plugins` says of it.
+    pub const fn doc(self) -> &'static str {
+        match self {
+            LightSamplerKind::Bvh => "a light BVH (Conty Estevez & Kulla 2018, as pbrt-v4): importance from distance, orientation cone and the point's normal",
+            LightSamplerKind::Power => "in proportion to each light's emitted power, the same at every point",
+            LightSamplerKind::Uniform => "every light with the same probability",
+        }
+    }
+}
+
+/// Registry names of the built-ins, the default first.
+pub const NAMES: [&str; 3] =
+    [LightSamplerKind::ALL[0].name(), LightSamplerKind::ALL[1].name(), LightSamplerKind::ALL[2].name()];
+
+/// The default when a scene names none.
+pub const DEFAULT: &str = NAMES[0];
+
 impl std::str::FromStr for LightSamplerKind {
     type Err = String;
     /// A built-in's registry name (what a tool that has no registries,
     /// such as a bench variant, names one by).
     fn from_str(s: &str) -> std::result::Result<LightSamplerKind, String> {
-        match s {
-            "power" => Ok(LightSamplerKind::Power),
-            "uniform" => Ok(LightSamplerKind::Uniform),
-            "bvh" => Ok(LightSamplerKind::Bvh),
-            o => Err(format!(
-                "unknown light sampler '{o}': expected one of {}{}",
+        LightSamplerKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| {
+            format!(
+                "unknown light sampler '{s}': expected one of {}{}",
                 NAMES.join(", "),
-                crate::error::suggest(o, NAMES)
-            )),
-        }
+                crate::error::suggest(s, NAMES)
+            )
+        })
     }
 }
 
@@ -104,11 +126,7 @@ impl LightSampler {
     }
 
     pub fn name(&self) -> &'static str {
-        match self {
-            LightSampler::Power(_) => "power",
-            LightSampler::Uniform(_) => "uniform",
-            LightSampler::Bvh(_) => "bvh",
-        }
+        self.kind().name()
     }
 
     /// Its name, and for `bvh` the tree's size and depth.
@@ -137,6 +155,19 @@ impl LightSampler {
             LightSampler::Power(s) => s.sample(u),
             LightSampler::Uniform(s) => s.sample(u),
             LightSampler::Bvh(s) => s.sample(p, n, u),
+        }
+    }
+
+    /// [`LightSampler::sample`] for each of `us` into `out` (the same
+    /// answers bit for bit); the BVH answers them in one descent.
+    pub fn sample_many(&self, p: Vec3, n: Vec3, us: &[f32], out: &mut [Option<(usize, f32)>]) {
+        match self {
+            LightSampler::Bvh(s) => s.sample_many(p, n, us, out),
+            s => {
+                for (o, &u) in out.iter_mut().zip(us) {
+                    *o = s.sample(p, n, u);
+                }
+            }
         }
     }
 
@@ -191,17 +222,8 @@ impl UniformLightSampler {
 const TESTED: &str = "the light sampler tests check every built-in against the contract";
 
 pub fn register_builtins(r: &mut LightSamplerRegistry) -> Result<()> {
-    let entries: [(&str, &str, LightSamplerKind); 3] = [
-        (
-            "bvh",
-            "a light BVH (Conty Estevez & Kulla 2018, as pbrt-v4): importance from distance, orientation cone and the point's normal",
-            LightSamplerKind::Bvh,
-        ),
-        ("power", "in proportion to each light's emitted power, the same at every point", LightSamplerKind::Power),
-        ("uniform", "every light with the same probability", LightSamplerKind::Uniform),
-    ];
-    for (name, doc, kind) in entries {
-        r.register(name, builtin(doc, vec![], move |_, _| Ok(kind)).exempt(TESTED))?;
+    for kind in LightSamplerKind::ALL {
+        r.register(kind.name(), builtin(kind.doc(), vec![], move |_, _| Ok(kind)).exempt(TESTED))?;
     }
     Ok(())
 }

@@ -85,6 +85,30 @@ fn pmf_sums_to_one_and_sample_agrees_with_pmf_bit_for_bit() {
 }
 
 #[test]
+fn sample_many_answers_as_sample_does_bit_for_bit() {
+    let lights = mixed_lights(300, 5);
+    let mut rng = Pcg32::new(9, 3);
+    for kind in KINDS {
+        let s = LightSampler::build(kind, &lights, &SPHERE);
+        for (p, n) in points(100, 6) {
+            // Random numbers, repeats, and the ends of [0, 1).
+            let mut us: Vec<f32> = (0..37).map(|_| rng.next_f32()).collect();
+            us.extend([0.0, 0.0, us[3], 1.0 - f32::EPSILON / 2.0]);
+            let mut out = vec![None; us.len()];
+            s.sample_many(p, n, &us, &mut out);
+            for (&u, got) in us.iter().zip(&out) {
+                let want = s.sample(p, n, u);
+                assert_eq!(
+                    got.map(|(i, pmf)| (i, pmf.to_bits())),
+                    want.map(|(i, pmf)| (i, pmf.to_bits())),
+                    "{kind:?} at {p}, {n}, u {u}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn sampling_frequencies_match_the_pmf() {
     let lights = mixed_lights(60, 3);
     let places = points(4, 4);

@@ -26,6 +26,27 @@ pub enum ParamValue {
 }
 
 impl ParamValue {
+    /// A value written as text (`--set NAME=VALUE`, bench variants): an
+    /// int, a float, `true`/`false`, `r,g,b`, else a string.
+    pub fn from_text(v: &str) -> ParamValue {
+        if let Ok(i) = v.parse::<i64>() {
+            return ParamValue::Int(i);
+        }
+        if let Ok(x) = v.parse::<f64>() {
+            return ParamValue::Float(x);
+        }
+        match v {
+            "true" => return ParamValue::Bool(true),
+            "false" => return ParamValue::Bool(false),
+            _ => {}
+        }
+        let parts: Vec<Option<f32>> = v.split(',').map(|t| t.trim().parse().ok()).collect();
+        if let [Some(r), Some(g), Some(b)] = parts[..] {
+            return ParamValue::Rgb([r, g, b]);
+        }
+        ParamValue::String(v.to_string())
+    }
+
     pub fn type_name(&self) -> &'static str {
         match self {
             ParamValue::Bool(_) => "bool",
