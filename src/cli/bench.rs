@@ -11,7 +11,7 @@ pub struct BenchArgs {
     /// Scene files.
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
-    /// Integrator variants, comma-separated: path, path:light, path:bsdf, or any registered integrator's name; NAME@SAMPLER renders with that light sampler (path@bvh).
+    /// Integrator variants, comma-separated: path, path:light, path:bsdf, or any registered integrator's name, with parameters as NAME:KEY=VALUE:... (restir:candidates=8); NAME@SAMPLER renders with that light sampler (path@bvh).
     #[arg(long, default_value = "path,path:light,path:bsdf")]
     pub integrators: String,
     /// spp ladder, comma-separated [default: 1,2,4,...,64].

@@ -6,12 +6,15 @@
 //! ([`Variant::parse_list_in`]: `bdpt` once the plugin is loaded).
 //!
 //! A name may end in `@SAMPLER` to render with that light sampler instead
-//! of the scene's (`path@bvh`, `path:light@uniform`).
+//! of the scene's (`path@bvh`, `path:light@uniform`). A registered
+//! integrator's name may carry parameters after colons,
+//! `NAME:KEY=VALUE:KEY=VALUE` (`restir:candidates=8:temporal_cap=0`), the
+//! values as `--set` reads them.
 
 use caustic_core::integrator::{Integrator, IntegratorContext, PathIntegrator, Strategy};
 use caustic_core::light_sampler::{LightSampler, LightSamplerKind};
 use caustic_core::registries::Registries;
-use caustic_core::registry::Params;
+use caustic_core::registry::{ParamValue, Params};
 use caustic_scene::Scene;
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -89,24 +92,32 @@ impl Variant {
         }
     }
 
-    /// An integrator of `registries` by name, at its default parameters
-    /// and the scene's `max_depth` (a plugin's: `bdpt`).
-    pub fn registered(name: &str, registries: &Arc<Registries>) -> Result<Variant, String> {
+    /// An integrator of `registries` by name, `NAME` or
+    /// `NAME:KEY=VALUE:...`, at its default parameters but those given and
+    /// the scene's `max_depth` (a plugin's: `bdpt`, `restir:candidates=8`).
+    pub fn registered(full: &str, registries: &Arc<Registries>) -> Result<Variant, String> {
+        let mut parts = full.split(':');
+        let name = parts.next().unwrap_or(full).to_string();
+        let mut params = Params::new();
+        for kv in parts {
+            let (k, v) = kv.split_once('=').ok_or_else(|| format!("integrator '{full}': '{kv}' is not KEY=VALUE"))?;
+            params = params.with(k.trim(), ParamValue::from_text(v.trim()));
+        }
         let make = |r: &Registries, max_depth| {
             let ctx = IntegratorContext { max_depth };
-            r.integrators.create(name, &Params::new(), &ctx, &Default::default())
+            r.integrators.create(&name, &params, &ctx, &Default::default())
         };
-        // Made once here, so that an unknown name or a failing factory is an
-        // error now rather than in the middle of a run.
-        make(registries, None).map_err(|e| e.to_string())?;
-        let (r, owned) = (registries.clone(), name.to_string());
-        Ok(Variant::new(name, move |scene: &Scene| {
+        // Made once here, so that an unknown name, parameter or a failing
+        // factory is an error now rather than in the middle of a run.
+        make(registries, None).map_err(|e| format!("integrator '{full}': {e}"))?;
+        let r = registries.clone();
+        Ok(Variant::new(full, move |scene: &Scene| {
             let ctx = IntegratorContext { max_depth: Some(scene.max_depth) };
-            match r.integrators.create(&owned, &Params::new(), &ctx, &Default::default()) {
+            match r.integrators.create(&name, &params, &ctx, &Default::default()) {
                 Ok(i) => i,
                 // It was made above with the same parameters; only the
                 // context's max_depth differs.
-                Err(e) => panic!("integrator '{owned}' could be made once and not again: {e}"),
+                Err(e) => panic!("integrator '{name}' could be made once and not again: {e}"),
             }
         }))
     }
@@ -121,10 +132,15 @@ impl Variant {
     pub fn parse_list_in(list: &str, registries: Option<&Arc<Registries>>) -> Result<Vec<Variant>, String> {
         let one = |full: &str| {
             let (name, light_sampler) = Variant::split_light_sampler(full)?;
-            let mut v = match (Variant::parse_integrator(name), registries) {
-                (Ok(v), _) => Ok(v),
-                (Err(_), Some(r)) if r.integrators.get(name).is_some() => Variant::registered(name, r),
-                (Err(e), _) => Err(e),
+            // Parameters (`NAME:KEY=VALUE`) go through the registry, built-ins
+            // too (`path:rr_depth=1`).
+            let base = name.split(':').next().unwrap_or(name);
+            let mut v = match (registries, name.contains('=')) {
+                (Some(r), true) if r.integrators.get(base).is_some() => Variant::registered(name, r),
+                (Some(r), false) if Variant::parse_integrator(name).is_err() && r.integrators.get(base).is_some() => {
+                    Variant::registered(name, r)
+                }
+                _ => Variant::parse_integrator(name),
             }?;
             v.name = full.to_string();
             v.light_sampler = light_sampler;
@@ -167,5 +183,22 @@ mod tests {
         assert_eq!(v[2].light_sampler, None);
         let e = Variant::parse("path@bvv").err().unwrap();
         assert!(e.contains("did you mean 'bvh'"), "{e}");
+    }
+
+    #[test]
+    fn registered_integrators_take_parameters_after_colons() {
+        let r = Arc::new(Registries::with_builtins());
+        let v = Variant::parse_list_in("path,path:rr_depth=1:strategy=light@power,direct", Some(&r)).unwrap();
+        assert_eq!(
+            v.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
+            ["path", "path:rr_depth=1:strategy=light@power", "direct"]
+        );
+        assert_eq!(v[1].light_sampler, Some(LightSamplerKind::Power));
+        let e = Variant::parse_list_in("path:rr_dpeth=2", Some(&r)).err().unwrap();
+        assert!(e.contains("rr_dpeth") && e.contains("rr_depth"), "{e}");
+        let e = Variant::parse_list_in("direct:max_depth=2", Some(&r)).err().unwrap();
+        assert!(e.contains("takes no parameters"), "{e}");
+        let e = Variant::parse_list_in("path:rr_depth=1:light", Some(&r)).err().unwrap();
+        assert!(e.contains("not KEY=VALUE"), "{e}");
     }
 }
