@@ -40,7 +40,7 @@ fn host_profile() -> String {
     dir.map(|d| d.to_string_lossy().into_owned()).unwrap_or_else(|| "release".into())
 }
 
-/// Builds the three plugin crates once and returns their folder.
+/// Builds the plugin crates once and returns their folder.
 fn plugin_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
@@ -63,6 +63,8 @@ fn plugin_dir() -> &'static Path {
             "bdpt",
             "-p",
             "mlt",
+            "-p",
+            "restir",
             "-p",
             "test_panic",
             "-p",
@@ -413,7 +415,9 @@ fn library_renders_as_linked(package: &str, name: &str, plugin: &dyn caustic::pl
         .map(|r| {
             let i = r.integrators.create(name, &params, &ctx, &Location::default()).unwrap_or_else(|e| panic!("{e}"));
             let out = render(&scene, &*i, &settings, &AtomicBool::new(false), &|_| {});
-            assert_eq!(out.film.light_paths(), 24 * 24 * 4);
+            // Integrators that splat count a light path per sample.
+            let splats = name != "restir";
+            assert_eq!(out.film.light_paths(), if splats { 24 * 24 * 4 } else { 0 });
             out.film.image()
         })
         .collect();
@@ -429,6 +433,36 @@ fn bdpt_from_its_library_renders_what_the_linked_plugin_renders() {
 #[test]
 fn mlt_from_its_library_renders_what_the_linked_plugin_renders() {
     library_renders_as_linked("mlt", "mlt", &bidir::MltPlugin);
+}
+
+#[test]
+fn restir_from_its_library_renders_what_the_linked_plugin_renders() {
+    library_renders_as_linked("restir", "restir", &restir::RestirPlugin);
+}
+
+#[test]
+fn caustic_plugins_lists_restir_with_its_parameters_from_the_library() {
+    let out = Command::new(env!("CARGO_BIN_EXE_caustic"))
+        .arg("plugins")
+        .arg("--plugin")
+        .arg(library("restir"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let at = text.find("  restir ").unwrap_or_else(|| panic!("no restir in:\n{text}"));
+    for p in [
+        "max_depth",
+        "candidates",
+        "bsdf_candidates",
+        "temporal_cap",
+        "spatial_neighbors",
+        "spatial_iterations",
+        "radius",
+        "biased",
+    ] {
+        assert!(text[at..].contains(p), "restir's parameter {p} is not listed:\n{}", &text[at..]);
+    }
 }
 
 #[test]

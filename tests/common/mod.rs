@@ -141,3 +141,39 @@ pub fn block_relmse(a: &[f64], b: &[f64], w: usize, k: usize) -> f64 {
     }
     sum / n
 }
+
+/// Point, spot and directional lights (deltas: only light sampling and
+/// light tracing reach them), a sky, glossy and diffuse surfaces, and a
+/// thin-lens camera (light tracing must find the lens point and pixel).
+pub const DELTA_LIGHTS: &str = r#"(
+    camera: (eye: (0.0, 2.0, 5.0), look_at: (0.0, 0.5, 0.0), fovy: 40.0, width: 32, height: 24, aperture: 0.15, focus_distance: Some(5.0)),
+    render: (max_depth: 4),
+    materials: [
+        (name: "floor", type: "diffuse", params: {"reflectance": 0.6}),
+        (name: "glossy", type: "phong", params: {"kd": 0.4, "ks": 0.4, "exponent": 20.0}),
+        (name: "red", type: "diffuse", params: {"reflectance": (0.7, 0.2, 0.1)}),
+    ],
+    shapes: [
+        Quad(material: "floor", transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: -90.0), Scale((3.0, 1.0, 3.0))]),
+        Sphere(center: (-0.8, 0.6, 0.0), radius: 0.6, material: "glossy"),
+        Sphere(center: (0.9, 0.5, 0.4), radius: 0.5, material: "red"),
+    ],
+    lights: [
+        Named((type: "point", params: {"position": (1.0, 2.5, 1.0), "intensity": (6.0, 6.0, 5.0)})),
+        Named((type: "spot", params: {"position": (-1.5, 3.0, 1.0), "look_at": (-0.6, 0.0, -0.5), "intensity": (20.0, 15.0, 10.0), "cutoff": 30.0, "falloff_start": 20.0})),
+        Named((type: "directional", params: {"direction": (-0.3, -1.0, -0.5), "irradiance": (0.8, 0.8, 1.0)})),
+        Named((type: "environment", params: {"radiance": (0.1, 0.12, 0.15)})),
+    ],
+)"#;
+
+pub fn delta_light_scene() -> Scene {
+    let dir = std::env::temp_dir().join(format!(
+        "caustic-delta-{}-{}",
+        std::process::id(),
+        std::thread::current().name().unwrap_or("main").replace('/', "_")
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("delta.ron");
+    std::fs::write(&file, DELTA_LIGHTS).unwrap();
+    build_scene(&read_desc(&file).unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}")).0
+}

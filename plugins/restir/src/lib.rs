@@ -1,0 +1,823 @@
+//! ReSTIR DI, the `restir` plugin's integrator `restir` (Bitterli et al.
+//! 2020, "Spatiotemporal reservoir resampling for real-time ray tracing
+//! with dynamic direct lighting"), for offline progressive rendering: the
+//! camera is still, and each sample index of the render is a frame. Build
+//! it with `cargo build --release -p restir`, load it with
+//! `--plugin restir`, pick it with `--integrator restir`.
+//!
+//! | parameter | type | default | meaning |
+//! |---|---|---|---|
+//! | `max_depth` | int | -1 | as `path`'s (-1: the scene's render setting, else 5) |
+//! | `candidates` | int | 4 | light-sampler candidates per pixel per frame (stratified, one descent of the light BVH) |
+//! | `bsdf_candidates` | int | 1 | BSDF-sampled candidates per pixel per frame |
+//! | `temporal_cap` | float | 0 | temporal reuse: the last frame's reservoir counts at most this many times the new one (0: off) |
+//! | `spatial_neighbors` | int | 3 | neighbours per spatial pass |
+//! | `spatial_iterations` | int | 1 | spatial passes per frame (0: none) |
+//! | `radius` | float | 5 | pixels within which neighbours are picked |
+//! | `biased` | bool | false | Bitterli's biased combination (for comparison) |
+//!
+//! The defaults are the fastest to converge of those measured at equal
+//! time (docs/restir.md): Bitterli et al.'s 32 candidates, temporal cap 20
+//! and radius 30 are for one frame at 1080p; a progressive render averages
+//! frames, and temporal reuse makes consecutive frames share samples, so
+//! their average converges more slowly than independent frames'.
+//!
+//! **What a frame does.** Every pixel traces its camera ray (the same
+//! sample the path tracer would take) and, at the first surface, draws
+//! `candidates` lights from the scene's light sampler and
+//! `bsdf_candidates` BSDF directions, and keeps one in a reservoir by
+//! resampled importance sampling (RIS) with the target p̂ = the luminance
+//! of the unshadowed contribution f·L·cos·G. The candidate weights are
+//! p̂ / (M_l p_l + M_b p_b), the balance heuristic over the two techniques
+//! (Talbot 2005), so the mix is unbiased. The kept sample's shadow ray
+//! is traced (visibility reuse): occluded, its contribution weight W is
+//! 0. Then the reservoir is combined with the same pixel's reservoir of
+//! the last frame (temporal reuse; that one's count M capped at
+//! `temporal_cap` times the new one's) and, `spatial_iterations` times,
+//! with `spatial_neighbors` pixels within `radius` whose surfaces look
+//! alike (normals within 25 degrees, depths within 10%). The pixel's
+//! direct light is f·L·G of the final sample times its W.
+//!
+//! **Samples and their measure.** A sample is a light and a point on it
+//! (area lights, by area), a direction (lights at infinity, by solid
+//! angle) or the light alone (delta lights, which have one point or
+//! direction). None of these depends on the shading point, so moving a
+//! sample to another pixel is the identity with Jacobian 1, and p̂ at a
+//! pixel carries the geometry term cos_l / d² of area samples.
+//!
+//! **Unbiased combination** (the default): generalised RIS (Lin et al.
+//! 2022) with pairwise MIS weights (Bitterli 2022; Wyman et al. 2023 "A
+//! Gentle Introduction to ReSTIR", section 6.3) and confidence weights
+//! M. For the canonical reservoir c and k neighbours i:
+//! m_i(y) = (1/k) · M_i p̂_i(y) / (M_i p̂_i(y) + M_c p̂_c(y)) for a
+//! neighbour's sample and m_c(y) = (1/k) Σ_i M_c p̂_c(y) / (M_c p̂_c(y) +
+//! M_i p̂_i(y)) for the canonical one, which sum to 1 wherever any of them
+//! can make y. Every p̂ here includes visibility: the target of pixel i
+//! evaluated for another pixel's sample traces that shadow ray (2k per
+//! spatial pass, 2 for the temporal one). A sample a reservoir keeps is
+//! therefore visible from its pixel, and shading needs no shadow ray.
+//!
+//! **Biased mode**: weights M_i / Σ M and no visibility in p̂ across
+//! pixels (the final sample's shadow ray is traced when shading), as
+//! Bitterli et al.'s biased variant: cheaper, and darker where occluders
+//! separate neighbours (docs/restir.md has the measured bias).
+//!
+//! **The rest of the image** is the path tracer's (`PathIntegrator` with
+//! `direct_at_first_hit` off): emitters seen directly, light through a
+//! delta lobe of the first surface, and all indirect light, with the
+//! light sampler's next-event estimation from the second vertex on.
+//!
+//! **Determinism.** Every random decision is drawn from a stream keyed by
+//! (seed, pixel, sample index, phase), and phases run pixel by pixel from
+//! the last phase's buffers, so an image is the same on any thread count.
+//! The integrator holds the last frame's buffers between passes (one render
+//! at a time uses it); a render starting at sample 0 starts afresh.
+
+use caustic_plugin::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
+use caustic_plugin::film::Film;
+use caustic_plugin::integrator::{
+    max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext, PassContext, PassStats, PathIntegrator,
+};
+use caustic_plugin::light::{Light, LightHit, LightModel, LightSample};
+use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3};
+use caustic_plugin::registries::Registries;
+use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
+use caustic_plugin::sampler::{layout, Sampler};
+use caustic_plugin::scene::{Scene, SurfaceHit, NONE};
+use caustic_plugin::Plugin;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+pub const NAME: &str = "restir";
+
+/// Normals of a spatial neighbour within this cosine (25 degrees).
+const NORMAL_COS: f32 = 0.906;
+/// Camera depths of a spatial neighbour within this fraction.
+const DEPTH_FRACTION: f32 = 0.1;
+
+pub struct Restir {
+    /// The rest of the image: the path tracer without direct light at the
+    /// first surface.
+    pub path: PathIntegrator,
+    pub candidates: u32,
+    pub bsdf_candidates: u32,
+    /// 0: no temporal reuse.
+    pub temporal_cap: f32,
+    pub spatial_neighbors: u32,
+    pub spatial_iterations: u32,
+    pub radius: f32,
+    pub biased: bool,
+    /// The last frame of the render in progress.
+    history: Mutex<Option<History>>,
+}
+
+impl Restir {
+    pub fn new(max_depth: u32) -> Restir {
+        Restir {
+            path: PathIntegrator { max_depth, direct_at_first_hit: false, ..Default::default() },
+            candidates: 4,
+            bsdf_candidates: 1,
+            temporal_cap: 0.0,
+            spatial_neighbors: 3,
+            spatial_iterations: 1,
+            radius: 5.0,
+            biased: false,
+            history: Mutex::new(None),
+        }
+    }
+}
+
+impl Default for Restir {
+    fn default() -> Self {
+        Restir::new(5)
+    }
+}
+
+/// Where a sample lies on its light, in the measure it is counted in.
+#[derive(Clone, Copy, Debug)]
+enum At {
+    /// A point of an area light (area measure); `n` its emission normal.
+    Area { p: Vec3, n: Vec3, p_err: Vec3 },
+    /// A direction toward a light at infinity (solid angle).
+    Dir(Vec3),
+    /// A delta light: its one point or direction (counting measure).
+    Delta,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct LightPoint {
+    light: u32,
+    at: At,
+}
+
+/// A reservoir: the sample kept, its unbiased contribution weight `w`
+/// (W), its confidence `m` (M) and p̂ of the sample at the reservoir's own
+/// pixel (with visibility in the unbiased mode), for the next reuse.
+#[derive(Clone, Copy, Debug)]
+struct Reservoir {
+    y: LightPoint,
+    w: f32,
+    m: f32,
+    p_hat: f32,
+}
+
+impl Reservoir {
+    const EMPTY: Reservoir = Reservoir { y: LightPoint { light: NONE, at: At::Delta }, w: 0.0, m: 0.0, p_hat: 0.0 };
+}
+
+/// Weighted reservoir sampling of a stream of candidates.
+struct Stream {
+    pick: Reservoir,
+    w_sum: f64,
+}
+
+impl Stream {
+    fn new() -> Stream {
+        Stream { pick: Reservoir::EMPTY, w_sum: 0.0 }
+    }
+
+    fn add(&mut self, y: LightPoint, w: f32, p_hat: f32, rng: &mut Pcg32) {
+        if !(w > 0.0) || !w.is_finite() {
+            return;
+        }
+        self.w_sum += w as f64;
+        if (rng.next_f32() as f64) * self.w_sum < w as f64 {
+            self.pick.y = y;
+            self.pick.p_hat = p_hat;
+        }
+    }
+
+    /// The reservoir: W = Σw / p̂(Y), with confidence `m`.
+    fn finish(mut self, m: f32) -> Reservoir {
+        self.pick.m = m;
+        self.pick.w = if self.pick.p_hat > 0.0 { (self.w_sum / self.pick.p_hat as f64) as f32 } else { 0.0 };
+        if !self.pick.w.is_finite() {
+            self.pick.w = 0.0;
+        }
+        self.pick
+    }
+}
+
+/// A pixel's first surface, where its direct light is resampled.
+#[derive(Clone, Copy, Debug)]
+struct Surface {
+    p: Vec3,
+    p_err: Vec3,
+    /// Normals oriented as the BxDF shades (`SurfaceHit::oriented_normals`).
+    ng: Vec3,
+    ns: Vec3,
+    /// Toward the camera.
+    wo: Vec3,
+    uv: Vec2,
+    material: u32,
+    /// Distance from the camera.
+    depth: f32,
+}
+
+/// A surface with its BxDF, ready to evaluate samples.
+struct Shading<'a> {
+    s: &'a Surface,
+    bxdf: Bxdf<'a>,
+    flags: BxdfFlags,
+    frame: Frame,
+    wo: Vec3,
+    cos_go: f32,
+}
+
+const MODE: TransportMode = TransportMode::Radiance;
+
+impl<'a> Shading<'a> {
+    fn new(scene: &'a Scene, s: &'a Surface) -> Shading<'a> {
+        let bxdf = scene.materials[s.material as usize].bxdf(s.uv);
+        let flags = bxdf.flags();
+        let frame = Frame::from_z(s.ns);
+        Shading { s, wo: frame.to_local(s.wo), cos_go: s.ng.dot(s.wo), bxdf, flags, frame }
+    }
+
+    /// f·|cos| toward world direction `wi`, the geometric normal deciding
+    /// reflection versus transmission (as the path tracer does).
+    fn f_cos(&self, wi: Vec3) -> Rgb {
+        let cos_gi = self.s.ng.dot(wi);
+        let allowed = if cos_gi * self.cos_go > 0.0 { self.flags.reflection } else { self.flags.transmission };
+        if !allowed || cos_gi == 0.0 {
+            return Rgb::BLACK;
+        }
+        let wl = self.frame.to_local(wi);
+        self.bxdf.f(self.wo, wl, MODE) * wl.z.abs()
+    }
+
+    fn bsdf_pdf(&self, wi: Vec3) -> f32 {
+        self.bxdf.pdf(self.wo, self.frame.to_local(wi), MODE)
+    }
+
+    /// Where rays toward `wi` leave the surface.
+    fn origin(&self, wi: Vec3) -> Vec3 {
+        offset_ray_origin(self.s.p, self.s.p_err, if self.s.ng.dot(wi) > 0.0 { self.s.ng } else { -self.s.ng })
+    }
+
+    /// The unshadowed contribution of `y` here in `y`'s measure
+    /// (f·L·|cos|, times |cos_l|/d² for area samples), the light sample
+    /// its shadow ray goes to, and the Jacobian |cos_l|/d² from solid
+    /// angle to `y`'s measure (1 but for area samples).
+    fn eval(&self, scene: &Scene, y: &LightPoint) -> Option<(Rgb, LightSample, f32)> {
+        let light = &scene.lights[y.light as usize];
+        let x = self.s.p;
+        let (ls, jac) = match y.at {
+            At::Area { p, n, p_err } => {
+                let to = p - x;
+                let d2 = to.length_squared();
+                if !(d2 > 0.0) {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                let wi = to / dist;
+                let cos_l = n.dot(wi);
+                let radiance = light.radiance(&LightHit::Surface { p }, -wi);
+                let n = if cos_l > 0.0 { -n } else { n };
+                (LightSample { p, p_err, wi, dist, n, radiance, pdf: 0.0, infinite: false }, cos_l.abs() / d2)
+            }
+            At::Dir(d) => {
+                let radiance = light.radiance(&LightHit::Infinite { dir: d }, -d);
+                let ls = LightSample {
+                    p: Vec3::ZERO,
+                    p_err: Vec3::ZERO,
+                    wi: d,
+                    dist: f32::INFINITY,
+                    n: -d,
+                    radiance,
+                    pdf: 0.0,
+                    infinite: true,
+                };
+                (ls, 1.0)
+            }
+            At::Delta => (light.sample_li(x, [0.5, 0.5], &scene.sphere)?, 1.0),
+        };
+        if ls.radiance.is_black() {
+            return None;
+        }
+        let c = self.f_cos(ls.wi) * ls.radiance * jac;
+        (!c.is_black()).then_some((c, ls, jac))
+    }
+
+    fn visible(&self, scene: &Scene, y: &LightPoint, ls: &LightSample, rays: &mut u64) -> bool {
+        *rays += 1;
+        ls.shadow_ray(self.origin(ls.wi)).is_some_and(|r| !scene.occluded_toward(&r, &scene.lights[y.light as usize]))
+    }
+
+    /// p̂ of `y` here: the luminance of its contribution, with visibility
+    /// when `shadowed`.
+    fn target(&self, scene: &Scene, y: &LightPoint, shadowed: bool, rays: &mut u64) -> f32 {
+        match self.eval(scene, y) {
+            Some((c, ls, _)) if !shadowed || self.visible(scene, y, &ls, rays) => p_hat(c),
+            _ => 0.0,
+        }
+    }
+}
+
+fn p_hat(c: Rgb) -> f32 {
+    c.luminance().max(0.0)
+}
+
+/// Lights a BSDF-sampled ray can reach: emitting triangles and lights at
+/// infinity that are not deltas.
+fn reached_by_rays(light: &Light) -> bool {
+    let f = light.flags();
+    !f.delta && (f.infinite || matches!(light, Light::Area(a) if a.prim.is_some()))
+}
+
+/// A random stream for one (seed, pixel, sample, phase).
+fn stream(seed: u64, pixel: usize, sample: u32, phase: u64) -> Pcg32 {
+    Pcg32::new(hash_u64(seed ^ hash_u64(((pixel as u64) << 32) ^ sample as u64 ^ (phase << 60))), phase)
+}
+
+/// What the next frame reuses.
+struct History {
+    width: u32,
+    height: u32,
+    /// The sample index the next frame must have to continue.
+    next: u32,
+    surfaces: Vec<Option<Surface>>,
+    reservoirs: Vec<Reservoir>,
+}
+
+/// One pixel of the first phase: the rest of the image (path tracer) and
+/// the surface with its fresh reservoir.
+struct Primary {
+    rest: Rgb,
+    surface: Option<Surface>,
+    reservoir: Reservoir,
+}
+
+impl Restir {
+    /// The camera sample of (pixel, sample index), as `render_pixel_pass`
+    /// takes it, traced by the path tracer for everything but the direct
+    /// light of its first surface, and that surface with its initial
+    /// reservoir.
+    fn primary(
+        &self,
+        scene: &Scene,
+        sampler: &mut Sampler,
+        [x, y]: [u32; 2],
+        s: u32,
+        seed: u64,
+        rays: &mut u64,
+    ) -> Primary {
+        let cam = &scene.camera;
+        sampler.start_pixel_sample([x, y], s);
+        let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
+        let ray = if cam.aperture > 0.0 {
+            sampler.set_dimension(layout::LENS);
+            cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())
+        } else {
+            cam.generate_ray(x as f32 + jx, y as f32 + jy)
+        };
+        // The path tracer's first hit and first BSDF sample serve here too:
+        // the surface, and the first BSDF candidate.
+        let mut first = FirstBounce::default();
+        let rest = self.path.li_observed(scene, ray, sampler, rays, Some(&mut first));
+        let none = Primary { rest, surface: None, reservoir: Reservoir::EMPTY };
+        if self.path.max_depth == 0 || !scene.has_lights() {
+            return none;
+        }
+        let Some(hit) = first.hit else { return none };
+        let Some(surface) = surface(scene, &hit, -ray.d) else { return none };
+        let pixel = (y * cam.width + x) as usize;
+        let mut rng = stream(seed, pixel, s, 1);
+        let reservoir = self.initial(scene, &surface, &first, &mut rng, rays);
+        Primary { rest, surface: Some(surface), reservoir }
+    }
+
+    /// RIS over the light sampler's and the BSDF's candidates, then the
+    /// kept sample's shadow ray. The first BSDF candidate is the path
+    /// tracer's own first BSDF sample (`first`): drawn from the same BxDF
+    /// at the same surface, it has the same distribution as one drawn here.
+    fn initial(&self, scene: &Scene, s: &Surface, first: &FirstBounce, rng: &mut Pcg32, rays: &mut u64) -> Reservoir {
+        let sh = Shading::new(scene, s);
+        let (ml, mb) = (self.candidates as f32, self.bsdf_candidates as f32);
+        let mut st = Stream::new();
+        // Stratified numbers for the light choice (each still uniform, so
+        // each candidate's pdf is the sampler's), answered in one descent
+        // of the light BVH.
+        let m = self.candidates as usize;
+        let us: Vec<f32> =
+            (0..m).map(|j| ((j as f32 + rng.next_f32()) / m as f32).min(1.0 - f32::EPSILON / 2.0)).collect();
+        let mut picks = vec![None; m];
+        scene.light_sampler.sample_many(s.p, s.ns, &us, &mut picks);
+        for (i, pmf) in picks.into_iter().flatten() {
+            let u2 = [rng.next_f32(), rng.next_f32()];
+            let light = &scene.lights[i];
+            let Some(ls) = light.sample_li(s.p, u2, &scene.sphere) else { continue };
+            let f = light.flags();
+            let at = if f.delta {
+                At::Delta
+            } else if ls.infinite {
+                At::Dir(ls.wi)
+            } else {
+                At::Area { p: ls.p, n: ls.n, p_err: ls.p_err }
+            };
+            let y = LightPoint { light: i as u32, at };
+            let Some((c, _, jac)) = sh.eval(scene, &y) else { continue };
+            let p_l = pmf * ls.pdf * jac;
+            let p_b = if reached_by_rays(light) { sh.bsdf_pdf(ls.wi) * jac } else { 0.0 };
+            st.add(y, p_hat(c) / (ml * p_l + mb * p_b), p_hat(c), rng);
+        }
+        for j in 0..self.bsdf_candidates {
+            let (wi, pdf, hit) = if j == 0 {
+                // A path that drew no usable sample is a failed draw.
+                let Some((wi, pdf, delta)) = first.sample else { continue };
+                if delta {
+                    continue;
+                }
+                (wi, pdf, first.next)
+            } else {
+                let uc = rng.next_f32();
+                let u = [rng.next_f32(), rng.next_f32()];
+                let Some(bs) = sh.bxdf.sample_f(sh.wo, uc, u, MODE) else { continue };
+                let wi = sh.frame.to_world(bs.wi);
+                let cos_gi = s.ng.dot(wi);
+                if bs.delta || (bs.wi.z * sh.wo.z > 0.0) != (cos_gi * sh.cos_go > 0.0) || cos_gi == 0.0 {
+                    continue;
+                }
+                (wi, bs.pdf, None)
+            };
+            if !(pdf > 0.0) {
+                continue;
+            }
+            let hit = hit.unwrap_or_else(|| {
+                *rays += 1;
+                scene.intersect(&Ray::new(sh.origin(wi), wi))
+            });
+            let found: Vec<(LightPoint, LightHit)> = match hit {
+                Some(h) if h.light != NONE => {
+                    let y = LightPoint { light: h.light, at: At::Area { p: h.p, n: h.ng, p_err: h.p_err } };
+                    vec![(y, LightHit::Surface { p: h.p })]
+                }
+                Some(_) => Vec::new(),
+                None => scene
+                    .infinite_lights
+                    .iter()
+                    .filter(|&&i| reached_by_rays(&scene.lights[i as usize]))
+                    .map(|&i| (LightPoint { light: i, at: At::Dir(wi) }, LightHit::Infinite { dir: wi }))
+                    .collect(),
+            };
+            for (y, at) in found {
+                let Some((c, _, jac)) = sh.eval(scene, &y) else { continue };
+                let light = &scene.lights[y.light as usize];
+                let p_l = scene.light_sampler.pmf(s.p, s.ns, y.light as usize) * light.pdf_li(s.p, &at) * jac;
+                let p_b = pdf * jac;
+                st.add(y, p_hat(c) / (ml * p_l + mb * p_b), p_hat(c), rng);
+            }
+        }
+        let mut r = st.finish(1.0);
+        // Visibility reuse: an occluded sample contributes nothing, here or
+        // to the pixels that would reuse it.
+        if r.w > 0.0 {
+            let visible = sh.eval(scene, &r.y).is_some_and(|(_, ls, _)| sh.visible(scene, &r.y, &ls, rays));
+            if !visible {
+                r.w = 0.0;
+                r.p_hat = 0.0;
+            }
+        }
+        r
+    }
+
+    /// The canonical reservoir `c` at `sc` combined with `others` (each
+    /// with its pixel's surface), by generalised RIS.
+    fn combine(
+        &self,
+        scene: &Scene,
+        sc: &Surface,
+        c: &Reservoir,
+        others: &[(&Surface, Reservoir)],
+        rng: &mut Pcg32,
+        rays: &mut u64,
+    ) -> Reservoir {
+        if others.is_empty() {
+            return *c;
+        }
+        let here = Shading::new(scene, sc);
+        let k = others.len() as f32;
+        let m_total: f32 = c.m + others.iter().map(|(_, r)| r.m).sum::<f32>();
+        let shadowed = !self.biased;
+        let mut st = Stream::new();
+        let mut m_c = 0.0f32;
+        for (s, r) in others {
+            if r.w > 0.0 && r.y.light != NONE {
+                let a = here.target(scene, &r.y, shadowed, rays);
+                let m = if self.biased { r.m / m_total } else { pairwise(r.m, r.p_hat, c.m, a) / k };
+                st.add(r.y, m * a * r.w, a, rng);
+            }
+            if !self.biased && c.w > 0.0 {
+                let there = Shading::new(scene, s).target(scene, &c.y, true, rays);
+                m_c += pairwise(c.m, c.p_hat, r.m, there);
+            }
+        }
+        let m_c = if self.biased { c.m / m_total } else { m_c / k };
+        if c.w > 0.0 {
+            st.add(c.y, m_c * c.p_hat * c.w, c.p_hat, rng);
+        }
+        st.finish(m_total)
+    }
+
+    /// Spatial neighbours of pixel `i`: up to `spatial_neighbors` pixels
+    /// within `radius` with a surface like its own.
+    fn neighbours(&self, i: usize, w: u32, h: u32, surfaces: &[Option<Surface>], rng: &mut Pcg32) -> Vec<usize> {
+        let Some(sc) = &surfaces[i] else { return Vec::new() };
+        let (x0, y0) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
+        let mut out = Vec::with_capacity(self.spatial_neighbors as usize);
+        for _ in 0..self.spatial_neighbors {
+            let r = self.radius * rng.next_f32().sqrt();
+            let phi = 2.0 * std::f32::consts::PI * rng.next_f32();
+            let (x, y) = ((x0 + r * phi.cos()).round(), (y0 + r * phi.sin()).round());
+            if x < 0.0 || y < 0.0 || x >= w as f32 || y >= h as f32 {
+                continue;
+            }
+            let j = (y as u32 * w + x as u32) as usize;
+            if j == i || out.contains(&j) {
+                continue;
+            }
+            let Some(sq) = &surfaces[j] else { continue };
+            if sq.ns.dot(sc.ns) < NORMAL_COS || (sq.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
+                continue;
+            }
+            out.push(j);
+        }
+        out
+    }
+}
+
+/// The pairwise MIS weight of technique a (confidence `ma`, p̂ `pa`)
+/// against b for one sample; 0 where neither can make it.
+fn pairwise(ma: f32, pa: f32, mb: f32, pb: f32) -> f32 {
+    let (a, b) = (ma * pa, mb * pb);
+    if a + b > 0.0 {
+        a / (a + b)
+    } else {
+        0.0
+    }
+}
+
+/// The surface a pixel's direct light is resampled at; `None` where no
+/// light can be resampled (no BxDF lobe but deltas).
+fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Option<Surface> {
+    let flags = scene.materials[hit.material as usize].bxdf(hit.uv).flags();
+    if flags.specular_only {
+        return None;
+    }
+    let (ng, ns) = hit.oriented_normals(wo, flags.transmission);
+    Some(Surface { p: hit.p, p_err: hit.p_err, ng, ns, wo, uv: hit.uv, material: hit.material, depth: hit.t })
+}
+
+/// Runs `f` for each of `n` items through the pass's pool and collects the
+/// results in order. A panic in `f` is caught in this copy of the core's
+/// code (it cannot cross the host's pool) and raised again afterwards.
+fn par_map<T: Send>(ctx: &PassContext, n: usize, f: &(dyn Fn(usize) -> T + Sync)) -> Vec<T> {
+    let out: Vec<Mutex<Option<T>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let panic: Mutex<Option<Box<dyn std::any::Any + Send>>> = Mutex::new(None);
+    (ctx.parallel)(n, &|i| match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(i))) {
+        Ok(v) => *out[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(v),
+        Err(p) => {
+            panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(p);
+        }
+    });
+    if let Some(p) = panic.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        std::panic::resume_unwind(p);
+    }
+    out.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item ran")).collect()
+}
+
+impl Restir {
+    /// One frame (sample index `s`) over the film, continuing `history`.
+    fn frame(
+        &self,
+        scene: &Scene,
+        film: &mut Film,
+        ctx: &PassContext,
+        s: u32,
+        history: &mut History,
+        rays: &AtomicU64,
+    ) -> u64 {
+        let (w, h) = (film.width, film.height);
+        let seed = ctx.seed;
+        // Phase 1, by rows: camera samples, the rest of the image, initial
+        // reservoirs.
+        let rows = par_map(ctx, h as usize, &|y| {
+            let mut sampler = scene.sampler.with_seed(seed);
+            let mut r = 0u64;
+            let row: Vec<Primary> =
+                (0..w).map(|x| self.primary(scene, &mut sampler, [x, y as u32], s, seed, &mut r)).collect();
+            rays.fetch_add(r, Ordering::Relaxed);
+            row
+        });
+        let mut rest = Vec::with_capacity((w * h) as usize);
+        let mut surfaces = Vec::with_capacity((w * h) as usize);
+        let mut res = Vec::with_capacity((w * h) as usize);
+        for p in rows.into_iter().flatten() {
+            rest.push(p.rest);
+            surfaces.push(p.surface);
+            res.push(p.reservoir);
+        }
+        // Phase 2: temporal reuse, the same pixel's reservoir of the last
+        // frame, its confidence capped.
+        let continues = history.next == s && history.width == w && history.height == h;
+        if self.temporal_cap > 0.0 && continues {
+            let (prev_s, prev_r, fresh) = (&history.surfaces, &history.reservoirs, &res);
+            let reused = self.by_pixel(ctx, w, h, rays, &|i, r| {
+                let (Some(sc), Some(sp)) = (&surfaces[i], &prev_s[i]) else { return fresh[i] };
+                if sp.ns.dot(sc.ns) < NORMAL_COS || (sp.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
+                    return fresh[i];
+                }
+                let mut prev = prev_r[i];
+                prev.m = prev.m.min(self.temporal_cap * fresh[i].m);
+                let mut rng = stream(seed, i, s, 2);
+                self.combine(scene, sc, &fresh[i], &[(sp, prev)], &mut rng, r)
+            });
+            res = reused;
+        }
+        // Phase 3: spatial reuse, each iteration from the last one's
+        // reservoirs.
+        for it in 0..self.spatial_iterations {
+            if self.spatial_neighbors == 0 {
+                break;
+            }
+            let input = &res;
+            let next = self.by_pixel(ctx, w, h, rays, &|i, r| {
+                let Some(sc) = &surfaces[i] else { return input[i] };
+                let mut rng = stream(seed, i, s, 3 + it as u64);
+                let others: Vec<(&Surface, Reservoir)> = self
+                    .neighbours(i, w, h, &surfaces, &mut rng)
+                    .into_iter()
+                    .filter_map(|j| surfaces[j].as_ref().map(|sj| (sj, input[j])))
+                    .collect();
+                self.combine(scene, sc, &input[i], &others, &mut rng, r)
+            });
+            res = next;
+        }
+        // Phase 4: shading.
+        let direct = self.by_pixel(ctx, w, h, rays, &|i, r| {
+            let (Some(sc), rv) = (&surfaces[i], &res[i]) else { return Rgb::BLACK };
+            if !(rv.w > 0.0) {
+                return Rgb::BLACK;
+            }
+            let sh = Shading::new(scene, sc);
+            match sh.eval(scene, &rv.y) {
+                Some((c, ls, _)) if !self.biased || sh.visible(scene, &rv.y, &ls, r) => c * rv.w,
+                _ => Rgb::BLACK,
+            }
+        });
+        let mut nonfinite = 0;
+        for (i, (d, rest)) in direct.iter().zip(&rest).enumerate() {
+            let l = *d + *rest;
+            if l.is_finite() {
+                film.add_sample(i as u32 % w, i as u32 / w, l);
+            } else {
+                nonfinite += 1;
+            }
+        }
+        *history = History { width: w, height: h, next: s + 1, surfaces, reservoirs: res };
+        (ctx.progress)((w * h) as u64);
+        nonfinite
+    }
+
+    /// `f(pixel, rays)` for every pixel, in parallel by rows.
+    fn by_pixel<T: Send>(
+        &self,
+        ctx: &PassContext,
+        w: u32,
+        h: u32,
+        rays: &AtomicU64,
+        f: &(dyn Fn(usize, &mut u64) -> T + Sync),
+    ) -> Vec<T> {
+        par_map(ctx, h as usize, &|y| {
+            let mut r = 0u64;
+            let row: Vec<T> = (0..w as usize).map(|x| f(y * w as usize + x, &mut r)).collect();
+            rays.fetch_add(r, Ordering::Relaxed);
+            row
+        })
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
+
+impl Integrator for Restir {
+    /// Each sample index of the pass is a frame; a render that starts at
+    /// sample 0 (or does not continue the last frame) starts without
+    /// history.
+    fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
+        let (w, h) = (film.width, film.height);
+        let rays = AtomicU64::new(0);
+        let mut guard = self.history.lock().unwrap_or_else(|e| e.into_inner());
+        let history = guard.get_or_insert_with(|| History {
+            width: w,
+            height: h,
+            next: u32::MAX,
+            surfaces: Vec::new(),
+            reservoirs: Vec::new(),
+        });
+        let mut stats = PassStats::default();
+        for s in ctx.first_sample..ctx.first_sample + ctx.spp {
+            if ctx.cancel.load(Ordering::Relaxed) {
+                stats.cancelled = true;
+                break;
+            }
+            if s == 0 {
+                history.next = u32::MAX;
+            }
+            stats.nonfinite += self.frame(scene, film, ctx, s, history, &rays);
+            stats.samples += (w * h) as u64;
+        }
+        stats.rays = rays.into_inner();
+        stats
+    }
+}
+
+pub struct RestirPlugin;
+
+impl Plugin for RestirPlugin {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn build(&self, r: &mut Registries) -> caustic_plugin::Result<()> {
+        let d = Restir::default();
+        let params = vec![
+            max_depth_param(),
+            param(
+                "candidates",
+                ParamKind::Int,
+                ParamValue::Int(d.candidates as i64),
+                "light-sampler candidates per pixel per frame",
+            )
+            .range(1.0, 1e4),
+            param(
+                "bsdf_candidates",
+                ParamKind::Int,
+                ParamValue::Int(d.bsdf_candidates as i64),
+                "BSDF-sampled candidates per pixel per frame",
+            )
+            .range(0.0, 1e3),
+            param(
+                "temporal_cap",
+                ParamKind::Float,
+                ParamValue::Float(d.temporal_cap as f64),
+                "the last frame's reservoir counts at most this many frames (0: no temporal reuse)",
+            )
+            .range(0.0, 1e6),
+            param(
+                "spatial_neighbors",
+                ParamKind::Int,
+                ParamValue::Int(d.spatial_neighbors as i64),
+                "neighbours per spatial pass",
+            )
+            .range(0.0, 64.0),
+            param(
+                "spatial_iterations",
+                ParamKind::Int,
+                ParamValue::Int(d.spatial_iterations as i64),
+                "spatial passes per frame",
+            )
+            .range(0.0, 16.0),
+            param(
+                "radius",
+                ParamKind::Float,
+                ParamValue::Float(d.radius as f64),
+                "pixels within which neighbours are picked",
+            )
+            .range(1.0, 1e4),
+            param(
+                "biased",
+                ParamKind::Bool,
+                ParamValue::Bool(false),
+                "Bitterli et al.'s biased combination (cheaper, darker at occluders)",
+            ),
+        ];
+        let cases = vec![
+            Case::new("defaults", Default::default()),
+            Case::with("biased", &[("biased", ParamValue::Bool(true))]),
+            Case::with(
+                "no reuse",
+                &[("temporal_cap", ParamValue::Float(0.0)), ("spatial_iterations", ParamValue::Int(0))],
+            ),
+        ];
+        let entry = Entry::new(
+            "ReSTIR DI (Bitterli et al. 2020): resampled direct light with temporal and spatial reuse, unbiased pairwise MIS; the path tracer for the rest",
+            params,
+            |p, ctx: &IntegratorContext| {
+                let mut r = Restir::new(max_depth(p, ctx));
+                r.candidates = p.int("candidates").max(0) as u32;
+                r.bsdf_candidates = p.int("bsdf_candidates").max(0) as u32;
+                r.temporal_cap = p.float("temporal_cap") as f32;
+                r.spatial_neighbors = p.int("spatial_neighbors").max(0) as u32;
+                r.spatial_iterations = p.int("spatial_iterations").max(0) as u32;
+                r.radius = p.float("radius") as f32;
+                r.biased = p.bool("biased");
+                Ok(Box::new(r) as Box<dyn Integrator>)
+            },
+        )
+        .with_cases(cases);
+        r.integrators.register(NAME, entry)
+    }
+}
+
+caustic_plugin::export_plugin!(RestirPlugin);
