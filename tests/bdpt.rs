@@ -6,7 +6,7 @@
 mod common;
 
 use caustic::integrator::{Integrator, PathIntegrator};
-use caustic::scene::{build_scene, read_desc, Scene};
+use caustic::scene::Scene;
 use common::*;
 
 const W: u32 = 32;
@@ -62,49 +62,7 @@ fn splats_make_the_same_image_on_one_thread_and_many() {
 
 #[test]
 fn the_live_session_renders_bdpt_progressively_to_the_image_a_render_makes() {
-    use caustic::live::{wait_for, Event, Session, SessionOptions};
-    use caustic::registries::Registries;
-    use caustic::reload::Overrides;
-    use std::sync::Arc;
-    use std::time::Duration;
-    let dir = std::env::temp_dir().join(format!("caustic-bdpt-live-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("live.ron");
-    // The delta-light scene, naming bdpt and 8 spp.
-    let text = DELTA_LIGHTS.replacen(
-        "render: (max_depth: 4),",
-        "render: (max_depth: 4, spp: 8, seed: 3),\n    integrator: (type: \"bdpt\"),",
-        1,
-    );
-    std::fs::write(&file, text).unwrap();
-    let mut registries = Registries::with_builtins();
-    caustic::plugin::add_plugin(&bidir::BdptPlugin, &mut registries).unwrap_or_else(|e| panic!("{e}"));
-    let opts = SessionOptions {
-        registries: Arc::new(registries),
-        overrides: Overrides::default(),
-        watch: false,
-        preview: true,
-    };
-    let s = Session::start(Some(&file), opts, Arc::new(|| {})).unwrap();
-    let mut passes = 0;
-    let done = wait_for(&s, Duration::from_secs(60), |e| {
-        passes += matches!(e, Event::Pass { preview: false, .. }) as u32;
-        matches!(e, Event::Failed { .. }) || s.snapshot().is_some_and(|snap| snap.done)
-    });
-    assert!(done.is_some(), "the session did not finish");
-    let snap = s.snapshot().unwrap();
-    assert!(snap.done && snap.spp == 8 && snap.integrator == "bdpt", "{snap:?}");
-    assert!(passes >= 2, "{passes} passes: not progressive");
-    let scene = build_scene(&read_desc(&file).unwrap()).unwrap().0;
-    let direct = render_with(&scene, &bdpt_for(&scene), 8, 3);
-    assert!(direct.image.pixels.iter().any(|p| p.luminance() > 0.0));
-    // The same samples and splats in other passes: equal up to the order of
-    // the film's f64 sums.
-    for (a, b) in snap.pixels.iter().zip(&direct.image.pixels) {
-        for c in 0..3 {
-            assert!((a.0[c] - b.0[c]).abs() <= 1e-5 * b.0[c].abs().max(1e-3), "{a:?} vs {b:?}");
-        }
-    }
+    live_session_matches_render(&bidir::BdptPlugin, "bdpt", &|scene| Box::new(bdpt_for(scene)));
 }
 
 #[test]

@@ -43,6 +43,11 @@ fn restir_converges_to_path_on_every_shipped_scene_and_dataset() {
 }
 
 #[test]
+fn the_live_session_renders_restir_progressively_to_the_image_a_render_makes() {
+    live_session_matches_render(&restir::RestirPlugin, "restir", &|scene| Box::new(restir_for(scene)));
+}
+
+#[test]
 fn restir_makes_the_same_image_on_one_thread_and_many() {
     let scene = load(&repo("datasets/cornell-box/cornell-box.xml"), Some((W, H)));
     let restir = restir_for(&scene);

@@ -177,3 +177,56 @@ pub fn delta_light_scene() -> Scene {
     std::fs::write(&file, DELTA_LIGHTS).unwrap();
     build_scene(&read_desc(&file).unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}")).0
 }
+
+/// The live session (the viewer's) on the delta-light scene naming
+/// `integrator` (registered by `plugin`) at 8 spp: it renders in several
+/// passes, and ends with the image `render_with` makes of `make(scene)`
+/// at the same seed.
+pub fn live_session_matches_render(
+    plugin: &dyn caustic::plugin::Plugin,
+    integrator: &str,
+    make: &dyn Fn(&Scene) -> Box<dyn Integrator>,
+) {
+    use caustic::live::{wait_for, Event, Session, SessionOptions};
+    use caustic::registries::Registries;
+    use caustic::reload::Overrides;
+    use std::sync::Arc;
+    use std::time::Duration;
+    let dir = std::env::temp_dir().join(format!("caustic-{integrator}-live-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("live.ron");
+    let text = DELTA_LIGHTS.replacen(
+        "render: (max_depth: 4),",
+        &format!("render: (max_depth: 4, spp: 8, seed: 3),\n    integrator: (type: \"{integrator}\"),"),
+        1,
+    );
+    std::fs::write(&file, text).unwrap();
+    let mut registries = Registries::with_builtins();
+    caustic::plugin::add_plugin(plugin, &mut registries).unwrap_or_else(|e| panic!("{e}"));
+    let opts = SessionOptions {
+        registries: Arc::new(registries),
+        overrides: Overrides::default(),
+        watch: false,
+        preview: true,
+    };
+    let s = Session::start(Some(&file), opts, Arc::new(|| {})).unwrap();
+    let mut passes = 0;
+    let done = wait_for(&s, Duration::from_secs(60), |e| {
+        passes += matches!(e, Event::Pass { preview: false, .. }) as u32;
+        matches!(e, Event::Failed { .. }) || s.snapshot().is_some_and(|snap| snap.done)
+    });
+    assert!(done.is_some(), "the session did not finish");
+    let snap = s.snapshot().unwrap();
+    assert!(snap.done && snap.spp == 8 && snap.integrator == integrator, "{snap:?}");
+    assert!(passes >= 2, "{passes} passes: not progressive");
+    let scene = build_scene(&read_desc(&file).unwrap()).unwrap().0;
+    let direct = render_with(&scene, &*make(&scene), 8, 3);
+    assert!(direct.image.pixels.iter().any(|p| p.luminance() > 0.0));
+    // The same samples (and splats) in other passes: equal up to the order
+    // of the film's f64 sums.
+    for (a, b) in snap.pixels.iter().zip(&direct.image.pixels) {
+        for c in 0..3 {
+            assert!((a.0[c] - b.0[c]).abs() <= 1e-5 * b.0[c].abs().max(1e-3), "{a:?} vs {b:?}");
+        }
+    }
+}

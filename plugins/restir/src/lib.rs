@@ -76,13 +76,14 @@
 use caustic_plugin::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use caustic_plugin::film::Film;
 use caustic_plugin::integrator::{
-    max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext, PassContext, PassStats, PathIntegrator,
+    camera_ray, max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext, PassContext, PassStats,
+    PathIntegrator,
 };
 use caustic_plugin::light::{Light, LightHit, LightModel, LightSample};
 use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
-use caustic_plugin::sampler::{layout, Sampler};
+use caustic_plugin::sampler::Sampler;
 use caustic_plugin::scene::{Scene, SurfaceHit, NONE};
 use caustic_plugin::Plugin;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -363,14 +364,7 @@ impl Restir {
         rays: &mut u64,
     ) -> Primary {
         let cam = &scene.camera;
-        sampler.start_pixel_sample([x, y], s);
-        let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
-        let ray = if cam.aperture > 0.0 {
-            sampler.set_dimension(layout::LENS);
-            cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())
-        } else {
-            cam.generate_ray(x as f32 + jx, y as f32 + jy)
-        };
+        let ray = camera_ray(scene, sampler, [x, y], s);
         // The path tracer's first hit and first BSDF sample serve here too:
         // the surface, and the first BSDF candidate.
         let mut first = FirstBounce::default();

@@ -138,6 +138,24 @@ pub trait PixelIntegrator: Send + Sync {
     }
 }
 
+/// The camera ray of sample `s` of `pixel`: the sampler started there,
+/// the film position jittered through the pixel filter and the lens point
+/// drawn (dimensions 0..4, `sampler::layout`). Every per-pixel integrator's
+/// camera sample, and any integrator that wants the same one.
+#[inline]
+pub fn camera_ray(scene: &Scene, sampler: &mut Sampler, pixel: [u32; 2], s: u32) -> Ray {
+    let cam = &scene.camera;
+    sampler.start_pixel_sample(pixel, s);
+    let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
+    let (x, y) = (pixel[0] as f32 + jx, pixel[1] as f32 + jy);
+    if cam.aperture > 0.0 {
+        sampler.set_dimension(layout::LENS);
+        cam.generate_ray_lens(x, y, sampler.next_2d())
+    } else {
+        cam.generate_ray(x, y)
+    }
+}
+
 const TILE: u32 = 16;
 
 /// Renders a pass of a per-pixel integrator over tiles in parallel. Each
@@ -177,14 +195,7 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
         for y in tile.y0..tile.y0 + tile.h {
             for x in tile.x0..tile.x0 + tile.w {
                 for s in ctx.first_sample..ctx.first_sample + ctx.spp {
-                    sampler.start_pixel_sample([x, y], s);
-                    let [jx, jy] = cam.filter.offset(sampler.pixel_2d());
-                    let ray = if cam.aperture > 0.0 {
-                        sampler.set_dimension(layout::LENS);
-                        cam.generate_ray_lens(x as f32 + jx, y as f32 + jy, sampler.next_2d())
-                    } else {
-                        cam.generate_ray(x as f32 + jx, y as f32 + jy)
-                    };
+                    let ray = camera_ray(scene, &mut sampler, [x, y], s);
                     let l = if I::SPLATS {
                         integrator.li_splat(scene, ray, &mut sampler, &mut r, splats)
                     } else {
