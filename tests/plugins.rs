@@ -460,6 +460,7 @@ fn caustic_plugins_lists_restir_with_its_parameters_from_the_library() {
         "spatial_iterations",
         "radius",
         "biased",
+        "visibility_reuse",
     ] {
         assert!(text[at..].contains(p), "restir's parameter {p} is not listed:\n{}", &text[at..]);
     }

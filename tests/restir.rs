@@ -75,12 +75,13 @@ type Setting = fn(&mut restir::Restir);
 /// reflections of many lights).
 #[test]
 fn every_reuse_setting_is_unbiased() {
-    // Temporal reuse alone is the noisiest: a sample with a large weight
-    // stays for many frames, so its renders get 4x the samples (on
+    // Temporal reuse is the noisiest: a sample with a large weight stays
+    // for many frames, so the settings with it but no spatial reuse to
+    // dilute it get 4x the samples (temporal only, on
     // veach-mis at 256 spp its error was heavy-tailed enough to cross the
     // bound once; at 64-4096 spp against a 65536-spp path its relMSE falls
     // as 1/spp, as an unbiased one does: docs/restir.md).
-    let settings: [(&str, u32, Setting); 6] = [
+    let settings: [(&str, u32, Setting); 7] = [
         ("no reuse", 256, |r| {
             r.temporal_cap = 0.0;
             r.spatial_iterations = 0;
@@ -99,6 +100,10 @@ fn every_reuse_setting_is_unbiased() {
             r.candidates = 32;
             r.temporal_cap = 20.0;
             r.radius = 30.0;
+        }),
+        ("no visibility reuse, temporal cap 20", 1024, |r| {
+            r.visibility_reuse = false;
+            r.temporal_cap = 20.0;
         }),
         ("4 bsdf candidates", 256, |r| r.bsdf_candidates = 4),
         ("no bsdf candidates", 256, |r| r.bsdf_candidates = 0),

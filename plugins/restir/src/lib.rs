@@ -15,6 +15,7 @@
 //! | `spatial_iterations` | int | 1 | spatial passes per frame (0: none) |
 //! | `radius` | float | 5 | pixels within which neighbours are picked |
 //! | `biased` | bool | false | Bitterli's biased combination (for comparison) |
+//! | `visibility_reuse` | bool | true | shadow rays for every sample drawn and every target across pixels; false: unshadowed targets throughout and one shadow ray when shading (unbiased too, fewer rays, occluded samples kept) |
 //!
 //! The defaults are the fastest to converge of those measured at equal
 //! time (docs/restir.md): Bitterli et al.'s 32 candidates, temporal cap 20
@@ -56,6 +57,11 @@
 //! evaluated for another pixel's sample traces that shadow ray (2k per
 //! spatial pass, 2 for the temporal one). A sample a reservoir keeps is
 //! therefore visible from its pixel, and shading needs no shadow ray.
+//! With `visibility_reuse` off, every p̂ is unshadowed (samples drawn are
+//! not tested either), the same weights partition unity over the
+//! unshadowed supports, and shading traces the final sample's shadow ray:
+//! unbiased as well, with one shadow ray per pixel per frame instead of
+//! 1 + 2k per spatial pass, but occluded samples are kept and reused.
 //!
 //! **Biased mode**: weights M_i / Σ M and no visibility in p̂ across
 //! pixels (the final sample's shadow ray is traced when shading), as
@@ -108,6 +114,9 @@ pub struct Restir {
     pub spatial_iterations: u32,
     pub radius: f32,
     pub biased: bool,
+    /// Samples are visibility-tested when drawn and in every target across
+    /// pixels (off: unshadowed targets, one shadow ray when shading).
+    pub visibility_reuse: bool,
     /// The last frame of the render in progress.
     history: Mutex<Option<History>>,
 }
@@ -123,6 +132,7 @@ impl Restir {
             spatial_iterations: 1,
             radius: 5.0,
             biased: false,
+            visibility_reuse: true,
             history: Mutex::new(None),
         }
     }
@@ -465,7 +475,7 @@ impl Restir {
         let mut r = st.finish(1.0);
         // Visibility reuse: an occluded sample contributes nothing, here or
         // to the pixels that would reuse it.
-        if r.w > 0.0 {
+        if r.w > 0.0 && self.visibility_reuse {
             let visible = sh.eval(scene, &r.y).is_some_and(|(_, ls, _)| sh.visible(scene, &r.y, &ls, rays));
             if !visible {
                 r.w = 0.0;
@@ -492,7 +502,9 @@ impl Restir {
         let here = Shading::new(scene, sc);
         let k = others.len() as f32;
         let m_total: f32 = c.m + others.iter().map(|(_, r)| r.m).sum::<f32>();
-        let shadowed = !self.biased;
+        // Visibility in the targets across pixels: where samples are
+        // visibility-tested (the default), and never in the biased mode.
+        let shadowed = self.visibility_reuse && !self.biased;
         let mut st = Stream::new();
         let mut m_c = 0.0f32;
         for (s, r) in others {
@@ -502,7 +514,7 @@ impl Restir {
                 st.add(r.y, m * a * r.w, a, rng);
             }
             if !self.biased && c.w > 0.0 {
-                let there = Shading::new(scene, s).target(scene, &c.y, true, rays);
+                let there = Shading::new(scene, s).target(scene, &c.y, shadowed, rays);
                 m_c += pairwise(c.m, c.p_hat, r.m, there);
             }
         }
@@ -511,6 +523,12 @@ impl Restir {
             st.add(c.y, m_c * c.p_hat * c.w, c.p_hat, rng);
         }
         st.finish(m_total)
+    }
+
+    /// Whether the final sample still needs its shadow ray: its targets did
+    /// not include visibility.
+    fn shades_with_a_shadow_ray(&self) -> bool {
+        self.biased || !self.visibility_reuse
     }
 
     /// Spatial neighbours of pixel `i`: up to `spatial_neighbors` pixels
@@ -655,7 +673,7 @@ impl Restir {
             }
             let sh = Shading::new(scene, sc);
             match sh.eval(scene, &rv.y) {
-                Some((c, ls, _)) if !self.biased || sh.visible(scene, &rv.y, &ls, r) => c * rv.w,
+                Some((c, ls, _)) if !self.shades_with_a_shadow_ray() || sh.visible(scene, &rv.y, &ls, r) => c * rv.w,
                 _ => Rgb::BLACK,
             }
         });
@@ -785,10 +803,17 @@ impl Plugin for RestirPlugin {
                 ParamValue::Bool(false),
                 "Bitterli et al.'s biased combination (cheaper, darker at occluders)",
             ),
+            param(
+                "visibility_reuse",
+                ParamKind::Bool,
+                ParamValue::Bool(true),
+                "shadow rays for every sample drawn and every target across pixels (false: unshadowed targets, one shadow ray when shading)",
+            ),
         ];
         let cases = vec![
             Case::new("defaults", Default::default()),
             Case::with("biased", &[("biased", ParamValue::Bool(true))]),
+            Case::with("no visibility reuse", &[("visibility_reuse", ParamValue::Bool(false))]),
             Case::with(
                 "no reuse",
                 &[("temporal_cap", ParamValue::Float(0.0)), ("spatial_iterations", ParamValue::Int(0))],
@@ -806,6 +831,7 @@ impl Plugin for RestirPlugin {
                 r.spatial_iterations = p.int("spatial_iterations").max(0) as u32;
                 r.radius = p.float("radius") as f32;
                 r.biased = p.bool("biased");
+                r.visibility_reuse = p.bool("visibility_reuse");
                 Ok(Box::new(r) as Box<dyn Integrator>)
             },
         )
