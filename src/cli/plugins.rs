@@ -35,6 +35,7 @@ pub fn run(extra: &[PathBuf]) -> Result<i32> {
     print("integrators", list!(r.integrators));
     print("samplers", list!(r.samplers));
     print("light samplers", list!(r.light_samplers));
+    print("media", list!(r.media));
     Ok(0)
 }
 /// Short: 1e20 rather than twenty digits.

@@ -22,6 +22,7 @@ pub mod integrator;
 pub mod light;
 pub mod light_sampler;
 pub mod math;
+pub mod medium;
 pub mod registries;
 pub mod registry;
 pub mod render;

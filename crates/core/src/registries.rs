@@ -7,6 +7,7 @@ use crate::error::Result;
 use crate::integrator::IntegratorRegistry;
 use crate::light::LightRegistry;
 use crate::light_sampler::LightSamplerRegistry;
+use crate::medium::MediumRegistry;
 use crate::registry::Registry;
 use crate::sampler::SamplerRegistry;
 use crate::texture::TextureRegistry;
@@ -19,6 +20,7 @@ pub struct Registries {
     pub integrators: IntegratorRegistry,
     pub samplers: SamplerRegistry,
     pub light_samplers: LightSamplerRegistry,
+    pub media: MediumRegistry,
 }
 
 impl Registries {
@@ -30,6 +32,7 @@ impl Registries {
             integrators: Registry::new("integrator"),
             samplers: Registry::new("sampler"),
             light_samplers: Registry::new("light_sampler"),
+            media: Registry::new("medium"),
         }
     }
 
@@ -47,6 +50,7 @@ impl Registries {
         crate::integrator::register_builtins(&mut self.integrators)?;
         crate::sampler::register_builtins(&mut self.samplers)?;
         crate::light_sampler::register_builtins(&mut self.light_samplers)?;
+        crate::medium::register_builtins(&mut self.media)?;
         Ok(())
     }
 
@@ -55,13 +59,14 @@ impl Registries {
     /// added. Returns `(kind, name)` of what was added.
     pub fn merge(&mut self, other: Registries, origin: &str) -> Result<Vec<(&'static str, String)>> {
         // Destructured so that a new kind of registry cannot be forgotten.
-        let Registries { bxdfs, textures, lights, integrators, samplers, light_samplers } = other;
+        let Registries { bxdfs, textures, lights, integrators, samplers, light_samplers, media } = other;
         self.bxdfs.clash(&bxdfs, origin)?;
         self.textures.clash(&textures, origin)?;
         self.lights.clash(&lights, origin)?;
         self.integrators.clash(&integrators, origin)?;
         self.samplers.clash(&samplers, origin)?;
         self.light_samplers.clash(&light_samplers, origin)?;
+        self.media.clash(&media, origin)?;
         let mut added = Vec::new();
         let mut note = |kind: &'static str, names: Vec<String>| added.extend(names.into_iter().map(|n| (kind, n)));
         note(self.bxdfs.kind(), self.bxdfs.absorb(bxdfs, origin));
@@ -70,6 +75,7 @@ impl Registries {
         note(self.integrators.kind(), self.integrators.absorb(integrators, origin));
         note(self.samplers.kind(), self.samplers.absorb(samplers, origin));
         note(self.light_samplers.kind(), self.light_samplers.absorb(light_samplers, origin));
+        note(self.media.kind(), self.media.absorb(media, origin));
         Ok(added)
     }
 }

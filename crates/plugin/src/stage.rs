@@ -26,12 +26,14 @@ pub(crate) fn stage(plugin: &dyn Plugin, report: fn(&str)) -> Result<Registries>
         Err(p) => return Err(Error::invalid(format!("plugin '{name}' panicked in build: {p}"))),
     }
     // Destructured so that a new kind of registry cannot be left unguarded.
-    let Registries { bxdfs, textures, lights, integrators, samplers, light_samplers } = &mut staged;
+    let Registries { bxdfs, textures, lights, integrators, samplers, light_samplers, media } = &mut staged;
     guard_factories(bxdfs, &name, |_, m| m);
     // Samplers are a closed enum: a plugin's factory returns a built-in kind.
     guard_factories(samplers, &name, |_, s| s);
     // So is the light sampler kind.
     guard_factories(light_samplers, &name, |_, s| s);
+    // And media.
+    guard_factories(media, &name, |_, m| m);
     guard_factories(textures, &name, |_, t| t);
     guard_factories(lights, &name, |_, l| l);
     guard_factories(integrators, &name, move |what, inner| {

@@ -41,7 +41,7 @@
 // Checks are written `if !(x <= limit) { fail }` so that a NaN fails them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-mod quadrature;
+pub(crate) mod quadrature;
 #[cfg(test)]
 mod tests;
 
@@ -122,7 +122,7 @@ fn upper_hemisphere(rng: &mut Pcg32) -> Vec3 {
 }
 
 /// A generator seeded by the labels of what it is used for.
-fn rng_for(labels: &[&str]) -> Pcg32 {
+pub(crate) fn rng_for(labels: &[&str]) -> Pcg32 {
     let mut h = 0x0063_6175_7374_6963; // "caustic"
     for label in labels {
         for b in label.bytes() {

@@ -1,0 +1,267 @@
+//! Participating media: what fills the space between surfaces (fog, smoke,
+//! milk, the inside of a subsurface object). A medium gives, per point, an
+//! absorption and a scattering coefficient per RGB channel (per unit of
+//! scene length) and a [`Phase`] function; `volpath` traces through them.
+//!
+//! Media are named in the scene (`media:` in RON, `<medium>` in Mitsuba
+//! XML) and made through the [`MediumRegistry`]; shapes name the medium on
+//! each side of their surface (`interior` / `exterior`, Mitsuba's and
+//! pbrt's convention: exterior is the side the geometric normal points to),
+//! and the camera may sit in one.
+//!
+//! | name | parameters | medium |
+//! |---|---|---|
+//! | `homogeneous` | `sigma_a` + `sigma_s`, or `sigma_t` + `albedo`; `scale`; `phase`, `g` | constant coefficients everywhere |
+//!
+//! **Tracking.** An integrator reaches a medium's coefficients only
+//! through [`Medium::sample_t_maj`], which walks a ray through majorant
+//! segments (a bound `sigma_maj >= sigma_t` per channel on each) and
+//! calls back at tentative collisions drawn with the hero channel's
+//! majorant: delta tracking with null scattering (Novák et al. 2014,
+//! Miller et al. 2019, as pbrt-v4's `SampleT_maj`). A homogeneous medium is
+//! one segment whose majorant is `sigma_t` itself, so it never makes a
+//! null collision; where the transmittance is known in closed form
+//! ([`Medium::transmittance`]) shadow rays use it instead of an estimator.
+//!
+//! The [`conformance`] suite checks every registered medium: its phase
+//! function (chi-square, normalisation, reciprocity, sample consistency)
+//! and its transmittance estimators (free flight and ratio tracking against
+//! the closed form, or quadrature of the density).
+
+pub mod conformance;
+mod phase;
+
+pub use phase::{henyey_greenstein, Phase, PhaseSample};
+
+use crate::context::BuildContext;
+use crate::error::{Error, ErrorKind, Result};
+use crate::math::{Pcg32, Ray, Rgb, Vec3};
+use crate::registry::{builtin, param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue, Registry};
+
+pub type MediumRegistry = Registry<Medium, BuildContext>;
+
+/// A medium (built-ins only: the enum dispatches statically).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Medium {
+    Homogeneous(Homogeneous),
+}
+
+/// Constant coefficients.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Homogeneous {
+    pub sigma_a: Rgb,
+    pub sigma_s: Rgb,
+    pub phase: Phase,
+}
+
+/// A medium's coefficients at one point.
+#[derive(Clone, Copy, Debug)]
+pub struct MediumPoint {
+    pub sigma_a: Rgb,
+    pub sigma_s: Rgb,
+}
+
+/// `-ln(1 - u) / a`: an exponential distance of rate `a`.
+#[inline]
+pub fn sample_exponential(u: f32, a: f32) -> f32 {
+    -(1.0 - u).ln() / a
+}
+
+/// `exp(-d * sigma)` per channel; 0 where `d` is infinite and sigma > 0,
+/// 1 where sigma is 0.
+#[inline]
+pub fn beer_lambert(sigma: Rgb, d: f32) -> Rgb {
+    sigma.map(|s| if s == 0.0 { 1.0 } else { (-s * d).exp() })
+}
+
+impl Medium {
+    pub fn phase(&self) -> Phase {
+        match self {
+            Medium::Homogeneous(h) => h.phase,
+        }
+    }
+
+    /// Whether the coefficients are the same everywhere.
+    pub fn is_homogeneous(&self) -> bool {
+        matches!(self, Medium::Homogeneous(_))
+    }
+
+    /// The coefficients at `p`.
+    #[inline]
+    pub fn at(&self, _p: Vec3) -> MediumPoint {
+        match self {
+            Medium::Homogeneous(h) => MediumPoint { sigma_a: h.sigma_a, sigma_s: h.sigma_s },
+        }
+    }
+
+    /// The transmittance along `ray` (unit direction) over `[0, t)` where
+    /// it has a closed form (a homogeneous medium: Beer–Lambert), else
+    /// `None` (estimate it by [`Medium::sample_t_maj`]).
+    #[inline]
+    pub fn transmittance(&self, _ray: &Ray, t: f32) -> Option<Rgb> {
+        match self {
+            Medium::Homogeneous(h) => Some(beer_lambert(h.sigma_a + h.sigma_s, t)),
+        }
+    }
+
+    /// The optical depth along `ray` over `[0, t)` per channel (exact for
+    /// homogeneous media; what the conformance suite checks estimators
+    /// against).
+    pub fn optical_depth(&self, _ray: &Ray, t: f32) -> Rgb {
+        match self {
+            Medium::Homogeneous(h) => (h.sigma_a + h.sigma_s) * t,
+        }
+    }
+
+    /// Walks `ray` (unit direction) from 0 to `t_max` through the medium's
+    /// majorant segments, drawing tentative collisions with channel
+    /// `hero`'s majorant. At each, `callback(p, coefficients, sigma_maj,
+    /// T_maj)` is called, `T_maj` being the majorant transmittance since the
+    /// previous collision (or the start); it returns whether to go on.
+    /// Returns the majorant transmittance from the last collision to
+    /// `t_max`, or white if the callback stopped the walk (pbrt-v4's
+    /// `SampleT_maj`). `u` is the first collision's number; later ones come
+    /// from `rng`.
+    #[inline]
+    pub fn sample_t_maj(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        hero: usize,
+        mut u: f32,
+        rng: &mut Pcg32,
+        mut callback: impl FnMut(Vec3, MediumPoint, Rgb, Rgb) -> bool,
+    ) -> Rgb {
+        let segments: [(f32, f32, Rgb); 1] = match self {
+            Medium::Homogeneous(h) => [(0.0, t_max, h.sigma_a + h.sigma_s)],
+        };
+        let mut t_maj = Rgb::WHITE;
+        for (t0, t1, sigma_maj) in segments {
+            let rate = sigma_maj.0[hero];
+            if rate == 0.0 {
+                t_maj *= beer_lambert(sigma_maj, t1 - t0);
+                continue;
+            }
+            let mut t_min = t0;
+            loop {
+                let t = t_min + sample_exponential(u, rate);
+                u = rng.next_f32();
+                if t < t1 {
+                    t_maj *= beer_lambert(sigma_maj, t - t_min);
+                    let p = ray.at(t);
+                    if !callback(p, self.at(p), sigma_maj, t_maj) {
+                        return Rgb::WHITE;
+                    }
+                    t_maj = Rgb::WHITE;
+                    t_min = t;
+                } else {
+                    t_maj *= beer_lambert(sigma_maj, t1 - t_min);
+                    break;
+                }
+            }
+        }
+        t_maj
+    }
+}
+
+const PHASES: [&str; 2] = ["isotropic", "hg"];
+
+fn phase_params() -> [ParamSpec; 2] {
+    [
+        param(
+            "phase",
+            ParamKind::String,
+            ParamValue::String("isotropic".into()),
+            "phase function: isotropic or hg (Henyey–Greenstein)",
+        )
+        .choices(&PHASES),
+        param("g", ParamKind::Float, ParamValue::Float(0.0), "hg's mean cosine: > 0 scatters forward, < 0 back")
+            .range(-0.999, 0.999),
+    ]
+}
+
+/// The phase function the parameters name.
+pub fn build_phase(p: &CheckedParams) -> Phase {
+    match p.string("phase") {
+        "hg" => Phase::HenyeyGreenstein { g: p.float("g") as f32 },
+        _ => Phase::Isotropic,
+    }
+}
+
+impl Homogeneous {
+    const DOC: &'static str =
+        "constant coefficients: sigma_a + sigma_s, or sigma_t + albedo, times scale (per scene unit, per RGB channel)";
+
+    fn params() -> Vec<ParamSpec> {
+        let mut v = vec![
+            param("sigma_a", ParamKind::Rgb, ParamValue::Float(0.0), "absorption coefficient (with sigma_s)")
+                .range(0.0, 1e6),
+            param("sigma_s", ParamKind::Rgb, ParamValue::Float(0.0), "scattering coefficient (with sigma_a)")
+                .range(0.0, 1e6),
+            param(
+                "sigma_t",
+                ParamKind::Rgb,
+                ParamValue::Float(1.0),
+                "extinction coefficient (with albedo; the default)",
+            )
+            .range(0.0, 1e6),
+            param("albedo", ParamKind::Rgb, ParamValue::Float(0.75), "single-scattering albedo sigma_s / sigma_t")
+                .range(0.0, 1.0),
+            param(
+                "scale",
+                ParamKind::Float,
+                ParamValue::Float(1.0),
+                "factor on the coefficients (scene units to the data's)",
+            )
+            .range(0.0, 1e6),
+        ];
+        v.extend(phase_params());
+        v
+    }
+
+    fn build(p: &CheckedParams) -> Result<Homogeneous> {
+        let by_parts = p.is_given("sigma_a") || p.is_given("sigma_s");
+        if by_parts && (p.is_given("sigma_t") || p.is_given("albedo")) {
+            return Err(Error::new(
+                ErrorKind::BadValue,
+                "homogeneous medium: give sigma_a and sigma_s, or sigma_t and albedo, not both",
+            ));
+        }
+        let scale = p.float("scale") as f32;
+        let (sigma_a, sigma_s) = if by_parts {
+            (p.rgb("sigma_a"), p.rgb("sigma_s"))
+        } else {
+            let (t, a) = (p.rgb("sigma_t"), p.rgb("albedo"));
+            (t * (Rgb::WHITE - a), t * a)
+        };
+        Ok(Homogeneous { sigma_a: sigma_a * scale, sigma_s: sigma_s * scale, phase: build_phase(p) })
+    }
+
+    fn cases() -> Vec<Case> {
+        let mut cases = Case::standard(&Self::params());
+        // The ends of sigma_a / sigma_s alone leave the other at 0; add
+        // chromatic and forward/back-scattering cases.
+        cases.push(Case::with(
+            "chromatic",
+            &[("sigma_a", ParamValue::Rgb([0.5, 0.0, 0.1])), ("sigma_s", ParamValue::Rgb([2.0, 0.1, 0.0]))],
+        ));
+        for g in [0.9, -0.7, 0.0005] {
+            cases.push(Case::with(
+                format!("hg g={g}"),
+                &[("phase", ParamValue::String("hg".into())), ("g", ParamValue::Float(g))],
+            ));
+        }
+        cases
+    }
+}
+
+/// Registers the built-in media.
+pub fn register_builtins(r: &mut MediumRegistry) -> Result<()> {
+    r.register(
+        "homogeneous",
+        builtin(Homogeneous::DOC, Homogeneous::params(), |p, _: &BuildContext| {
+            Homogeneous::build(p).map(Medium::Homogeneous)
+        })
+        .with_cases(Homogeneous::cases()),
+    )
+}
