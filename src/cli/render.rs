@@ -19,7 +19,7 @@ use std::sync::Arc;
 pub struct RenderArgs {
     /// Scene file: .xml (Mitsuba 0.5/3, course homework layout or native tags) or .ron.
     pub scene: PathBuf,
-    /// Integrator by registry name (see `caustic plugins`) [default: the scene's, else path].
+    /// Integrator by registry name (see `caustic plugins`) [default: the scene's, else volpath if it has media, else path].
     #[arg(long)]
     pub integrator: Option<String>,
     /// Integrator parameter NAME=VALUE (repeatable); VALUE is an int, float,

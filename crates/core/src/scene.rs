@@ -13,6 +13,7 @@ use crate::geometry::{barycentric_point, Bvh};
 use crate::light::{AreaLight, Light, SceneSphere};
 use crate::light_sampler::{LightSampler, PowerLightSampler};
 use crate::math::{Ray, Vec2, Vec3};
+use crate::medium::Medium;
 use crate::sampler::Sampler;
 use std::sync::Arc;
 
@@ -26,6 +27,18 @@ pub struct Prim {
     pub light: u32,
     pub normals: u32,
     pub uvs: u32,
+    /// Index in `Scene::interfaces` of the media on its two sides, `NONE`
+    /// where the triangle's shape is no boundary between media.
+    pub interface: u32,
+}
+
+/// The media on the two sides of a surface: indices in `Scene::media`,
+/// `NONE` for vacuum. `exterior` is on the side the geometric normal
+/// points to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MediumInterface {
+    pub interior: u32,
+    pub exterior: u32,
 }
 
 /// A ray's closest hit with the surface attributes shading needs.
@@ -46,6 +59,8 @@ pub struct SurfaceHit {
     pub prim: u32,
     pub material: u32,
     pub light: u32,
+    /// The triangle's `Prim::interface`.
+    pub interface: u32,
 }
 
 impl SurfaceHit {
@@ -105,6 +120,15 @@ pub struct Scene {
     /// them.
     pub infinite_lights: Vec<u32>,
     pub sphere: SceneSphere,
+    /// Participating media, by the indices interfaces and the camera use.
+    pub media: Vec<Medium>,
+    pub medium_names: Vec<String>,
+    pub interfaces: Vec<MediumInterface>,
+    /// The medium the camera sits in (`NONE`: vacuum).
+    pub camera_medium: u32,
+    /// Whether any triangle has the `null` material: shadow rays then
+    /// pass through such surfaces ([`Scene::occluded_toward`]).
+    pub null_surfaces: bool,
     pub stats: SceneStats,
     /// Where this scene's zero is in the world: every position here (the
     /// BVH's vertices, hit points, lights, the camera) is in render space,
@@ -163,7 +187,18 @@ impl Scene {
         } else {
             Vec2::ZERO
         };
-        Some(SurfaceHit { p, p_err, t: h.t, ng, ns, uv, prim: h.prim, material: prim.material, light: prim.light })
+        Some(SurfaceHit {
+            p,
+            p_err,
+            t: h.t,
+            ng,
+            ns,
+            uv,
+            prim: h.prim,
+            material: prim.material,
+            light: prim.light,
+            interface: prim.interface,
+        })
     }
 
     /// A ray from farther than 16 scene radii (a camera 1e6 away from a
@@ -219,12 +254,72 @@ impl Scene {
     }
 
     /// Whether a shadow ray toward a point on `light` is blocked by
-    /// anything but the light's own triangle.
+    /// anything but the light's own triangle. Surfaces of the `null`
+    /// material do not block (they are boundaries between media, which
+    /// only `volpath` sees).
     #[inline]
     pub fn occluded_toward(&self, ray: &Ray, light: &Light) -> bool {
+        if self.null_surfaces {
+            return self.occluded_past_null(ray, light);
+        }
         match light {
             Light::Area(AreaLight { prim: Some(p), .. }) => self.bvh.occluded_except(ray, *p),
             _ => self.bvh.occluded(ray),
         }
+    }
+
+    /// [`Scene::occluded_toward`] walking through null surfaces.
+    fn occluded_past_null(&self, ray: &Ray, light: &Light) -> bool {
+        let own = match light {
+            Light::Area(AreaLight { prim: Some(p), .. }) => *p,
+            _ => NONE,
+        };
+        let mut r = *ray;
+        // A bound on the walk: a ray crosses a closed boundary twice.
+        for _ in 0..256 {
+            let Some(h) = self.intersect(&r) else { return false };
+            if h.prim == own {
+                return false;
+            }
+            if !self.is_null(&h) {
+                return true;
+            }
+            let Some(next) = self.continue_ray(&r, &h) else { return false };
+            r = next;
+        }
+        true
+    }
+
+    /// Whether the hit surface is a `null` boundary.
+    #[inline]
+    pub fn is_null(&self, hit: &SurfaceHit) -> bool {
+        self.materials.get(hit.material as usize).is_some_and(|m| m.is_null())
+    }
+
+    /// `ray` continued past `hit` in the same direction, over what is left
+    /// of its extent (`None` when nothing is).
+    #[inline]
+    pub fn continue_ray(&self, ray: &Ray, hit: &SurfaceHit) -> Option<Ray> {
+        let n = if hit.ng.dot(ray.d) > 0.0 { hit.ng } else { -hit.ng };
+        let o = crate::math::offset_ray_origin(hit.p, hit.p_err, n);
+        let t_max = if ray.t_max.is_finite() { ray.t_max - (o - ray.o).dot(ray.d) } else { f32::INFINITY };
+        (t_max > 0.0).then_some(Ray { o, d: ray.d, t_max })
+    }
+
+    /// The medium a ray leaving `hit` in direction `w` is in, having been
+    /// in `current`: the interface's side `w` points to, or `current`
+    /// where the surface is no boundary.
+    #[inline]
+    pub fn medium_after(&self, hit: &SurfaceHit, current: u32, w: Vec3) -> u32 {
+        match self.interfaces.get(hit.interface as usize) {
+            None => current,
+            Some(i) if hit.ng.dot(w) > 0.0 => i.exterior,
+            Some(i) => i.interior,
+        }
+    }
+
+    /// Whether the scene has participating media.
+    pub fn has_media(&self) -> bool {
+        !self.media.is_empty()
     }
 }

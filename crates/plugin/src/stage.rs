@@ -76,4 +76,7 @@ impl Integrator for GuardedIntegrator {
             }
         }
     }
+    fn handles_media(&self) -> bool {
+        catch_panic(|| self.inner.handles_media()).unwrap_or(false)
+    }
 }

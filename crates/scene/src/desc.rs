@@ -27,6 +27,10 @@ pub struct SceneDesc {
     pub textures: Vec<ItemDesc>,
     #[serde(default)]
     pub materials: Vec<ItemDesc>,
+    /// Participating media by name (`medium` registry); shapes and the
+    /// camera name them.
+    #[serde(default)]
+    pub media: Vec<ItemDesc>,
     #[serde(default)]
     pub shapes: Vec<ShapeDesc>,
     #[serde(default)]
@@ -36,6 +40,24 @@ pub struct SceneDesc {
     /// included, for watching.
     #[serde(default)]
     pub include: Vec<PathBuf>,
+}
+
+impl SceneDesc {
+    /// The integrator used when the scene and the command line name none:
+    /// `volpath` where there are participating media, else `path`.
+    pub fn default_integrator(&self) -> &'static str {
+        if self.uses_media() {
+            "volpath"
+        } else {
+            "path"
+        }
+    }
+
+    /// Whether anything is in a participating medium: a shape names one on
+    /// a side, or the camera sits in one.
+    pub fn uses_media(&self) -> bool {
+        self.camera.medium.is_some() || self.shapes.iter().any(|s| s.medium().is_boundary())
+    }
 }
 
 /// Perspective camera. `fovy` is the full vertical field of view in
@@ -65,6 +87,9 @@ pub struct CameraDesc {
     /// `Gaussian(stddev: 0.5)`.
     #[serde(default)]
     pub filter: PixelFilter,
+    /// The medium the camera sits in (a name in `media`); none: vacuum.
+    #[serde(default)]
+    pub medium: Option<String>,
 }
 
 impl CameraDesc {
@@ -161,6 +186,8 @@ pub enum ShapeDesc {
         materials: BTreeMap<String, String>,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        #[serde(default)]
+        medium: MediumInterfaceDesc,
     },
     /// A sphere, tessellated finely with exact normals.
     Sphere {
@@ -169,6 +196,8 @@ pub enum ShapeDesc {
         material: String,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        #[serde(default)]
+        medium: MediumInterfaceDesc,
     },
     /// The square [-1, 1]^2 in the z = 0 plane, normal +z, moved by
     /// `transform` (Mitsuba's rectangle).
@@ -176,6 +205,8 @@ pub enum ShapeDesc {
         material: String,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        #[serde(default)]
+        medium: MediumInterfaceDesc,
     },
     /// The unit disk in the z = 0 plane, normal +z, moved by `transform`
     /// (Mitsuba's disk), tessellated with 128 segments.
@@ -183,6 +214,8 @@ pub enum ShapeDesc {
         material: String,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        #[serde(default)]
+        medium: MediumInterfaceDesc,
     },
     /// The side of the cylinder of `radius` from `p0` to `p1` (no caps,
     /// normals outward; Mitsuba's cylinder), tessellated with 128
@@ -194,6 +227,8 @@ pub enum ShapeDesc {
         material: String,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        #[serde(default)]
+        medium: MediumInterfaceDesc,
     },
     /// A triangle mesh file with one material for all of it, by its
     /// extension: `.serialized` (Mitsuba's; shape `shape_index` of the
@@ -211,7 +246,67 @@ pub enum ShapeDesc {
         flip_normals: bool,
         #[serde(default)]
         transform: Vec<TransformOp>,
+        #[serde(default)]
+        medium: MediumInterfaceDesc,
     },
+}
+
+/// The media on the two sides of a shape's surface (names in the scene's
+/// `media`; none: vacuum). `exterior` is the side the surface's normal
+/// points to (Mitsuba's and pbrt's convention). A shape that names neither
+/// is no boundary: a ray crossing it stays in the medium it was in.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MediumInterfaceDesc {
+    #[serde(default)]
+    pub interior: Option<String>,
+    #[serde(default)]
+    pub exterior: Option<String>,
+}
+
+impl MediumInterfaceDesc {
+    /// Whether the shape changes media (it names either side).
+    pub fn is_boundary(&self) -> bool {
+        self.interior.is_some() || self.exterior.is_some()
+    }
+}
+
+impl ShapeDesc {
+    /// The variant's name, for messages.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ShapeDesc::Obj { .. } => "obj",
+            ShapeDesc::Sphere { .. } => "sphere",
+            ShapeDesc::Quad { .. } => "quad",
+            ShapeDesc::Disk { .. } => "disk",
+            ShapeDesc::Cylinder { .. } => "cylinder",
+            ShapeDesc::Mesh { .. } => "mesh",
+        }
+    }
+
+    /// The shape's medium interface.
+    pub fn medium(&self) -> &MediumInterfaceDesc {
+        match self {
+            ShapeDesc::Obj { medium, .. }
+            | ShapeDesc::Sphere { medium, .. }
+            | ShapeDesc::Quad { medium, .. }
+            | ShapeDesc::Disk { medium, .. }
+            | ShapeDesc::Cylinder { medium, .. }
+            | ShapeDesc::Mesh { medium, .. } => medium,
+        }
+    }
+
+    /// The interface, to set.
+    pub fn medium_mut(&mut self) -> &mut MediumInterfaceDesc {
+        match self {
+            ShapeDesc::Obj { medium, .. }
+            | ShapeDesc::Sphere { medium, .. }
+            | ShapeDesc::Quad { medium, .. }
+            | ShapeDesc::Disk { medium, .. }
+            | ShapeDesc::Cylinder { medium, .. }
+            | ShapeDesc::Mesh { medium, .. } => medium,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -249,6 +344,8 @@ pub struct FileDesc {
     #[serde(default)]
     pub materials: Vec<ItemDesc>,
     #[serde(default)]
+    pub media: Vec<ItemDesc>,
+    #[serde(default)]
     pub shapes: Vec<ShapeDesc>,
     #[serde(default)]
     pub lights: Vec<LightDesc>,
@@ -267,6 +364,7 @@ impl FileDesc {
         };
         take(&mut self.textures, inc.textures);
         take(&mut self.materials, inc.materials);
+        take(&mut self.media, inc.media);
         let own = std::mem::take(&mut self.shapes);
         self.shapes = inc.shapes;
         self.shapes.extend(own);
@@ -304,6 +402,7 @@ impl FileDesc {
             integrator: self.integrator,
             textures: self.textures,
             materials: self.materials,
+            media: self.media,
             shapes: self.shapes,
             lights: self.lights,
             include: self.include,

@@ -29,7 +29,7 @@ pub mod stamp;
 pub mod xml;
 
 pub use build::{
-    build_integrator, build_sampler, build_scene, build_scene_with, load_scene, read_desc, read_desc_with,
+    build_integrator, build_sampler, build_scene, build_scene_with, check_media, load_scene, read_desc, read_desc_with,
     BuildCounters, ReadOptions, SceneCache,
 };
 pub use caustic_core::scene::{Prim, Scene, SceneStats, SurfaceHit, NONE};

@@ -365,7 +365,7 @@ impl Control {
         // it starts the new job.
         self.cancel.store(true, Ordering::SeqCst);
         let integrator = l.desc.integrator.clone().unwrap_or(NamedDesc {
-            kind: "path".into(),
+            kind: l.desc.default_integrator().into(),
             params: Default::default(),
             origin: Default::default(),
         });

@@ -178,7 +178,7 @@ impl Overrides {
         let mut integ = match &self.integrator {
             Some(i) => i.clone(),
             None => desc.integrator.clone().unwrap_or(NamedDesc {
-                kind: "path".into(),
+                kind: desc.default_integrator().into(),
                 params: Params::new(),
                 origin: Default::default(),
             }),

@@ -58,7 +58,12 @@ pub fn parse_xml(text: &str, path: &Path) -> Result<FileDesc> {
 /// no shapes means the OBJ of the same base name beside it.
 pub fn add_homework_obj(desc: &mut FileDesc, path: &Path) -> Result<()> {
     if desc.shapes.is_empty() {
-        desc.shapes.push(ShapeDesc::Obj { path: find_obj(path)?, materials: BTreeMap::new(), transform: Vec::new() });
+        desc.shapes.push(ShapeDesc::Obj {
+            path: find_obj(path)?,
+            materials: BTreeMap::new(),
+            transform: Vec::new(),
+            medium: Default::default(),
+        });
     }
     Ok(())
 }
@@ -281,10 +286,12 @@ impl<'a, 'i> Reader<'a, 'i> {
                 }
             }
         }
+        // The native tags name no media (RON and Mitsuba XML do).
+        let medium = crate::desc::MediumInterfaceDesc::default();
         Ok(match kind {
             "obj" => {
                 self.check_attrs(el, &["type", "filename"])?;
-                ShapeDesc::Obj { path: PathBuf::from(self.req_attr(el, "filename")?), materials, transform }
+                ShapeDesc::Obj { path: PathBuf::from(self.req_attr(el, "filename")?), materials, transform, medium }
             }
             "sphere" => {
                 self.check_attrs(el, &["type", "center", "radius", "material"])?;
@@ -299,11 +306,12 @@ impl<'a, 'i> Reader<'a, 'i> {
                     radius,
                     material: self.req_attr(el, "material")?.to_string(),
                     transform,
+                    medium,
                 }
             }
             "quad" => {
                 self.check_attrs(el, &["type", "material"])?;
-                ShapeDesc::Quad { material: self.req_attr(el, "material")?.to_string(), transform }
+                ShapeDesc::Quad { material: self.req_attr(el, "material")?.to_string(), transform, medium }
             }
             other => {
                 return Err(Error::at(
@@ -387,6 +395,7 @@ impl<'a, 'i> Reader<'a, 'i> {
             aperture: self.opt_num(el, "aperture")?.unwrap_or(0.0),
             focus_distance: self.opt_num(el, "focus_distance")?,
             filter: Default::default(),
+            medium: None,
         };
         if !(cam.fovy > 0.0 && cam.fovy < 180.0) {
             return Err(self.err(el, format!("fovy {} is out of range: expected degrees in (0, 180)", cam.fovy)));

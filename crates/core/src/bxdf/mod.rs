@@ -31,6 +31,15 @@ pub mod rough_transmittance;
 pub mod special;
 
 pub use builtin::BuiltinMaterial;
+
+impl Material {
+    /// Whether this is the `null` material: no surface, only a boundary
+    /// between media, which rays pass straight through.
+    #[inline]
+    pub fn is_null(&self) -> bool {
+        matches!(self, Material::Null(_))
+    }
+}
 pub use plugin::{bxdf_entry, ConstantModel, PluginBxdf, PluginMaterial, TexturedModel};
 
 use crate::math::{Rgb, Vec2, Vec3};
@@ -48,6 +57,7 @@ builtin_bxdfs! {
     plastic::PlasticMaterial => Plastic,
     roughplastic::RoughPlasticMaterial => RoughPlastic,
     principled::PrincipledMaterial => Principled,
+    null::NullMaterial => Null,
 }
 
 pub type BxdfRegistry = Registry<Material, crate::context::BuildContext>;

@@ -70,6 +70,10 @@ macro_rules! debug_views {
             fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
                 self.0.render_pass(scene, film, ctx)
             }
+            // A view of the surfaces: media have no say in it.
+            fn handles_media(&self) -> bool {
+                true
+            }
         }
 
         impl BuiltinIntegrator for $ty {

@@ -13,6 +13,7 @@ use crate::registry::Registry;
 
 builtin_integrators! {
     path: PathIntegrator;
+    volpath: VolPathIntegrator;
     direct: DirectIntegrator;
     debug: NormalsView, AlbedoView, DepthView;
 }
@@ -120,6 +121,12 @@ impl PassStats {
 
 pub trait Integrator: Send + Sync {
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats;
+    /// Whether it renders participating media. One that does not is
+    /// refused a scene with media (`caustic_scene::check_media`), rather
+    /// than rendering it as if the media were vacuum.
+    fn handles_media(&self) -> bool {
+        false
+    }
 }
 
 /// Radiance along one camera ray; `rays` counts the rays traced.

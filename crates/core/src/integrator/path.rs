@@ -205,6 +205,16 @@ impl PathIntegrator {
                 }
             }
             let Some(hit) = hit else { break };
+            // A null surface is no scattering event: the ray goes on.
+            if scene.null_surfaces && scene.is_null(&hit) {
+                match scene.continue_ray(&ray, &hit) {
+                    Some(r) => {
+                        ray = r;
+                        continue;
+                    }
+                    None => break,
+                }
+            }
             let wo_w = -ray.d;
             if depth >= self.max_depth {
                 break;

@@ -41,7 +41,7 @@ const ALPHA: f64 = 1e-4;
 pub fn ratio_tracking(medium: &Medium, ray: &Ray, t: f32, hero: usize, rng: &mut Pcg32) -> Rgb {
     let mut tr = Rgb::WHITE;
     let u = rng.next_f32();
-    let end = medium.sample_t_maj(ray, t, hero, u, rng, |_, mp, sigma_maj, t_maj| {
+    let end = medium.sample_t_maj(ray, t, hero, u, rng, |_, mp, sigma_maj, t_maj, _| {
         let sigma_n = (sigma_maj - mp.sigma_a - mp.sigma_s).map(|x| x.max(0.0));
         let pdf = t_maj.0[hero] * sigma_maj.0[hero];
         tr *= t_maj * sigma_n / pdf;
@@ -193,16 +193,15 @@ pub fn check_transmittance(label: &str, m: &Medium) -> Vec<String> {
     }
     for hero in 0..3 {
         let mut rng = rng_for(&[label, "flight", &hero.to_string()]);
-        let mut coin = rng_for(&[label, "coin", &hero.to_string()]);
         let mut escaped = 0usize;
         let mut ratio = [0.0f64; 3];
         let mut ratio2 = [0.0f64; 3];
         for _ in 0..FLIGHTS {
             let mut real = false;
             let u = rng.next_f32();
-            m.sample_t_maj(&ray, t, hero, u, &mut rng, |_, mp, sigma_maj, _| {
+            m.sample_t_maj(&ray, t, hero, u, &mut rng, |_, mp, sigma_maj, _, rng| {
                 let p_real = (mp.sigma_a + mp.sigma_s).0[hero] / sigma_maj.0[hero];
-                real = coin.next_f32() < p_real;
+                real = rng.next_f32() < p_real;
                 !real
             });
             escaped += usize::from(!real);

@@ -116,8 +116,9 @@ impl Medium {
     /// Walks `ray` (unit direction) from 0 to `t_max` through the medium's
     /// majorant segments, drawing tentative collisions with channel
     /// `hero`'s majorant. At each, `callback(p, coefficients, sigma_maj,
-    /// T_maj)` is called, `T_maj` being the majorant transmittance since the
-    /// previous collision (or the start); it returns whether to go on.
+    /// T_maj, rng)` is called, `T_maj` being the majorant transmittance
+    /// since the previous collision (or the start); it returns whether to
+    /// go on.
     /// Returns the majorant transmittance from the last collision to
     /// `t_max`, or white if the callback stopped the walk (pbrt-v4's
     /// `SampleT_maj`). `u` is the first collision's number; later ones come
@@ -130,7 +131,7 @@ impl Medium {
         hero: usize,
         mut u: f32,
         rng: &mut Pcg32,
-        mut callback: impl FnMut(Vec3, MediumPoint, Rgb, Rgb) -> bool,
+        mut callback: impl FnMut(Vec3, MediumPoint, Rgb, Rgb, &mut Pcg32) -> bool,
     ) -> Rgb {
         let segments: [(f32, f32, Rgb); 1] = match self {
             Medium::Homogeneous(h) => [(0.0, t_max, h.sigma_a + h.sigma_s)],
@@ -149,7 +150,7 @@ impl Medium {
                 if t < t1 {
                     t_maj *= beer_lambert(sigma_maj, t - t_min);
                     let p = ray.at(t);
-                    if !callback(p, self.at(p), sigma_maj, t_maj) {
+                    if !callback(p, self.at(p), sigma_maj, t_maj, rng) {
                         return Rgb::WHITE;
                     }
                     t_maj = Rgb::WHITE;

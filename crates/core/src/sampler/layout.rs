@@ -29,6 +29,13 @@ pub const FIRST_BOUNCE: u32 = 4;
 /// Dimensions per bounce.
 pub const PER_BOUNCE: u32 = 7;
 
+/// Where `volpath` draws the 2D seed of the stream its medium decisions
+/// (free-flight distances, collision events, the hero channel) come from:
+/// a null-collision walk takes as many numbers as it meets collisions, so
+/// they cannot have fixed dimensions. Far past the stratified dimensions:
+/// hashed independent values.
+pub const MEDIUM_STREAM: u32 = 1 << 30;
+
 /// A draw within a bounce; the value is its offset from the bounce's base.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]

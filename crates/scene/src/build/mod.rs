@@ -22,6 +22,7 @@ mod counters;
 mod geometry;
 mod lights;
 mod materials;
+mod media;
 mod objs;
 mod shapes;
 
@@ -89,14 +90,36 @@ pub fn build_sampler(desc: &SceneDesc, registries: &Registries) -> Result<Sample
     }
 }
 
-/// The integrator a description names (`path` when it names none), with
-/// the scene's max_depth as its default.
+/// The integrator a description names (when it names none: `volpath` if
+/// the scene has participating media, else `path`), with the scene's
+/// max_depth as its default. An integrator that does not render media is
+/// refused a scene that has them (it would render them as vacuum).
 pub fn build_integrator(desc: &SceneDesc, registries: &Registries) -> Result<Box<dyn Integrator>> {
     let ctx = IntegratorContext { max_depth: desc.render.max_depth };
-    match &desc.integrator {
-        Some(i) => registries.integrators.create(&i.kind, &i.params, &ctx, &i.origin.location()),
-        None => registries.integrators.create("path", &Params::new(), &ctx, &Location::default()),
+    let integrator = match &desc.integrator {
+        Some(i) => registries.integrators.create(&i.kind, &i.params, &ctx, &i.origin.location())?,
+        None => registries.integrators.create(desc.default_integrator(), &Params::new(), &ctx, &Location::default())?,
+    };
+    check_media(desc, integrator.as_ref())?;
+    Ok(integrator)
+}
+
+/// Refuses an integrator that does not render participating media for a
+/// scene that has them.
+pub fn check_media(desc: &SceneDesc, integrator: &dyn Integrator) -> Result<()> {
+    if !desc.uses_media() || integrator.handles_media() {
+        return Ok(());
     }
+    let name = desc.integrator.as_ref().map_or(desc.default_integrator(), |i| i.kind.as_str());
+    let loc = desc.integrator.as_ref().map(|i| i.origin.location()).unwrap_or_default();
+    Err(caustic_core::Error::new(
+        caustic_core::ErrorKind::BadValue,
+        format!(
+            "integrator '{name}' does not render participating media, and the scene has them (shapes or the camera \
+             name a medium): use volpath (--integrator volpath)"
+        ),
+    )
+    .or_at(loc))
 }
 
 /// Identifiers of what a stage made, so later stages can tell when an
@@ -182,6 +205,7 @@ impl SceneCache {
             &mut fresh_warnings,
         )?;
 
+        let media = media::build(desc, registries)?;
         let mut warnings: Vec<String> = geo.warnings.iter().chain(&mats.warnings).cloned().collect();
         let mut light_warnings = Vec::new();
         // A hit on a material that reads no texture skips the UV
@@ -191,7 +215,8 @@ impl SceneCache {
             .map(|i| {
                 let material = mats.slot_material[geo.prim_slot[i] as usize];
                 let uvs = if reads_uv.get(material as usize).copied().unwrap_or(true) { geo.prim_uvs[i] } else { NONE };
-                Prim { material, light: NONE, normals: geo.prim_normals[i], uvs }
+                let interface = media.of_slot(&geo, geo.prim_slot[i]);
+                Prim { material, light: NONE, normals: geo.prim_normals[i], uvs, interface }
             })
             .collect();
         let (mut lights, moved, named) = lights::area_lights(desc, &mats, &geo, &mut prims, &mut light_warnings)?;
@@ -208,6 +233,7 @@ impl SceneCache {
         self.textures.take_used();
         let bvh = self.bvh.run(&geo, moved, &mut self.counters);
 
+        let null_surfaces = prims.iter().any(|p| mats.list.get(p.material as usize).is_some_and(|m| m.is_null()));
         let stats = SceneStats {
             triangles: bvh.len(),
             dropped_degenerate: geo.dropped_degenerate,
@@ -252,6 +278,11 @@ impl SceneCache {
             emission_sampler,
             infinite_lights,
             sphere,
+            media: media.list,
+            medium_names: media.names,
+            interfaces: media.interfaces,
+            camera_medium: media.camera,
+            null_surfaces,
             stats,
             origin: geo.origin,
         };

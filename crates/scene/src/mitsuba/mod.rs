@@ -15,7 +15,7 @@ pub mod serialized;
 mod tests;
 pub mod tree;
 
-use crate::desc::{CameraDesc, FileDesc, ItemDesc, LightDesc, NamedDesc, ShapeDesc, TransformOp};
+use crate::desc::{CameraDesc, FileDesc, ItemDesc, LightDesc, MediumInterfaceDesc, NamedDesc, ShapeDesc, TransformOp};
 use caustic_core::camera::PixelFilter;
 use caustic_core::error::{suggest, Error, ErrorKind, Location, Origin, Result};
 use caustic_core::math::Rgb;
@@ -686,6 +686,7 @@ impl Mapper {
             }
             _ => return Err(Error::at(o.loc.clone(), "a shape has at most one emitter")),
         }
+        let medium = MediumInterfaceDesc::default();
         let dir = o.loc.file.parent().unwrap_or(Path::new("")).to_path_buf();
         let flip = p.bool("flip_normals")?.unwrap_or(false);
         let shape = match o.kind.as_str() {
@@ -717,10 +718,10 @@ impl Mapper {
                     }
                 }
                 let face_normals = p.bool("face_normals")?.unwrap_or(false);
-                ShapeDesc::Mesh { path, material, shape_index, face_normals, flip_normals: flip, transform }
+                ShapeDesc::Mesh { path, material, shape_index, face_normals, flip_normals: flip, transform, medium }
             }
-            "rectangle" => ShapeDesc::Quad { material, transform: self.flipped(transform, flip) },
-            "disk" => ShapeDesc::Disk { material, transform: self.flipped(transform, flip) },
+            "rectangle" => ShapeDesc::Quad { material, transform: self.flipped(transform, flip), medium },
+            "disk" => ShapeDesc::Disk { material, transform: self.flipped(transform, flip), medium },
             "cylinder" => {
                 let p0 = p.vector("p0")?.unwrap_or(Vec3::ZERO);
                 let p1 = p.vector("p1")?.unwrap_or(Vec3::Z);
@@ -728,7 +729,7 @@ impl Mapper {
                 if flip {
                     self.warn(&o.loc, "shape 'cylinder': flip_normals is not supported (ignored)".into());
                 }
-                ShapeDesc::Cylinder { p0: p0.into(), p1: p1.into(), radius, material, transform }
+                ShapeDesc::Cylinder { p0: p0.into(), p1: p1.into(), radius, material, transform, medium }
             }
             "sphere" => {
                 let center = p.vector("center")?.unwrap_or(Vec3::ZERO);
@@ -736,7 +737,7 @@ impl Mapper {
                 if flip {
                     self.warn(&o.loc, "shape 'sphere': flip_normals is not supported (ignored)".into());
                 }
-                ShapeDesc::Sphere { center: center.into(), radius, material, transform }
+                ShapeDesc::Sphere { center: center.into(), radius, material, transform, medium }
             }
             "cube" => {
                 // [-1, 1]^3 as six rectangles, normals outward.
@@ -756,9 +757,11 @@ impl Mapper {
                         TransformOp::Rotate { axis: axis.into(), degrees: deg },
                     ];
                     ops.extend(transform.iter().cloned());
-                    self.desc
-                        .shapes
-                        .push(ShapeDesc::Quad { material: material.clone(), transform: self.flipped(ops, flip) });
+                    self.desc.shapes.push(ShapeDesc::Quad {
+                        material: material.clone(),
+                        transform: self.flipped(ops, flip),
+                        medium: medium.clone(),
+                    });
                 }
                 let accepted = ["to_world", "flip_normals"];
                 return self.finish(&p, &accepted);
@@ -992,6 +995,7 @@ impl Mapper {
             aperture,
             focus_distance,
             filter,
+            medium: None,
         });
         Ok(())
     }

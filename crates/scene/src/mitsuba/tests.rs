@@ -158,7 +158,7 @@ fn shapes_lights_and_the_sensor() {
     let desc = f.into_scene(&d.join("scene.xml")).unwrap();
     // A rectangle, six cube faces, a sphere, a mesh.
     assert_eq!(desc.shapes.len(), 9);
-    let ShapeDesc::Quad { material, transform } = &desc.shapes[0] else { panic!("{:?}", desc.shapes[0]) };
+    let ShapeDesc::Quad { material, transform, .. } = &desc.shapes[0] else { panic!("{:?}", desc.shapes[0]) };
     // scale then translate: the matrix maps (1, 1, 0) to (2, 3, 0).
     let TransformOp::Matrix(m) = transform[0] else { panic!() };
     let p = Mat4::from_cols_array_2d(&m).transpose().transform_point3(Vec3::new(1.0, 1.0, 0.0));

@@ -1,0 +1,215 @@
+//! Participating media through `volpath`, against closed forms:
+//!
+//! - Beer–Lambert: a slab of absorbing medium between the camera and a
+//!   uniform sky shows `exp(-sigma_t d / cos θ)` per pixel;
+//! - the white furnace for volumes: a sphere of albedo-1 medium in a sky of
+//!   radiance 1 shows 1 everywhere, grey or chromatic;
+//! - pure absorption: an albedo-0 sphere shows `exp(-sigma_t chord)`;
+//!
+//! each over optical scales from 1e-3 to 1e3 per scene unit; and `volpath`
+//! renders a scene without media as `path` does. Bounds are 5 standard
+//! errors of the pixel means plus the tessellated sphere's chord error.
+
+mod common;
+
+use caustic::integrator::{PathIntegrator, VolPathIntegrator};
+use caustic::scene::ron::parse_ron;
+use caustic::scene::{build_scene, Scene};
+use common::{converges_to, render_with};
+use std::path::Path;
+
+fn scene(text: &str) -> Scene {
+    let desc = parse_ron(text, Path::new("media-test.ron"))
+        .and_then(|f| f.into_scene(Path::new("media-test.ron")))
+        .unwrap_or_else(|e| panic!("{e}"));
+    build_scene(&desc).unwrap_or_else(|e| panic!("{e}")).0
+}
+
+fn volpath(depth: u32) -> VolPathIntegrator {
+    VolPathIntegrator { max_depth: depth, rr_depth: depth }
+}
+
+/// A sphere of radius `r` at the origin bounded by a null surface, filled
+/// with `medium` (RON params), seen from 4 r in a sky of radiance 1.
+fn sphere_scene(r: f32, medium: &str, size: u32) -> Scene {
+    scene(&format!(
+        r#"(
+        camera: (eye: (0.0, 0.0, {eye}), look_at: (0.0, 0.0, 0.0), fovy: 32.0, width: {size}, height: {size}),
+        materials: [(name: "boundary", type: "null", params: {{}})],
+        media: [(name: "m", type: "homogeneous", params: {medium})],
+        shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: {r}, material: "boundary", medium: (interior: "m"))],
+        lights: [Named((type: "environment", params: {{"radiance": 1.0}}))],
+    )"#,
+        eye = 4.0 * r
+    ))
+}
+
+/// Per channel, the mean and standard error of the pixels `inside` picks.
+fn region_stats(img: &[caustic::math::Rgb], w: usize, inside: impl Fn(usize, usize) -> bool) -> [(f64, f64); 3] {
+    std::array::from_fn(|c| {
+        let v: Vec<f64> =
+            img.iter().enumerate().filter(|(i, _)| inside(i % w, i / w)).map(|(_, p)| p.0[c] as f64).collect();
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt())
+    })
+}
+
+/// Pixels whose footprint is well inside the sphere's image (4 r away,
+/// fovy 32°: the sphere spans 0.87 of the half-height).
+fn on_sphere(size: usize) -> impl Fn(usize, usize) -> bool {
+    move |x, y| {
+        let (dx, dy) = (x as f64 + 0.5 - size as f64 / 2.0, y as f64 + 0.5 - size as f64 / 2.0);
+        (dx * dx + dy * dy).sqrt() < 0.35 * size as f64
+    }
+}
+
+#[test]
+fn albedo_one_spheres_are_white_furnaces_from_thin_to_dense() {
+    // (sigma_t per unit, radius): optical radii 1e-3, 1, 10 and 3 (the
+    // last at 1e3 per unit on a sphere of radius 3e-3).
+    for (sigma, r, spp) in [(1e-3f32, 1.0f32, 16), (1.0, 1.0, 32), (10.0, 1.0, 16), (1e3, 3e-3, 32)] {
+        for (label, coeffs) in [
+            ("grey", format!(r#"{{"sigma_t": {sigma}, "albedo": 1.0}}"#)),
+            ("red only", format!(r#"{{"sigma_a": 0.0, "sigma_s": ({sigma}, 0.0, 0.0)}}"#)),
+            ("chromatic", format!(r#"{{"sigma_a": 0.0, "sigma_s": ({}, {sigma}, {})}}"#, 0.1 * sigma, 3.0 * sigma)),
+        ] {
+            let s = sphere_scene(r, &coeffs, 32);
+            let out = render_with(&s, &volpath(100_000), spp, 7);
+            assert_eq!(out.nonfinite, 0);
+            for (c, (m, se)) in region_stats(&out.image.pixels, 32, on_sphere(32)).into_iter().enumerate() {
+                assert!(
+                    (m - 1.0).abs() <= 5.0 * se + 2e-3,
+                    "{label} sigma_t {sigma}, r {r}: channel {c} is {m:.4} ± {se:.4}, expected 1"
+                );
+            }
+        }
+    }
+}
+
+/// The mean of `f(ray)` over each pixel's footprint (16x16 points), the
+/// closed form an image of a box-filtered render converges to.
+fn pixel_means(s: &Scene, f: impl Fn(&caustic::math::Ray) -> f64) -> Vec<f64> {
+    let (w, h) = (s.camera.width, s.camera.height);
+    let n = 16;
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let mut sum = 0.0;
+            for j in 0..n {
+                for i in 0..n {
+                    let ray = s
+                        .camera
+                        .generate_ray(x as f32 + (i as f32 + 0.5) / n as f32, y as f32 + (j as f32 + 0.5) / n as f32);
+                    sum += f(&ray);
+                }
+            }
+            sum / (n * n) as f64
+        })
+        .collect()
+}
+
+#[test]
+fn albedo_zero_spheres_are_pure_absorption() {
+    for (sigma, r) in [(1e-3f32, 1.0f32), (0.7, 1.0), (1e3, 1e-3)] {
+        let s = sphere_scene(r, &format!(r#"{{"sigma_t": {sigma}, "albedo": 0.0}}"#), 24);
+        let out = render_with(&s, &volpath(5), 64, 11);
+        // The chord of the (analytic) sphere along each ray.
+        let expected = pixel_means(&s, |ray| {
+            let (o, d) = (ray.o.as_dvec3(), ray.d.as_dvec3().normalize());
+            let b = o.dot(d);
+            let disc = b * b - (o.length_squared() - (r as f64).powi(2));
+            let chord = if disc > 0.0 { 2.0 * disc.sqrt() } else { 0.0 };
+            (-(sigma as f64) * chord).exp()
+        });
+        let w = 24;
+        let inside = on_sphere(w);
+        let (mut diff, mut var, mut n) = (0.0, 0.0, 0.0);
+        for (i, p) in out.image.pixels.iter().enumerate() {
+            if inside(i % w, i / w) {
+                let e = expected[i];
+                diff += p.average() as f64 - e;
+                // A Bernoulli(e) per sample: variance e (1 - e) / spp.
+                var += e * (1.0 - e) / 64.0;
+                n += 1.0;
+            }
+        }
+        let (mean_diff, se) = (diff / n, var.sqrt() / n);
+        // The tessellated sphere's chords are shorter than the analytic
+        // one's by up to ~1e-3 of r.
+        let tess = 2.0 * sigma as f64 * r as f64 * 2e-3;
+        assert!(
+            mean_diff.abs() <= 5.0 * se + tess + 1e-4,
+            "sigma_t {sigma}: mean difference {mean_diff:.5} (se {se:.5})"
+        );
+    }
+}
+
+#[test]
+fn a_slab_transmits_by_beer_lambert() {
+    for sigma in [1e-3f32, 1.0, 3.0, 1e3] {
+        // Thickness so that sigma d spans thin to opaque-ish: 1 unit, or
+        // 2e-3 at 1e3 per unit.
+        let d = if sigma > 10.0 { 2e-3f32 } else { 1.0 };
+        let s = scene(&format!(
+            r#"(
+            camera: (eye: (0.0, 0.0, 3.0), look_at: (0.0, 0.0, 0.0), fovy: 20.0, width: 32, height: 32),
+            materials: [(name: "boundary", type: "null", params: {{}})],
+            media: [(name: "slab", type: "homogeneous", params: {{"sigma_a": ({sigma}, {half}, {twice}), "sigma_s": 0.0}})],
+            shapes: [
+                Quad(material: "boundary", transform: [Scale((20.0, 20.0, 1.0)), Translate((0.0, 0.0, {z}))], medium: (interior: "slab")),
+                Quad(material: "boundary", transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 180.0), Scale((20.0, 20.0, 1.0)), Translate((0.0, 0.0, -{z}))], medium: (interior: "slab")),
+            ],
+            lights: [Named((type: "environment", params: {{"radiance": 1.0}}))],
+        )"#,
+            half = 0.5 * sigma,
+            twice = 2.0 * sigma,
+            z = 0.5 * d
+        ));
+        let out = render_with(&s, &volpath(5), 16, 5);
+        for c in 0..3 {
+            let k = [1.0, 0.5, 2.0][c] * sigma as f64 * d as f64;
+            let expected = pixel_means(&s, |ray| (-k / ray.d.normalize().z.abs() as f64).exp());
+            // Free flight is stochastic (an absorbed path is 0): compare
+            // the mean difference with its standard error.
+            let diffs: Vec<f64> = out.image.pixels.iter().zip(&expected).map(|(p, e)| p.0[c] as f64 - e).collect();
+            let n = diffs.len() as f64;
+            let m = diffs.iter().sum::<f64>() / n;
+            let se = (diffs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+            assert!(m.abs() <= 5.0 * se + 1e-4, "sigma {sigma}, channel {c}: mean difference {m:.5} ± {se:.5}");
+        }
+    }
+}
+
+#[test]
+fn volpath_renders_scenes_without_media_as_path() {
+    for f in ["scenes/cornell-box.ron", "scenes/microfacet.ron", "scenes/caustics.ron"] {
+        let s = common::load(&common::repo(f), Some((32, 32)));
+        let path = PathIntegrator { max_depth: 5, ..Default::default() };
+        let (e, bound) = converges_to((&s, &path, 64), (&s, &volpath(5), 64));
+        assert!(e <= bound, "{f}: block relMSE {e:.3e} > bound {bound:.3e}");
+    }
+}
+
+#[test]
+fn integrators_that_do_not_render_media_refuse_them() {
+    let text = r#"(
+        camera: (eye: (0.0, 0.0, 4.0), look_at: (0.0, 0.0, 0.0), fovy: 30.0, width: 8, height: 8),
+        integrator: (type: "path"),
+        materials: [(name: "boundary", type: "null", params: {})],
+        media: [(name: "fog", type: "homogeneous", params: {"sigma_t": 1.0})],
+        shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "boundary", medium: (interior: "fog"))],
+    )"#;
+    let p = Path::new("refuse.ron");
+    let mut desc = parse_ron(text, p).and_then(|f| f.into_scene(p)).unwrap();
+    let r = caustic::registries::Registries::with_builtins();
+    let e = caustic::scene::build_integrator(&desc, &r).err().expect("path must refuse media");
+    assert!(e.to_string().contains("volpath"), "{e}");
+    desc.integrator = None;
+    assert!(caustic::scene::build_integrator(&desc, &r).unwrap().handles_media(), "the default with media is volpath");
+    // An unknown medium name is an error naming the closest one.
+    let bad = text.replace(r#"interior: "fog""#, r#"interior: "fogg""#);
+    let desc = parse_ron(&bad, p).and_then(|f| f.into_scene(p)).unwrap();
+    let e = build_scene(&desc).err().expect("unknown medium");
+    assert!(e.to_string().contains("'fog'"), "{e}");
+}
