@@ -213,3 +213,14 @@ fn integrators_that_do_not_render_media_refuse_them() {
     let e = build_scene(&desc).err().expect("unknown medium");
     assert!(e.to_string().contains("'fog'"), "{e}");
 }
+
+#[test]
+fn the_shipped_media_scene_renders() {
+    let s = common::load(&common::repo("scenes/media.ron"), Some((48, 36)));
+    assert!(s.has_media() && s.null_surfaces);
+    let out = render_with(&s, &volpath(12), 8, 1);
+    assert_eq!(out.nonfinite, 0);
+    // Lit fog is in front of everything: all but a few pixels see light.
+    let dark = out.image.pixels.iter().filter(|p| p.max_component() <= 0.0).count();
+    assert!(dark * 20 < out.image.pixels.len(), "{dark} of {} pixels are black", out.image.pixels.len());
+}

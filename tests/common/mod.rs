@@ -86,12 +86,14 @@ pub fn converges_to(reference: (&Scene, &dyn Integrator, u32), test: (&Scene, &d
 }
 
 /// Every scene we ship (`scenes/*.ron|xml`, the default Cornell box) and
-/// every course dataset.
+/// every course dataset, except scenes with participating media, which
+/// only `volpath` renders (`tests/media.rs` covers them).
 pub fn shipped_scenes() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(repo("scenes"))
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "ron" || x == "xml"))
+        .filter(|p| read_desc(p).map_or(true, |d| !d.uses_media()))
         .collect();
     v.push(repo("datasets/cornell-box/cornell-box.xml"));
     v.extend(dataset_scenes());

@@ -8,9 +8,10 @@
 //!
 //! **Free flight.** In a medium the ray's next collision is drawn by delta
 //! tracking over the medium's majorant ([`Medium::sample_t_maj`]); at a
-//! collision the hero channel's coefficients choose absorption (the path
-//! ends), real scattering (a vertex: light sampling and a phase-function
-//! sample) or a null collision (the walk goes on). A homogeneous medium's
+//! collision the hero channel's coefficients choose a real collision (a
+//! scattering vertex weighted by the albedo: light sampling and a
+//! phase-function sample; Russian roulette ends paths) or a null collision
+//! (the walk goes on). A homogeneous medium's
 //! majorant is its extinction, so it never makes a null collision.
 //!
 //! **Chromatic media** are sampled with one hero channel per camera path
@@ -291,22 +292,20 @@ impl VolPathIntegrator {
         let u = rng.next_f32();
         let closed_form = m.transmittance(ray, 0.0).is_some();
         let t_maj = m.sample_t_maj(ray, t_max, h, u, rng, |p, mp, sigma_maj, t_maj, rng| {
-            let s_maj = sigma_maj.0[h];
-            let p_absorb = mp.sigma_a.0[h] / s_maj;
-            let p_scatter = mp.sigma_s.0[h] / s_maj;
-            let um = rng.next_f32();
-            if um < p_absorb {
-                outcome = Flight::Ended;
-                return false;
-            }
-            if um < p_absorb + p_scatter {
+            let sigma_t = mp.sigma_a + mp.sigma_s;
+            let p_real = sigma_t.0[h] / sigma_maj.0[h];
+            if rng.next_f32() < p_real {
+                // A real collision scatters, weighted by the albedo (as
+                // Mitsuba 3's volpath; ending the path on absorption, as
+                // pbrt-v4 does, is noisier for bright media), and Russian
+                // roulette decides the path's length.
                 if *depth >= self.max_depth {
                     outcome = Flight::Ended;
                     return false;
                 }
-                let pdf = t_maj.0[h] * mp.sigma_s.0[h];
+                let pdf = t_maj.0[h] * sigma_t.0[h];
                 st.beta *= ratio(t_maj * mp.sigma_s, pdf);
-                st.r_u *= ratio(t_maj * mp.sigma_s, pdf);
+                st.r_u *= ratio(t_maj * sigma_t, pdf);
                 if !(st.beta.max_component() > 0.0 && st.r_u.max_component() > 0.0) {
                     outcome = Flight::Ended;
                     return false;

@@ -50,8 +50,14 @@ pub fn read_mitsuba_file(path: &Path, defines: &[(String, String)]) -> Result<Fi
 /// As [`read_mitsuba_file`], returning the warnings instead of logging them.
 pub fn read_mitsuba_with_warnings(path: &Path, defines: &[(String, String)]) -> Result<(FileDesc, Vec<String>)> {
     let t = tree::Parser::new(defines).parse_file(path)?;
-    let mut m =
-        Mapper { dialect: t.dialect, desc: FileDesc::default(), warned: Vec::new(), materials: HashMap::new(), n: 0 };
+    let mut m = Mapper {
+        dialect: t.dialect,
+        desc: FileDesc::default(),
+        warned: Vec::new(),
+        materials: HashMap::new(),
+        media: HashMap::new(),
+        n: 0,
+    };
     for o in &t.objects {
         m.top(o)?;
     }
@@ -106,6 +112,7 @@ fn bsdf_params(kind: &str) -> Option<(&'static str, &'static [(&'static str, P)]
     const ROUGH: [(&str, P); 4] = [("distribution", Same), ("alpha", Same), ("alpha_u", Same), ("alpha_v", Same)];
     Some(match kind {
         "diffuse" => ("diffuse", &[("reflectance", Same)]),
+        "null" => ("null", &[]),
         "conductor" => (
             "conductor",
             &[("material", Own), ("eta", Own), ("k", Own), ("ext_eta", Own), ("specular_reflectance", Same)],
@@ -200,7 +207,7 @@ fn bsdf_params(kind: &str) -> Option<(&'static str, &'static [(&'static str, P)]
     })
 }
 
-const BSDFS: [&str; 10] = [
+const BSDFS: [&str; 11] = [
     "diffuse",
     "conductor",
     "roughconductor",
@@ -211,9 +218,10 @@ const BSDFS: [&str; 10] = [
     "roughplastic",
     "principled",
     "twosided",
+    "null",
 ];
 /// Mitsuba BSDFs we know and do not have yet.
-const BSDFS_MISSING: [&str; 6] = ["normalmap", "bumpmap", "blendbsdf", "mask", "null", "hair"];
+const BSDFS_MISSING: [&str; 5] = ["normalmap", "bumpmap", "blendbsdf", "mask", "hair"];
 const SHAPES: [&str; 8] = ["obj", "ply", "serialized", "rectangle", "cube", "sphere", "disk", "cylinder"];
 const SHAPES_MISSING: [&str; 2] = ["shapegroup", "instance"];
 const EMITTERS: [&str; 6] = ["area", "point", "spot", "directional", "constant", "envmap"];
@@ -226,6 +234,8 @@ struct Mapper {
     warned: Vec<String>,
     /// Mitsuba bsdf ids (and anonymous ones) -> our material item.
     materials: HashMap<*const Obj, ItemDesc>,
+    /// Mitsuba medium objects -> our medium's name.
+    media: HashMap<*const Obj, String>,
     n: usize,
 }
 
@@ -392,12 +402,8 @@ impl Mapper {
             "emitter" => self.emitter(o)?,
             "sensor" => self.sensor(o)?,
             "integrator" => self.integrator(o)?,
-            "medium" | "phase" => {
-                return Err(Error::new(
-                    ErrorKind::UnknownName,
-                    format!("Mitsuba {} '{}': participating media are not supported by caustic yet", o.tag, o.kind),
-                )
-                .or_at(o.loc.clone()))
+            "medium" => {
+                self.medium(o)?;
             }
             t => {
                 return Err(Error::at(o.loc.clone(), format!("a <{t}> belongs inside another plugin, not in <scene>")))
@@ -645,12 +651,32 @@ impl Mapper {
             p.transform("to_world")?.map(|m| vec![TransformOp::Matrix(matrix_rows(m))]).unwrap_or_default();
         let bsdfs: Vec<&Rc<Obj>> = o.children.iter().filter(|(_, c)| c.tag == "bsdf").map(|(_, c)| c).collect();
         let emitters: Vec<&Rc<Obj>> = o.children.iter().filter(|(_, c)| c.tag == "emitter").map(|(_, c)| c).collect();
-        for (_, c) in &o.children {
-            if !matches!(c.tag.as_str(), "bsdf" | "emitter") {
-                return Err(Error::at(
-                    c.loc.clone(),
-                    format!("a <{}> inside a shape is not supported by caustic yet", c.tag),
-                ));
+        let mut medium = MediumInterfaceDesc::default();
+        for (name, c) in &o.children {
+            match c.tag.as_str() {
+                "bsdf" | "emitter" => {}
+                "medium" => {
+                    let ours = Some(self.medium(c)?);
+                    match name.as_deref() {
+                        Some("interior") => medium.interior = ours,
+                        Some("exterior") => medium.exterior = ours,
+                        other => {
+                            return Err(Error::at(
+                                c.loc.clone(),
+                                format!(
+                                    "a <medium> inside a shape is named \"interior\" or \"exterior\", not {}",
+                                    other.map_or("nothing".to_string(), |n| format!("\"{n}\""))
+                                ),
+                            ))
+                        }
+                    }
+                }
+                t => {
+                    return Err(Error::at(
+                        c.loc.clone(),
+                        format!("a <{t}> inside a shape is not supported by caustic yet"),
+                    ))
+                }
             }
         }
         let mut material = match bsdfs.as_slice() {
@@ -686,7 +712,6 @@ impl Mapper {
             }
             _ => return Err(Error::at(o.loc.clone(), "a shape has at most one emitter")),
         }
-        let medium = MediumInterfaceDesc::default();
         let dir = o.loc.file.parent().unwrap_or(Path::new("")).to_path_buf();
         let flip = p.bool("flip_normals")?.unwrap_or(false);
         let shape = match o.kind.as_str() {
@@ -905,6 +930,85 @@ impl Mapper {
         Ok(())
     }
 
+    /// Our medium for a Mitsuba medium, made once per medium object;
+    /// returns its name.
+    fn medium(&mut self, o: &Rc<Obj>) -> Result<String> {
+        let key = Rc::as_ptr(o);
+        if let Some(n) = self.media.get(&key) {
+            return Ok(n.clone());
+        }
+        if o.kind != "homogeneous" {
+            return Err(Self::unsupported(o, &["homogeneous"], &["heterogeneous"]));
+        }
+        let name = o.id.clone().unwrap_or_else(|| self.fresh("medium"));
+        let mut p = Props::new(o);
+        let mut params = Params::new();
+        // Mitsuba 3: sigma_t and albedo; 0.5: also sigma_a and sigma_s, and
+        // densityMultiplier for scale.
+        for (mname, ours) in [
+            ("sigma_t", "sigma_t"),
+            ("albedo", "albedo"),
+            ("sigma_a", "sigma_a"),
+            ("sigma_s", "sigma_s"),
+            ("scale", "scale"),
+            ("density_multiplier", "scale"),
+        ] {
+            if let Some(prop) = p.take(mname) {
+                let v = match (&prop.value, ours) {
+                    (Value::Float(x), "scale") => ParamValue::Float(*x),
+                    (Value::Int(x), "scale") => ParamValue::Float(*x as f64),
+                    (Value::Float(x), _) => ParamValue::Float(*x),
+                    (Value::Int(x), _) => ParamValue::Float(*x as f64),
+                    (Value::Rgb(c), _) if ours != "scale" => ParamValue::Rgb(*c),
+                    _ => return Err(wrong(prop, "a float or a colour")),
+                };
+                params.set(ours, v, Some(prop.loc.clone()));
+            }
+        }
+        self.no_effect(&mut p, &["sample_emitters"]);
+        for (_, c) in &o.children {
+            match c.tag.as_str() {
+                "phase" => {
+                    let mut pp = Props::new(c);
+                    match c.kind.as_str() {
+                        "isotropic" => {}
+                        "hg" => {
+                            params.set("phase", ParamValue::String("hg".into()), Some(c.loc.clone()));
+                            let g = pp.float("g")?.unwrap_or(0.8);
+                            params.set("g", ParamValue::Float(g), Some(c.loc.clone()));
+                        }
+                        _ => {
+                            return Err(Self::unsupported(
+                                c,
+                                &["isotropic", "hg"],
+                                &["rayleigh", "sggx", "blendphase", "tabphase"],
+                            ))
+                        }
+                    }
+                    self.finish(&pp, if c.kind == "hg" { &["g"] } else { &[] })?;
+                }
+                t => {
+                    return Err(Error::at(
+                        c.loc.clone(),
+                        format!("a <{t}> inside a medium is not supported by caustic yet (constant coefficients only)"),
+                    ))
+                }
+            }
+        }
+        self.finish(
+            &p,
+            &["sigma_t", "albedo", "sigma_a", "sigma_s", "scale", "density_multiplier", "sample_emitters"],
+        )?;
+        self.desc.media.push(ItemDesc {
+            name: name.clone(),
+            kind: "homogeneous".into(),
+            params,
+            origin: Origin::at(o.loc.clone()),
+        });
+        self.media.insert(key, name.clone());
+        Ok(name)
+    }
+
     fn sensor(&mut self, o: &Obj) -> Result<()> {
         if self.desc.camera.is_some() {
             return Err(Error::at(o.loc.clone(), "a second <sensor>: caustic renders one camera per scene"));
@@ -918,10 +1022,12 @@ impl Mapper {
         }
         let mut p = Props::new(o);
         let (mut width, mut height, mut filter) = (768u32, 576u32, PixelFilter::Box);
+        let mut camera_medium = None;
         for (_, c) in &o.children {
             match c.tag.as_str() {
                 "film" => (width, height, filter) = self.film(c)?,
                 "sampler" => self.sampler(c)?,
+                "medium" => camera_medium = Some(self.medium(c)?),
                 _ => return Err(Error::at(c.loc.clone(), format!("a <{}> inside a sensor is not supported", c.tag))),
             }
         }
@@ -995,7 +1101,7 @@ impl Mapper {
             aperture,
             focus_distance,
             filter,
-            medium: None,
+            medium: camera_medium,
         });
         Ok(())
     }
@@ -1105,8 +1211,8 @@ impl Mapper {
         let mut p = Props::new(o);
         let mut params = Params::new();
         let kind = match o.kind.as_str() {
-            "path" | "direct" => {
-                if o.kind == "path" {
+            "path" | "direct" | "volpath" | "volpathmis" => {
+                if o.kind != "direct" {
                     // Mitsuba counts path segments (1: emitters seen
                     // directly); we count scattering events (0: the same).
                     // Unbounded (-1) is 1000 events, where roulette has ended
@@ -1135,17 +1241,23 @@ impl Mapper {
                     }
                 }
                 self.no_effect(&mut p, &["strict_normals", "emitter_samples", "bsdf_samples", "shading_samples"]);
-                o.kind.clone()
+                // Mitsuba's volpathmis is volpath with spectral MIS, which
+                // ours always does.
+                if o.kind == "volpathmis" {
+                    "volpath".to_string()
+                } else {
+                    o.kind.clone()
+                }
             }
             _ => {
                 return Err(Self::unsupported(
                     o,
-                    &["path", "direct"],
-                    &["volpath", "volpathmis", "bdpt", "pssmlt", "mlt", "erpt", "ptracer", "aov", "moment"],
+                    &["path", "direct", "volpath", "volpathmis"],
+                    &["bdpt", "pssmlt", "mlt", "erpt", "ptracer", "aov", "moment"],
                 ))
             }
         };
-        let accepted: &[&str] = if kind == "path" {
+        let accepted: &[&str] = if kind != "direct" {
             &["max_depth", "rr_depth", "hide_emitters", "strict_normals"]
         } else {
             &["hide_emitters", "strict_normals", "emitter_samples", "bsdf_samples", "shading_samples"]

@@ -377,3 +377,51 @@ fn disks_and_cylinders_are_tessellated_shapes() {
     let (scene, _) = crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(scene.stats.triangles, 128 + 256);
 }
+
+#[test]
+fn media_map_with_their_phase_and_interfaces() {
+    let body = r#"
+        <integrator type="volpathmis"><integer name="max_depth" value="8"/></integrator>
+        <medium type="homogeneous" id="fog">
+            <float name="sigma_t" value="0.5"/><rgb name="albedo" value="0.9, 0.8, 0.7"/><float name="scale" value="2"/>
+            <phase type="hg"><float name="g" value="0.6"/></phase>
+        </medium>
+        <shape type="sphere">
+            <bsdf type="dielectric"/>
+            <medium type="homogeneous" name="interior"><float name="sigma_t" value="3"/></medium>
+            <ref name="exterior" id="fog"/>
+        </shape>
+        <shape type="rectangle"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        <sensor type="perspective"><float name="fov" value="40"/><ref id="fog"/>
+            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>"#;
+    let (d, _) = ok("media", "3.0.0", body);
+    let fog = d.media.iter().find(|m| m.name == "fog").expect("fog");
+    assert_eq!((fog.kind.as_str(), float(fog, "sigma_t"), float(fog, "scale")), ("homogeneous", 0.5, 2.0));
+    assert_eq!(rgb(&fog.params, "albedo"), [0.9, 0.8, 0.7]);
+    assert_eq!((string(&fog.params, "phase"), float(fog, "g")), ("hg", 0.6));
+    assert_eq!(d.media.len(), 2, "fog once, however many refer to it, and the sphere's own");
+    assert_eq!(d.shapes[0].medium().exterior.as_deref(), Some("fog"));
+    assert!(d.shapes[0].medium().interior.is_some());
+    assert_eq!(d.shapes[1].medium().interior.as_deref(), Some("fog"));
+    assert_eq!(material(&d, &material_of(&d.shapes[1])).kind, "null");
+    assert_eq!(d.camera.medium.as_deref(), Some("fog"));
+    let i = d.integrator.as_ref().unwrap();
+    assert_eq!((i.kind.as_str(), i.params.get("max_depth")), ("volpath", Some(&ParamValue::Int(7))));
+    // It builds, and the default integrator is the one it names.
+    crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
+    assert!(crate::build_integrator(&d, &caustic_core::registries::Registries::with_builtins())
+        .unwrap()
+        .handles_media());
+    // What is not supported says so.
+    let e = err("heterogeneous", "3.0.0", r#"<medium type="heterogeneous" id="m"/>"#);
+    assert!(e.contains("heterogeneous") && e.contains("not supported"), "{e}");
+    let e = err("medium-name", "3.0.0", r#"<shape type="sphere"><medium type="homogeneous" name="inside"/></shape>"#);
+    assert!(e.contains("\"interior\" or \"exterior\""), "{e}");
+}
+
+fn material_of(s: &ShapeDesc) -> String {
+    match s {
+        ShapeDesc::Quad { material, .. } | ShapeDesc::Sphere { material, .. } => material.clone(),
+        _ => panic!("{s:?}"),
+    }
+}
