@@ -7,7 +7,7 @@
 //! - pure absorption: an albedo-0 sphere shows `exp(-sigma_t chord)`;
 //!
 //! each over optical scales from 1e-3 to 1e3 per scene unit; and `volpath`
-//! renders a scene without media as `path` does. Bounds are 5 standard
+//! renders a scene without media as `path` does, bit for bit. Bounds are 5 standard
 //! errors of the pixel means plus the tessellated sphere's chord error.
 
 mod common;
@@ -182,11 +182,35 @@ fn a_slab_transmits_by_beer_lambert() {
 }
 
 #[test]
-fn volpath_renders_scenes_without_media_as_path() {
+fn volpath_renders_scenes_without_media_as_path_bit_for_bit() {
     for f in ["scenes/cornell-box.ron", "scenes/microfacet.ron", "scenes/caustics.ron"] {
-        let s = common::load(&common::repo(f), Some((32, 32)));
+        let s = common::load(&common::repo(f), Some((24, 24)));
+        let path = PathIntegrator { max_depth: 5, rr_depth: 3, ..Default::default() };
+        let (a, b) =
+            (render_with(&s, &path, 8, 3), render_with(&s, &VolPathIntegrator { max_depth: 5, rr_depth: 3 }, 8, 3));
+        assert!(a.image.pixels.iter().zip(&b.image.pixels).all(|(x, y)| x.0 == y.0), "{f}");
+    }
+}
+
+/// With a medium declared (and used nowhere) volpath runs its own
+/// estimator on the surfaces: it converges to path's image.
+#[test]
+fn volpaths_own_estimator_agrees_with_path_on_surfaces() {
+    for f in ["scenes/cornell-box.ron", "scenes/microfacet.ron"] {
+        let mut desc = caustic::scene::read_desc(&common::repo(f)).unwrap();
+        desc.camera.width = 32;
+        desc.camera.height = 32;
+        let plain = build_scene(&desc).unwrap().0;
+        desc.media.push(caustic::scene::desc::ItemDesc {
+            name: "unused".into(),
+            kind: "homogeneous".into(),
+            params: Default::default(),
+            origin: Default::default(),
+        });
+        let with = build_scene(&desc).unwrap().0;
+        assert!(with.has_media() && !plain.has_media());
         let path = PathIntegrator { max_depth: 5, ..Default::default() };
-        let (e, bound) = converges_to((&s, &path, 64), (&s, &volpath(5), 64));
+        let (e, bound) = converges_to((&plain, &path, 64), (&with, &volpath(5), 64));
         assert!(e <= bound, "{f}: block relMSE {e:.3e} > bound {bound:.3e}");
     }
 }

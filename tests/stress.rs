@@ -77,6 +77,13 @@ fn analytic_furnaces() {
 }
 
 #[test]
+fn media_furnaces_and_an_opaque_absorber() {
+    let r = run(&[Check::Media]);
+    assert_eq!(r.rows.len(), 5, "{r}");
+    assert_passes(&r);
+}
+
+#[test]
 fn hostile_input_is_rendered_or_rejected_never_a_panic_or_nan() {
     let r = run(&[Check::Hostile]);
     assert_eq!(r.rows.len(), hostile::cases().len(), "{r}");

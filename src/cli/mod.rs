@@ -98,8 +98,8 @@ pub enum Command {
         /// The course datasets [default: ../shared/datasets when present].
         #[arg(long)]
         datasets: Option<PathBuf>,
-        /// Run only this group of checks (scale, leak, furnace, hostile,
-        /// nan, strategies); repeat for several [default: all].
+        /// Run only this group of checks (scale, leak, furnace, media,
+        /// hostile, nan, strategies); repeat for several [default: all].
         #[arg(long = "check", value_name = "NAME")]
         checks: Vec<String>,
         /// Run the strategy rows on this dataset scene only (a folder name

@@ -3,7 +3,7 @@
 //! panic is an error message, not an aborted suite.
 
 use super::files::{SceneFiles, TempDir};
-use caustic_core::integrator::PathIntegrator;
+use caustic_core::integrator::{Integrator, PathIntegrator};
 use caustic_core::render::{render, RenderSettings};
 use caustic_scene::image_io::RgbImage;
 use caustic_scene::{build_scene, read_desc, Scene};
@@ -48,7 +48,7 @@ pub fn fit(width: u32, height: u32, long: u32) -> (u32, u32) {
     (((width as f64 * s).round() as u32).max(1), ((height as f64 * s).round() as u32).max(1))
 }
 
-pub fn render_scene(scene: &Scene, integrator: &PathIntegrator, spp: u32, seed: u64) -> Rendered {
+pub fn render_scene(scene: &Scene, integrator: &dyn Integrator, spp: u32, seed: u64) -> Rendered {
     let settings = RenderSettings { spp, seed, pass_spp: spp };
     let out = render(scene, integrator, &settings, &AtomicBool::new(false), &|_| {});
     Rendered {

@@ -7,6 +7,7 @@
 //! | [`Check::Scale`] | a box scene scaled by 1e-5 to 1e5 and moved up to 1e6 from the origin renders the scale-1 image within noise; a camera 1e6 away sees what one 1e4 away sees; rays grazing a plane never hit it again |
 //! | [`Check::Leak`] | a closed box (one wall, or two walls 1e-4 or 1e-6 apart) around a bright light leaves the outside exactly black |
 //! | [`Check::Furnace`] | in a uniform emitter of radiance 1: diffuse Kd 0.5 shows 0.5, a mirror Ks 0.9 shows 0.9, glass Ni 1.5 vanishes (1.0) |
+//! | [`Check::Media`] | `volpath` volume furnaces (albedo-1 spheres in a sky of radiance 1 show 1): thin (sigma_t 1e-3), dense (1e3), 1e5 from the origin, chromatic; an opaque absorber (1e5) shows exactly 0 |
 //! | [`Check::Hostile`] | NaN/Inf/degenerate geometry, normals, radiance, colours, textures, empty scenes...: rendered without NaN, or rejected with a message naming the file; never a panic |
 //! | [`Check::DatasetNan`] | no NaN/Inf sample on any scene of the datasets folder |
 //! | [`Check::Strategies`] | light-only, BSDF-only and MIS path tracing converge to the same image on every dataset scene |
@@ -27,6 +28,7 @@ pub mod furnace;
 mod harness;
 pub mod hostile;
 pub mod leak;
+pub mod media;
 mod report;
 pub mod scale;
 pub mod stats;
@@ -43,14 +45,15 @@ pub enum Check {
     Scale,
     Leak,
     Furnace,
+    Media,
     Hostile,
     DatasetNan,
     Strategies,
 }
 
 impl Check {
-    pub const ALL: [Check; 6] =
-        [Check::Scale, Check::Leak, Check::Furnace, Check::Hostile, Check::DatasetNan, Check::Strategies];
+    pub const ALL: [Check; 7] =
+        [Check::Scale, Check::Leak, Check::Furnace, Check::Media, Check::Hostile, Check::DatasetNan, Check::Strategies];
 
     /// The name in the report's first column (and on the command line).
     pub fn name(self) -> &'static str {
@@ -58,6 +61,7 @@ impl Check {
             Check::Scale => "scale",
             Check::Leak => "leak",
             Check::Furnace => "furnace",
+            Check::Media => "media",
             Check::Hostile => "hostile",
             Check::DatasetNan => "nan",
             Check::Strategies => "strategies",
@@ -220,6 +224,7 @@ pub fn run(opts: &StressOptions) -> StressReport {
             Check::Scale => scale::run(s, sink),
             Check::Leak => leak::run(s, sink),
             Check::Furnace => furnace::run(s, sink),
+            Check::Media => media::run(s, sink),
             Check::Hostile => hostile::run(s, sink),
             Check::DatasetNan => datasets::run_nan(s, ds, sink),
             Check::Strategies => datasets::run_strategies(s, ds, sink),

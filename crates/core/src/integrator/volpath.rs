@@ -37,11 +37,13 @@
 //! (it does not count toward `max_depth`); other surfaces keep the medium
 //! the ray was in. The camera's medium starts the path.
 //!
-//! On a scene without media every segment has transmittance 1 and the
-//! estimator is `path`'s with the balance heuristic in place of the power
-//! heuristic: the same expected image (tested).
+//! On a scene without media `volpath` is `path` (the same estimator,
+//! image and speed; tested bit for bit). Its own estimator there would be
+//! `path`'s with the balance heuristic in place of the power heuristic:
+//! measured 1.08-1.10x `path`'s relMSE at equal spp on the Cornell box and
+//! 0.96x its speed on `scenes/microfacet.ron`.
 
-use super::{max_depth, max_depth_param, render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
+use super::{max_depth, max_depth_param, render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PathIntegrator, PixelIntegrator};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::film::Film;
 use crate::light::{Light, LightHit, LightModel};
@@ -132,6 +134,13 @@ enum Vertex<'a> {
 
 impl PixelIntegrator for VolPathIntegrator {
     fn li(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
+        if !scene.has_media() {
+            // Nothing for the media machinery to do: the path tracer's
+            // estimator (power heuristic) is the same path for path, bit
+            // for bit, at its speed.
+            let path = PathIntegrator { max_depth: self.max_depth, rr_depth: self.rr_depth, ..Default::default() };
+            return path.li(scene, ray, sampler, rays);
+        }
         sampler.set_dimension(MEDIUM_STREAM);
         let [a, b] = sampler.next_2d();
         let mut rng = Pcg32::new(((a.to_bits() as u64) << 32) | b.to_bits() as u64, 0x766f_6c70);
