@@ -248,3 +248,75 @@ fn the_shipped_media_scene_renders() {
     let dark = out.image.pixels.iter().filter(|p| p.max_component() <= 0.0).count();
     assert!(dark * 20 < out.image.pixels.len(), "{dark} of {} pixels are black", out.image.pixels.len());
 }
+
+/// A `.vol` grid in a folder of its own: `f(x, y, z)` at voxel centres of
+/// an n³ grid over the unit cube.
+fn vol_file(tag: &str, n: usize, f: impl Fn(f32, f32, f32) -> f32) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("caustic-media-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut data = Vec::with_capacity(n * n * n);
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let c = |i: usize| (i as f32 + 0.5) / n as f32;
+                data.push(f(c(x), c(y), c(z)));
+            }
+        }
+    }
+    let p = dir.join("grid.vol");
+    let v = caustic::math::Vec3::new;
+    caustic::scene::volume::write_vol(&p, [n, n, n], &data, v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0)).unwrap();
+    p
+}
+
+/// A sphere of radius 0.45 at the centre of the unit cube, its inside the
+/// medium `medium` (RON), in a sky of radiance 1.
+fn grid_sphere(media: &str, size: u32) -> Scene {
+    scene(&format!(
+        r#"(
+        camera: (eye: (0.5, 0.5, 2.3), look_at: (0.5, 0.5, 0.5), fovy: 32.0, width: {size}, height: {size}),
+        materials: [(name: "boundary", type: "null", params: {{}})],
+        media: [{media}],
+        shapes: [Sphere(center: (0.5, 0.5, 0.5), radius: 0.45, material: "boundary", medium: (interior: "m"))],
+        lights: [Named((type: "environment", params: {{"radiance": 1.0}}))],
+    )"#
+    ))
+}
+
+#[test]
+fn a_constant_grid_renders_as_the_homogeneous_medium() {
+    let f = vol_file("constant", 4, |_, _, _| 1.0);
+    let grid = grid_sphere(
+        &format!(
+            r#"(name: "m", type: "grid", params: {{"filename": "{}", "sigma_t": (3.0, 1.0, 6.0), "albedo": 0.6}})"#,
+            f.display()
+        ),
+        24,
+    );
+    let homogeneous =
+        grid_sphere(r#"(name: "m", type: "homogeneous", params: {"sigma_t": (3.0, 1.0, 6.0), "albedo": 0.6})"#, 24);
+    let (e, bound) = converges_to((&homogeneous, &volpath(20), 64), (&grid, &volpath(20), 64));
+    assert!(e <= bound, "block relMSE {e:.3e} > bound {bound:.3e}");
+}
+
+/// The white furnace for a heterogeneous medium: null collisions in
+/// free flight and ratio tracking on shadow rays, with their density
+/// factors in the MIS weights, must still give exactly 1 on average.
+#[test]
+fn an_albedo_one_grid_is_a_white_furnace() {
+    let f = vol_file("bumps", 6, |x, y, z| 4.0 * (1.0 + (9.0 * x).sin() * (7.0 * y).cos() * (5.0 * z).sin()).max(0.0));
+    for sigma in ["1.0", "(0.2, 1.0, 3.0)"] {
+        let s = grid_sphere(
+            &format!(
+                r#"(name: "m", type: "grid", params: {{"filename": "{}", "sigma_t": {sigma}, "albedo": 1.0}})"#,
+                f.display()
+            ),
+            32,
+        );
+        let out = render_with(&s, &volpath(100_000), 32, 9);
+        assert_eq!(out.nonfinite, 0);
+        for (c, (m, se)) in region_stats(&out.image.pixels, 32, on_sphere(32)).into_iter().enumerate() {
+            assert!((m - 1.0).abs() <= 5.0 * se + 2e-3, "sigma_t {sigma}: channel {c} is {m:.4} ± {se:.4}, expected 1");
+        }
+    }
+}

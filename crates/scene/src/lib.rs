@@ -26,6 +26,7 @@ pub mod obj;
 pub mod reload;
 pub mod ron;
 pub mod stamp;
+pub mod volume;
 pub mod xml;
 
 pub use build::{

@@ -72,7 +72,7 @@ pub fn resolve_paths(desc: &mut FileDesc, dir: &Path) {
     for inc in &mut desc.include {
         fix(inc);
     }
-    for t in &mut desc.textures {
+    for t in desc.textures.iter_mut().chain(desc.media.iter_mut()) {
         if let Some(caustic_core::registry::ParamValue::String(f)) = t.params.values.get_mut("filename") {
             let p = dir.join(&*f);
             *f = p.to_string_lossy().into_owned();

@@ -21,7 +21,6 @@
 use super::{Medium, MediumRegistry, Phase};
 use crate::bxdf::conformance::quadrature::{integrate, Rect};
 use crate::bxdf::conformance::rng_for;
-use crate::context::BuildContext;
 use crate::error::Location;
 use crate::math::{stats, Frame, Pcg32, Ray, Rgb, Vec3};
 use crate::registry::Conformance;
@@ -33,6 +32,36 @@ const CHI2_SAMPLES: usize = 400_000;
 const FLIGHTS: usize = 40_000;
 /// Per-test significance of a chi-square test (the suite makes a few dozen).
 const ALPHA: f64 = 1e-4;
+
+/// The file name the suite's volume loader serves a made-up grid for (any
+/// name gets the same grid).
+pub const GRID: &str = "conformance.vol";
+
+/// Serves an 8x6x5 grid of smooth bumps, holes (zeros) and one spike, in
+/// the box [-0.5, 1.5] x [0, 1] x [0, 2], for any path.
+struct ConformanceVolumes;
+
+impl super::VolumeLoader for ConformanceVolumes {
+    fn load(&self, _: &std::path::Path, _: [usize; 3]) -> crate::Result<(super::DensityGrid, Option<(Vec3, Vec3)>)> {
+        let res = [8usize, 6, 5];
+        let mut data = Vec::with_capacity(240);
+        for z in 0..res[2] {
+            for y in 0..res[1] {
+                for x in 0..res[0] {
+                    let v = ((x as f32 * 0.9).sin() * (y as f32 * 1.3).cos() + (z as f32 * 0.7).sin()).max(0.0);
+                    data.push(if (x, y, z) == (5, 2, 3) { 6.0 } else { v });
+                }
+            }
+        }
+        let grid = super::DensityGrid::new(res, data).map_err(crate::Error::invalid)?;
+        Ok((grid, Some((Vec3::new(-0.5, 0.0, 0.0), Vec3::new(1.5, 1.0, 2.0)))))
+    }
+}
+
+/// The context the suite builds media with.
+pub fn context() -> super::MediumContext {
+    super::MediumContext { volumes: std::sync::Arc::new(ConformanceVolumes) }
+}
 
 /// The ratio-tracking estimate of the transmittance along `ray` over
 /// `[0, t)` per channel, with tentative collisions drawn by `hero`'s
@@ -65,7 +94,7 @@ pub fn check_entry(registry: &MediumRegistry, name: &str) -> Vec<String> {
         }
         Conformance::Cases(c) => c,
     };
-    let ctx = BuildContext::default();
+    let ctx = context();
     let mut failures = Vec::new();
     for case in cases {
         let what = format!("medium '{name}' [{}]", case.label);

@@ -29,21 +29,37 @@
 //! the closed form, or quadrature of the density).
 
 pub mod conformance;
+mod grid;
 mod phase;
 
+pub use grid::{DensityGrid, GridMedium};
 pub use phase::{henyey_greenstein, Phase, PhaseSample};
 
-use crate::context::BuildContext;
 use crate::error::{Error, ErrorKind, Result};
 use crate::math::{Pcg32, Ray, Rgb, Vec3};
 use crate::registry::{builtin, param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue, Registry};
 
-pub type MediumRegistry = Registry<Medium, BuildContext>;
+pub type MediumRegistry = Registry<Medium, MediumContext>;
+
+/// Reads density grids for the `grid` medium (the scene layer's reads
+/// files; the conformance suite's makes them up).
+pub trait VolumeLoader: Send + Sync {
+    /// The grid in `path` (absolute), and the box a `.vol` file gives;
+    /// `resolution` is what a `.raw` file needs.
+    fn load(&self, path: &std::path::Path, resolution: [usize; 3]) -> Result<(DensityGrid, Option<(Vec3, Vec3)>)>;
+}
+
+/// What medium factories get: a way to read density grids.
+#[derive(Clone)]
+pub struct MediumContext {
+    pub volumes: std::sync::Arc<dyn VolumeLoader>,
+}
 
 /// A medium (built-ins only: the enum dispatches statically).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Medium {
     Homogeneous(Homogeneous),
+    Grid(GridMedium),
 }
 
 /// Constant coefficients.
@@ -78,6 +94,14 @@ impl Medium {
     pub fn phase(&self) -> Phase {
         match self {
             Medium::Homogeneous(h) => h.phase,
+            Medium::Grid(g) => g.phase,
+        }
+    }
+
+    /// Moves the medium by `by` (into render space, `Scene::origin`).
+    pub fn translate(&mut self, by: Vec3) {
+        if let Medium::Grid(g) = self {
+            g.translate(by);
         }
     }
 
@@ -91,6 +115,7 @@ impl Medium {
     pub fn at(&self, _p: Vec3) -> MediumPoint {
         match self {
             Medium::Homogeneous(h) => MediumPoint { sigma_a: h.sigma_a, sigma_s: h.sigma_s },
+            Medium::Grid(g) => g.at(_p),
         }
     }
 
@@ -101,6 +126,7 @@ impl Medium {
     pub fn transmittance(&self, _ray: &Ray, t: f32) -> Option<Rgb> {
         match self {
             Medium::Homogeneous(h) => Some(beer_lambert(h.sigma_a + h.sigma_s, t)),
+            Medium::Grid(_) => None,
         }
     }
 
@@ -110,6 +136,7 @@ impl Medium {
     pub fn optical_depth(&self, _ray: &Ray, t: f32) -> Rgb {
         match self {
             Medium::Homogeneous(h) => (h.sigma_a + h.sigma_s) * t,
+            Medium::Grid(g) => g.optical_depth(_ray, t),
         }
     }
 
@@ -133,15 +160,14 @@ impl Medium {
         rng: &mut Pcg32,
         mut callback: impl FnMut(Vec3, MediumPoint, Rgb, Rgb, &mut Pcg32) -> bool,
     ) -> Rgb {
-        let segments: [(f32, f32, Rgb); 1] = match self {
-            Medium::Homogeneous(h) => [(0.0, t_max, h.sigma_a + h.sigma_s)],
-        };
         let mut t_maj = Rgb::WHITE;
-        for (t0, t1, sigma_maj) in segments {
+        let mut stopped = false;
+        // One majorant segment: returns whether to go on.
+        let mut segment = |t0: f32, t1: f32, sigma_maj: Rgb| -> bool {
             let rate = sigma_maj.0[hero];
             if rate == 0.0 {
                 t_maj *= beer_lambert(sigma_maj, t1 - t0);
-                continue;
+                return true;
             }
             let mut t_min = t0;
             loop {
@@ -151,17 +177,28 @@ impl Medium {
                     t_maj *= beer_lambert(sigma_maj, t - t_min);
                     let p = ray.at(t);
                     if !callback(p, self.at(p), sigma_maj, t_maj, rng) {
-                        return Rgb::WHITE;
+                        stopped = true;
+                        return false;
                     }
                     t_maj = Rgb::WHITE;
                     t_min = t;
                 } else {
                     t_maj *= beer_lambert(sigma_maj, t1 - t_min);
-                    break;
+                    return true;
                 }
             }
+        };
+        match self {
+            Medium::Homogeneous(h) => {
+                segment(0.0, t_max, h.sigma_a + h.sigma_s);
+            }
+            Medium::Grid(g) => g.for_each_segment(ray, t_max, segment),
         }
-        t_maj
+        if stopped {
+            Rgb::WHITE
+        } else {
+            t_maj
+        }
     }
 }
 
@@ -256,13 +293,97 @@ impl Homogeneous {
     }
 }
 
+const GRID_DOC: &str =
+    "a density on a 3D grid (Mitsuba .vol or raw float32) over a box, trilinear, scaling sigma_t; constant albedo and phase";
+
+fn grid_params() -> Vec<ParamSpec> {
+    use crate::registry::required;
+    let mut v = vec![
+        required(
+            "filename",
+            ParamKind::String,
+            "the density grid: a Mitsuba .vol file, or .raw float32 (x fastest) with resolution",
+        ),
+        param("resolution", ParamKind::Vector, ParamValue::Rgb([0.0; 3]), "voxels along x, y, z of a .raw file"),
+        param(
+            "min",
+            ParamKind::Vector,
+            ParamValue::Rgb([0.0; 3]),
+            "the box's low corner (default: the .vol file's box, else 0)",
+        ),
+        param(
+            "max",
+            ParamKind::Vector,
+            ParamValue::Rgb([1.0; 3]),
+            "the box's high corner (default: the .vol file's box, else 1)",
+        ),
+        param("sigma_t", ParamKind::Rgb, ParamValue::Float(1.0), "extinction per unit of density").range(0.0, 1e6),
+        param("albedo", ParamKind::Rgb, ParamValue::Float(0.75), "single-scattering albedo").range(0.0, 1.0),
+        param("scale", ParamKind::Float, ParamValue::Float(1.0), "factor on the density").range(0.0, 1e6),
+    ];
+    v.extend(phase_params());
+    v
+}
+
+fn build_grid(p: &CheckedParams, ctx: &MediumContext) -> Result<GridMedium> {
+    let r = p.vector("resolution");
+    let res = [r.x, r.y, r.z].map(|x| x.max(0.0) as usize);
+    let path = std::path::Path::new(p.string("filename"));
+    let (grid, bounds) = ctx.volumes.load(path, res)?;
+    let (mut min, mut max) = bounds.unwrap_or((Vec3::ZERO, Vec3::ONE));
+    if p.is_given("min") || p.is_given("max") {
+        (min, max) = (p.vector("min"), p.vector("max"));
+    }
+    if !(max.cmpgt(min).all()) {
+        return Err(Error::new(ErrorKind::BadValue, format!("grid medium: the box {min} .. {max} is empty")));
+    }
+    let scale = p.float("scale") as f32;
+    Ok(GridMedium::new(grid, min, max, p.rgb("sigma_t") * scale, p.rgb("albedo"), build_phase(p)))
+}
+
+/// The grid's cases: every range end and choice with the suite's grid, and
+/// a chromatic one in a box of its own.
+fn grid_cases() -> Vec<Case> {
+    let f = ("filename", ParamValue::String(conformance::GRID.into()));
+    let mut cases = vec![Case::with("defaults", std::slice::from_ref(&f))];
+    for (k, v, label) in [
+        ("sigma_t", ParamValue::Float(0.0), "sigma_t=0"),
+        ("sigma_t", ParamValue::Float(1e6), "sigma_t=1000000"),
+        ("albedo", ParamValue::Float(0.0), "albedo=0"),
+        ("albedo", ParamValue::Float(1.0), "albedo=1"),
+        ("scale", ParamValue::Float(0.0), "scale=0"),
+        ("scale", ParamValue::Float(1e6), "scale=1000000"),
+        ("g", ParamValue::Float(-0.999), "g=-0.999"),
+        ("g", ParamValue::Float(0.999), "g=0.999"),
+        ("phase", ParamValue::String("isotropic".into()), "phase=isotropic"),
+        ("phase", ParamValue::String("hg".into()), "phase=hg"),
+    ] {
+        cases.push(Case::with(label, &[f.clone(), (k, v)]));
+    }
+    cases.push(Case::with(
+        "chromatic, in a box",
+        &[
+            f,
+            ("sigma_t", ParamValue::Rgb([3.0, 0.5, 8.0])),
+            ("min", ParamValue::Rgb([-1.0, 0.0, -2.0])),
+            ("max", ParamValue::Rgb([1.0, 0.5, 2.0])),
+        ],
+    ));
+    cases
+}
+
 /// Registers the built-in media.
 pub fn register_builtins(r: &mut MediumRegistry) -> Result<()> {
     r.register(
         "homogeneous",
-        builtin(Homogeneous::DOC, Homogeneous::params(), |p, _: &BuildContext| {
+        builtin(Homogeneous::DOC, Homogeneous::params(), |p, _: &MediumContext| {
             Homogeneous::build(p).map(Medium::Homogeneous)
         })
         .with_cases(Homogeneous::cases()),
+    )?;
+    r.register(
+        "grid",
+        builtin(GRID_DOC, grid_params(), |p, ctx: &MediumContext| build_grid(p, ctx).map(Medium::Grid))
+            .with_cases(grid_cases()),
     )
 }

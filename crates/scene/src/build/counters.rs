@@ -11,6 +11,8 @@ pub struct BuildCounters {
     pub mtl_reads: usize,
     /// Image files decoded.
     pub texture_reads: usize,
+    /// Density grid files read (`grid` media).
+    pub volume_reads: usize,
     /// World-space triangle sets assembled from the shapes.
     pub geometry_builds: usize,
     pub bvh_builds: usize,
@@ -29,6 +31,7 @@ impl BuildCounters {
             obj_reads: self.obj_reads - before.obj_reads,
             mtl_reads: self.mtl_reads - before.mtl_reads,
             texture_reads: self.texture_reads - before.texture_reads,
+            volume_reads: self.volume_reads - before.volume_reads,
             geometry_builds: self.geometry_builds - before.geometry_builds,
             bvh_builds: self.bvh_builds - before.bvh_builds,
             bvh_refits: self.bvh_refits - before.bvh_refits,
@@ -44,6 +47,7 @@ impl std::fmt::Display for BuildCounters {
             ("OBJ read", self.obj_reads),
             ("MTL read", self.mtl_reads),
             ("texture read", self.texture_reads),
+            ("volume read", self.volume_reads),
             ("geometry", self.geometry_builds),
             ("BVH build", self.bvh_builds),
             ("BVH refit", self.bvh_refits),

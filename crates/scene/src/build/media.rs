@@ -4,11 +4,13 @@
 
 use super::geometry::RawGeometry;
 use crate::desc::SceneDesc;
-use caustic_core::context::BuildContext;
+use crate::volume::VolumeFiles;
 use caustic_core::error::{suggest, Error, ErrorKind, Result};
 use caustic_core::medium::Medium;
+use caustic_core::medium::MediumContext;
 use caustic_core::registries::Registries;
 use caustic_core::scene::{MediumInterface, NONE};
+use std::sync::Arc;
 
 pub(crate) struct Media {
     pub list: Vec<Medium>,
@@ -27,8 +29,13 @@ impl Media {
     }
 }
 
-pub(crate) fn build(desc: &SceneDesc, registries: &Registries) -> Result<Media> {
-    let ctx = BuildContext::default();
+pub(crate) fn build(
+    desc: &SceneDesc,
+    registries: &Registries,
+    geo: &RawGeometry,
+    volumes: &Arc<VolumeFiles>,
+) -> Result<Media> {
+    let ctx = MediumContext { volumes: volumes.clone() };
     let mut list = Vec::with_capacity(desc.media.len());
     let mut names: Vec<String> = Vec::with_capacity(desc.media.len());
     for m in &desc.media {
@@ -36,7 +43,10 @@ pub(crate) fn build(desc: &SceneDesc, registries: &Registries) -> Result<Media> 
         if names.contains(&m.name) {
             return Err(Error::new(ErrorKind::Duplicate, format!("medium '{}' is defined twice", m.name)).or_at(loc));
         }
-        list.push(registries.media.create(&m.kind, &m.params, &ctx, &loc)?);
+        let mut medium = registries.media.create(&m.kind, &m.params, &ctx, &loc)?;
+        // Made in world space; the scene is in render space.
+        medium.translate(-geo.origin);
+        list.push(medium);
         names.push(m.name.clone());
     }
     let index = |name: &Option<String>, what: &dyn Fn() -> String| -> Result<u32> {

@@ -150,6 +150,10 @@ pub struct SceneCache {
     files: Vec<(PathBuf, Option<Stamp>)>,
     /// Files a failed build after it tried to read.
     failed_files: Vec<PathBuf>,
+    /// Volume grids the last build tried to read when its media failed.
+    failed_volumes: Vec<PathBuf>,
+    /// Density grids, kept by file stamp.
+    volumes: std::sync::Arc<crate::volume::VolumeFiles>,
 }
 
 impl SceneCache {
@@ -158,7 +162,7 @@ impl SceneCache {
     }
 
     pub fn counters(&self) -> BuildCounters {
-        BuildCounters { texture_reads: self.textures.loads(), ..self.counters }
+        BuildCounters { texture_reads: self.textures.loads(), volume_reads: self.volumes.reads(), ..self.counters }
     }
 
     /// The OBJ, MTL and image files to watch: those the last good build
@@ -183,8 +187,12 @@ impl SceneCache {
         if r.is_err() {
             // Files that failed to load (absent, or saved half-written) are
             // watched too, so that fixing them is seen.
-            self.failed_files =
-                self.objs.tried(desc).chain(self.textures.take_used().into_iter().map(|(p, _)| p)).collect();
+            self.failed_files = self
+                .objs
+                .tried(desc)
+                .chain(self.textures.take_used().into_iter().map(|(p, _)| p))
+                .chain(std::mem::take(&mut self.failed_volumes))
+                .collect();
         }
         r
     }
@@ -205,7 +213,12 @@ impl SceneCache {
             &mut fresh_warnings,
         )?;
 
-        let media = media::build(desc, registries)?;
+        let media = media::build(desc, registries, &geo, &self.volumes);
+        let volume_files = self.volumes.take();
+        if media.is_err() {
+            self.failed_volumes = volume_files.iter().map(|(p, _)| p.clone()).collect();
+        }
+        let media = media?;
         let mut warnings: Vec<String> = geo.warnings.iter().chain(&mats.warnings).cloned().collect();
         let mut light_warnings = Vec::new();
         // A hit on a material that reads no texture skips the UV
@@ -257,7 +270,7 @@ impl SceneCache {
             log::warn!("{w}");
         }
         // With the stamps they had when they were read.
-        self.files = self.objs.files(desc).chain(mats.files.iter().cloned()).collect();
+        self.files = self.objs.files(desc).chain(mats.files.iter().cloned()).chain(volume_files).collect();
         self.failed_files.clear();
         self.counters.scene_builds += 1;
         debug_assert!(lights[..emissive_triangles].iter().all(|l| matches!(l, Light::Area(_))));

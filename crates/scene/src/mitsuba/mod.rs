@@ -937,12 +937,13 @@ impl Mapper {
         if let Some(n) = self.media.get(&key) {
             return Ok(n.clone());
         }
-        if o.kind != "homogeneous" {
-            return Err(Self::unsupported(o, &["homogeneous"], &["heterogeneous"]));
+        if o.kind != "homogeneous" && o.kind != "heterogeneous" {
+            return Err(Self::unsupported(o, &["homogeneous", "heterogeneous"], &[]));
         }
         let name = o.id.clone().unwrap_or_else(|| self.fresh("medium"));
         let mut p = Props::new(o);
         let mut params = Params::new();
+        let heterogeneous = o.kind == "heterogeneous";
         // Mitsuba 3: sigma_t and albedo; 0.5: also sigma_a and sigma_s, and
         // densityMultiplier for scale.
         for (mname, ours) in [
@@ -966,8 +967,9 @@ impl Mapper {
             }
         }
         self.no_effect(&mut p, &["sample_emitters"]);
-        for (_, c) in &o.children {
+        for (cname, c) in &o.children {
             match c.tag.as_str() {
+                "volume" if heterogeneous => self.volume(c, cname.as_deref(), &mut params)?,
                 "phase" => {
                     let mut pp = Props::new(c);
                     match c.kind.as_str() {
@@ -999,14 +1001,61 @@ impl Mapper {
             &p,
             &["sigma_t", "albedo", "sigma_a", "sigma_s", "scale", "density_multiplier", "sample_emitters"],
         )?;
+        if heterogeneous && params.get("filename").is_none() {
+            return Err(Error::at(
+                o.loc.clone(),
+                "medium 'heterogeneous' needs a gridvolume for its sigma_t (3) or density (0.5)",
+            ));
+        }
         self.desc.media.push(ItemDesc {
             name: name.clone(),
-            kind: "homogeneous".into(),
+            kind: if heterogeneous { "grid" } else { "homogeneous" }.into(),
             params,
             origin: Origin::at(o.loc.clone()),
         });
         self.media.insert(key, name.clone());
         Ok(name)
+    }
+
+    /// A heterogeneous medium's `<volume>`: the density grid (`sigma_t` in
+    /// Mitsuba 3, `density` in 0.5; a `gridvolume`) or a constant albedo
+    /// (`constvolume`).
+    fn volume(&mut self, c: &Obj, name: Option<&str>, params: &mut Params) -> Result<()> {
+        let mut vp = Props::new(c);
+        match (name, c.kind.as_str()) {
+            (Some("sigma_t" | "density"), "gridvolume") => {
+                let f = vp.string("filename")?.ok_or_else(|| Error::at(c.loc.clone(), "gridvolume needs a filename"))?;
+                let dir = c.loc.file.parent().unwrap_or(Path::new("")).to_path_buf();
+                params.set("filename", ParamValue::String(dir.join(f).to_string_lossy().into_owned()), None);
+                // Mitsuba 3 maps the unit cube by to_world; 0.5 uses the
+                // file's box (then to_world, which must be absent here).
+                let m = vp.transform("to_world")?;
+                if self.dialect == Dialect::V3 || m.is_some() {
+                    let m = m.unwrap_or(Mat4::IDENTITY);
+                    let (lo, hi) = (m.transform_point3(Vec3::ZERO), m.transform_point3(Vec3::ONE));
+                    let axis_aligned = (m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.z, m.z_axis.x, m.z_axis.y) == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                    if !axis_aligned || !(hi.cmpgt(lo).all()) {
+                        return Err(Error::at(c.loc.clone(), "gridvolume: only a to_world of scales and translations is supported"));
+                    }
+                    params.set("min", ParamValue::Rgb(lo.to_array()), None);
+                    params.set("max", ParamValue::Rgb(hi.to_array()), None);
+                }
+                self.no_effect(&mut vp, &["use_grid_bbox", "filter_type", "wrap_mode", "raw", "accel"]);
+                self.finish(&vp, &["filename", "to_world", "use_grid_bbox", "filter_type", "wrap_mode", "raw", "accel"])
+            }
+            (Some("albedo"), "constvolume") => {
+                let v = vp.color("value")?.unwrap_or([0.75; 3]);
+                params.set("albedo", ParamValue::Rgb(v), None);
+                self.finish(&vp, &["value"])
+            }
+            (n, k) => Err(Error::at(
+                c.loc.clone(),
+                format!(
+                    "volume '{k}' as {}: supported are a gridvolume for sigma_t (density in 0.5) and a constvolume or constant albedo",
+                    n.unwrap_or("(unnamed)")
+                ),
+            )),
+        }
     }
 
     fn sensor(&mut self, o: &Obj) -> Result<()> {

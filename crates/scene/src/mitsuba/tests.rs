@@ -414,7 +414,9 @@ fn media_map_with_their_phase_and_interfaces() {
         .handles_media());
     // What is not supported says so.
     let e = err("heterogeneous", "3.0.0", r#"<medium type="heterogeneous" id="m"/>"#);
-    assert!(e.contains("heterogeneous") && e.contains("not supported"), "{e}");
+    assert!(e.contains("needs a gridvolume"), "{e}");
+    let e = err("homogenous", "3.0.0", r#"<medium type="homogenous" id="m"/>"#);
+    assert!(e.contains("did you mean 'homogeneous'"), "{e}");
     let e = err("medium-name", "3.0.0", r#"<shape type="sphere"><medium type="homogeneous" name="inside"/></shape>"#);
     assert!(e.contains("\"interior\" or \"exterior\""), "{e}");
 }
@@ -424,4 +426,27 @@ fn material_of(s: &ShapeDesc) -> String {
         ShapeDesc::Quad { material, .. } | ShapeDesc::Sphere { material, .. } => material.clone(),
         _ => panic!("{s:?}"),
     }
+}
+
+#[test]
+fn heterogeneous_media_map_to_grids() {
+    let vol = dir_with("heterogeneous-vol", &[]).join("smoke.vol");
+    crate::volume::write_vol(&vol, [2, 2, 2], &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], Vec3::ZERO, Vec3::ONE)
+        .unwrap();
+    let body = format!(
+        r#"<medium type="heterogeneous" id="smoke">
+            <volume name="sigma_t" type="gridvolume"><string name="filename" value="{}"/>
+                <transform name="to_world"><scale value="2"/><translate x="-1"/></transform></volume>
+            <float name="albedo" value="0.8"/><float name="scale" value="3"/>
+        </medium>
+        <shape type="sphere"><bsdf type="null"/><ref name="interior" id="smoke"/></shape>"#,
+        vol.display()
+    );
+    let (d, _) = ok("heterogeneous", "3.0.0", &body);
+    let m = &d.media[0];
+    assert_eq!((m.kind.as_str(), float(m, "scale")), ("grid", 3.0));
+    assert_eq!((rgb(&m.params, "min"), rgb(&m.params, "max")), ([-1.0, 0.0, 0.0], [1.0, 2.0, 2.0]));
+    crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
+    let e = err("rotated-grid", "3.0.0", &body.replace(r#"<translate x="-1"/>"#, r#"<rotate y="1" angle="30"/>"#));
+    assert!(e.contains("scales and translations"), "{e}");
 }

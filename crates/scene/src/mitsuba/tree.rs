@@ -15,8 +15,21 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
 /// The tags that make a plugin object.
-pub const PLUGIN_TAGS: [&str; 11] =
-    ["bsdf", "texture", "shape", "emitter", "sensor", "film", "sampler", "integrator", "rfilter", "medium", "phase"];
+pub const PLUGIN_TAGS: [&str; 12] = [
+    "bsdf",
+    "texture",
+    "shape",
+    "emitter",
+    "sensor",
+    "film",
+    "sampler",
+    "integrator",
+    "rfilter",
+    "medium",
+    "phase",
+    "volume",
+];
+
 const PROPERTY_TAGS: [&str; 11] =
     ["float", "integer", "boolean", "string", "rgb", "srgb", "spectrum", "blackbody", "vector", "point", "transform"];
 
