@@ -320,3 +320,53 @@ fn an_albedo_one_grid_is_a_white_furnace() {
         }
     }
 }
+
+fn subsurface_sphere(material: &str, media: &str, medium: &str) -> Scene {
+    scene(&format!(
+        r#"(
+        camera: (eye: (0.0, 0.0, 4.0), look_at: (0.0, 0.0, 0.0), fovy: 32.0, width: 24, height: 24),
+        materials: [(name: "skin", {material})],
+        media: [{media}],
+        shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "skin"{medium})],
+        lights: [Named((type: "environment", params: {{"radiance": 1.0}}))],
+    )"#
+    ))
+}
+
+/// `subsurface` is exactly a dielectric over the medium its albedo
+/// inversion gives, and brighter for a brighter colour.
+#[test]
+fn subsurface_builds_a_dielectric_over_the_inverted_medium() {
+    use caustic::bxdf::{subsurface_albedo, subsurface_extinction};
+    let (a, d) = ([0.8f32, 0.5, 0.2], [0.5f32, 0.25, 0.1]);
+    let ss = subsurface_sphere(
+        &format!(
+            r#"type: "subsurface", params: {{"color": ({}, {}, {}), "radius": ({}, {}, {}), "eta": 1.3}}"#,
+            a[0], a[1], a[2], d[0], d[1], d[2]
+        ),
+        "",
+        "",
+    );
+    assert!(ss.has_media() && ss.interfaces.len() == 1);
+    let sigma_t: Vec<f32> = (0..3).map(|c| subsurface_extinction(a[c], d[c])).collect();
+    let alpha: Vec<f32> = (0..3).map(|c| subsurface_albedo(a[c])).collect();
+    let explicit = subsurface_sphere(
+        r#"type: "dielectric", params: {"eta": 1.3}"#,
+        &format!(
+            r#"(name: "inside", type: "homogeneous", params: {{"sigma_t": ({}, {}, {}), "albedo": ({}, {}, {})}})"#,
+            sigma_t[0], sigma_t[1], sigma_t[2], alpha[0], alpha[1], alpha[2]
+        ),
+        r#", medium: (interior: "inside")"#,
+    );
+    let (e, bound) = converges_to((&explicit, &volpath(64), 64), (&ss, &volpath(64), 64));
+    assert!(e <= bound, "block relMSE {e:.3e} > bound {bound:.3e}");
+    // Brighter colours, brighter spheres.
+    let mut last = 0.0;
+    for c in [0.2, 0.5, 0.9] {
+        let s = subsurface_sphere(&format!(r#"type: "subsurface", params: {{"color": {c}, "radius": 0.3}}"#), "", "");
+        let out = render_with(&s, &volpath(256), 32, 2);
+        let (m, _) = region_stats(&out.image.pixels, 24, on_sphere(24))[1];
+        assert!(m > last, "colour {c}: {m} after {last}");
+        last = m;
+    }
+}

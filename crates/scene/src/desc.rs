@@ -54,9 +54,11 @@ impl SceneDesc {
     }
 
     /// Whether anything is in a participating medium: a shape names one on
-    /// a side, or the camera sits in one.
+    /// a side, the camera sits in one, or a `subsurface` material makes one.
     pub fn uses_media(&self) -> bool {
-        self.camera.medium.is_some() || self.shapes.iter().any(|s| s.medium().is_boundary())
+        self.camera.medium.is_some()
+            || self.shapes.iter().any(|s| s.medium().is_boundary())
+            || self.materials.iter().any(|m| m.kind == "subsurface")
     }
 }
 

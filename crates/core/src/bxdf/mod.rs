@@ -58,6 +58,7 @@ builtin_bxdfs! {
     roughplastic::RoughPlasticMaterial => RoughPlastic,
     principled::PrincipledMaterial => Principled,
     null::NullMaterial => Null,
+    subsurface::SubsurfaceMaterial => Subsurface,
 }
 
 pub type BxdfRegistry = Registry<Material, crate::context::BuildContext>;

@@ -5,9 +5,9 @@
 use super::geometry::RawGeometry;
 use crate::desc::SceneDesc;
 use crate::volume::VolumeFiles;
+use caustic_core::bxdf::Material;
 use caustic_core::error::{suggest, Error, ErrorKind, Result};
-use caustic_core::medium::Medium;
-use caustic_core::medium::MediumContext;
+use caustic_core::medium::{Medium, MediumContext};
 use caustic_core::registries::Registries;
 use caustic_core::scene::{MediumInterface, NONE};
 use std::sync::Arc;
@@ -19,13 +19,45 @@ pub(crate) struct Media {
     /// Per shape, its index in `interfaces` (`NONE`: no boundary).
     pub shape_interface: Vec<u32>,
     pub camera: u32,
+    /// Per material, the interior medium a `subsurface` material made
+    /// (`NONE` for other materials).
+    pub subsurface: Vec<u32>,
 }
 
 impl Media {
-    /// The interface of a triangle in geometry slot `slot`.
-    pub fn of_slot(&self, geo: &RawGeometry, slot: u32) -> u32 {
+    /// The interface of a triangle in geometry slot `slot` with material
+    /// `material`: a `subsurface` material's own medium inside (and the
+    /// shape's exterior outside), else the shape's interface.
+    pub fn of_slot(&mut self, geo: &RawGeometry, slot: u32, material: u32) -> u32 {
         let shape = geo.shape_slots.partition_point(|&s| s <= slot).saturating_sub(1);
-        self.shape_interface.get(shape).copied().unwrap_or(NONE)
+        let own = self.shape_interface.get(shape).copied().unwrap_or(NONE);
+        let Some(&inside) = self.subsurface.get(material as usize).filter(|&&m| m != NONE) else { return own };
+        let exterior = self.interfaces.get(own as usize).map_or(NONE, |i| i.exterior);
+        let interface = MediumInterface { interior: inside, exterior };
+        self.intern(interface)
+    }
+
+    fn intern(&mut self, interface: MediumInterface) -> u32 {
+        (self.interfaces.iter().position(|x| *x == interface).unwrap_or_else(|| {
+            self.interfaces.push(interface);
+            self.interfaces.len() - 1
+        })) as u32
+    }
+
+    /// Makes the interior media of the `subsurface` materials.
+    pub fn add_subsurface(&mut self, materials: &[Material], names: &[String]) {
+        self.subsurface = materials
+            .iter()
+            .enumerate()
+            .map(|(i, m)| match m {
+                Material::Subsurface(s) => {
+                    self.list.push(Medium::Homogeneous(s.medium()));
+                    self.names.push(format!("{}.interior", names.get(i).map_or("subsurface", String::as_str)));
+                    (self.list.len() - 1) as u32
+                }
+                _ => NONE,
+            })
+            .collect();
     }
 }
 
@@ -77,5 +109,5 @@ pub(crate) fn build(
         shape_interface.push(at as u32);
     }
     let camera = index(&desc.camera.medium, &|| "the camera".to_string())?;
-    Ok(Media { list, names, interfaces, shape_interface, camera })
+    Ok(Media { list, names, interfaces, shape_interface, camera, subsurface: Vec::new() })
 }

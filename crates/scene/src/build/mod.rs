@@ -218,7 +218,8 @@ impl SceneCache {
         if media.is_err() {
             self.failed_volumes = volume_files.iter().map(|(p, _)| p.clone()).collect();
         }
-        let media = media?;
+        let mut media = media?;
+        media.add_subsurface(&mats.list, &mats.names);
         let mut warnings: Vec<String> = geo.warnings.iter().chain(&mats.warnings).cloned().collect();
         let mut light_warnings = Vec::new();
         // A hit on a material that reads no texture skips the UV
@@ -228,7 +229,7 @@ impl SceneCache {
             .map(|i| {
                 let material = mats.slot_material[geo.prim_slot[i] as usize];
                 let uvs = if reads_uv.get(material as usize).copied().unwrap_or(true) { geo.prim_uvs[i] } else { NONE };
-                let interface = media.of_slot(&geo, geo.prim_slot[i]);
+                let interface = media.of_slot(&geo, geo.prim_slot[i], material);
                 Prim { material, light: NONE, normals: geo.prim_normals[i], uvs, interface }
             })
             .collect();
