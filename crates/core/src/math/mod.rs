@@ -7,6 +7,7 @@
 pub mod distribution;
 mod frame;
 mod offset;
+pub mod quadrature;
 mod rgb;
 mod rng;
 pub mod spectrum;
@@ -16,7 +17,7 @@ pub mod warp;
 pub use frame::Frame;
 pub use offset::{gamma, next_float_down, next_float_up, offset_ray_origin, MACHINE_EPSILON};
 pub use rgb::Rgb;
-pub use rng::{hash_u64, Pcg32};
+pub use rng::{hash_u64, rng_for, Pcg32};
 
 pub use glam::{Vec2, Vec3};
 

@@ -47,6 +47,19 @@ pub fn hash_u64(mut x: u64) -> u64 {
     x ^ (x >> 31)
 }
 
+/// A generator seeded by the labels of what it is used for (the
+/// conformance suites: adding a case leaves the others' numbers alone).
+pub fn rng_for(labels: &[&str]) -> Pcg32 {
+    let mut h = 0x0063_6175_7374_6963; // "caustic"
+    for label in labels {
+        for b in label.bytes() {
+            h = hash_u64(h ^ b as u64);
+        }
+        h = hash_u64(h ^ 0xff);
+    }
+    Pcg32::new(h, hash_u64(h))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,9 +19,9 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::{Medium, MediumRegistry, Phase};
-use crate::bxdf::conformance::quadrature::{integrate, Rect};
-use crate::bxdf::conformance::rng_for;
 use crate::error::Location;
+use crate::math::quadrature::{integrate, Rect};
+use crate::math::rng_for;
 use crate::math::{stats, Frame, Pcg32, Ray, Rgb, Vec3};
 use crate::registry::Conformance;
 use std::f64::consts::PI;

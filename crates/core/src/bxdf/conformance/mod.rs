@@ -41,13 +41,13 @@
 // Checks are written `if !(x <= limit) { fail }` so that a NaN fails them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub(crate) mod quadrature;
 #[cfg(test)]
 mod tests;
 
 use super::{BsdfSample, BxdfFlags, BxdfModel, TransportMode};
-use crate::math::{hash_u64, stats, warp, Pcg32, Rgb, Vec3};
-use quadrature::Rect;
+use crate::math::quadrature::{self, Rect};
+pub(crate) use crate::math::rng_for;
+use crate::math::{stats, warp, Pcg32, Rgb, Vec3};
 use rayon::prelude::*;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use std::fmt;
@@ -119,18 +119,6 @@ fn uniform_sphere(rng: &mut Pcg32) -> Vec3 {
 fn upper_hemisphere(rng: &mut Pcg32) -> Vec3 {
     let w = uniform_sphere(rng);
     Vec3::new(w.x, w.y, w.z.abs())
-}
-
-/// A generator seeded by the labels of what it is used for.
-pub(crate) fn rng_for(labels: &[&str]) -> Pcg32 {
-    let mut h = 0x0063_6175_7374_6963; // "caustic"
-    for label in labels {
-        for b in label.bytes() {
-            h = hash_u64(h ^ b as u64);
-        }
-        h = hash_u64(h ^ 0xff);
-    }
-    Pcg32::new(h, hash_u64(h))
 }
 
 /// `Ok(summary)` or `Err(why it failed)`.

@@ -23,7 +23,6 @@ type Nodes = [[f64; 3]; 3];
 /// `(∫∫ f over r, error estimate)`, aiming at an absolute error `tol`:
 /// tensor Simpson on 3×3 nodes against its four quarters (5×5 nodes),
 /// Richardson-corrected where they agree, subdivided where they do not.
-#[cfg_attr(not(test), allow(dead_code))]
 pub fn integrate(f: &impl Fn(f64, f64) -> f64, r: Rect, tol: f64) -> (f64, f64) {
     integrate_from_depth(f, r, tol, MIN_DEPTH)
 }
