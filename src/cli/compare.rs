@@ -17,6 +17,35 @@ pub(crate) fn parse_rect(s: &str) -> Result<caustic::bench::metrics::Mask, Strin
     }
 }
 
+/// `--exact`: the same size and the same f32 bits in every pixel.
+pub fn exact(test: &Path, reference: &Path) -> Result<i32> {
+    let t = caustic::image_io::read_image(test)?;
+    let r = caustic::image_io::read_image(reference)?;
+    if (t.width, t.height) != (r.width, r.height) {
+        println!("different sizes: {}x{} and {}x{}", t.width, t.height, r.width, r.height);
+        return Ok(1);
+    }
+    let bits = |c: &caustic::math::Rgb| c.0.map(f32::to_bits);
+    let differ: Vec<usize> = (0..t.pixels.len()).filter(|&i| bits(&t.pixels[i]) != bits(&r.pixels[i])).collect();
+    match differ.first() {
+        None => {
+            println!("identical: {}x{}, every pixel the same bit for bit", t.width, t.height);
+            Ok(0)
+        }
+        Some(&i) => {
+            let (x, y) = (i as u32 % t.width, i as u32 / t.width);
+            println!(
+                "{} of {} pixels differ; the first at ({x}, {y}): {:?} and {:?}",
+                differ.len(),
+                t.pixels.len(),
+                t.pixels[i].0,
+                r.pixels[i].0
+            );
+            Ok(1)
+        }
+    }
+}
+
 pub fn run(
     test: &Path,
     reference: &Path,

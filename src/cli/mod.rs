@@ -6,6 +6,7 @@
 mod bench;
 mod compare;
 mod convert;
+mod merge;
 mod plugins;
 mod render;
 mod stress;
@@ -71,7 +72,14 @@ pub enum Command {
         /// set's Mitsuba 0.5 EXRs (5x108 pixels near the bottom-right).
         #[arg(long, conflicts_with = "mask")]
         mitsuba_banner: bool,
+        /// Only check that the two images are the same bit for bit (every
+        /// pixel's f32 values); exits 1 where one differs.
+        #[arg(long, conflicts_with_all = ["blocks", "error_image", "mask", "mitsuba_banner"])]
+        exact: bool,
     },
+    /// Merge the partial EXRs of `render --shard` into the image of the
+    /// whole render (bit for bit the single-machine render's).
+    Merge(merge::MergeArgs),
     /// Time against error: render scenes at an spp or time ladder with
     /// several integrator variants, compare with a reference, write a CSV,
     /// plots and an equal-time table.
@@ -156,9 +164,11 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Fuzz { inputs, reader, seed, keep } => stress::fuzz(inputs, reader.as_deref(), seed, &keep),
         Command::Storm { saves, seconds, seed, front } => stress::storm(saves, seconds, seed, front.as_deref()),
         Command::Convert { input, output, defines } => convert::run(&input, &output, &defines),
-        Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner } => {
+        Command::Compare { test, reference, exact: true, .. } => compare::exact(&test, &reference),
+        Command::Compare { test, reference, blocks, error_image, error_metric, mask, mitsuba_banner, exact: false } => {
             compare::run(&test, &reference, blocks, error_image.as_deref(), &error_metric, mask, mitsuba_banner)
         }
+        Command::Merge(a) => merge::run(a),
     }
 }
 

@@ -1,6 +1,16 @@
 //! The film: per-pixel sums of radiance samples with a box filter (each
 //! sample counts for the pixel it falls in, weight 1), as Mitsuba's `box`.
-//! Sums are f64 so that long renders do not lose small contributions.
+//!
+//! **Sums are exact.** Each sample's value is rounded once (toward zero)
+//! to a multiple of [`QUANTUM`] (2^-56) and summed as a 128-bit integer ([`Fixed`]), so a
+//! pixel's sum does not depend on the order its samples were added in:
+//! tiles merged in any order, sample ranges rendered apart (`--shard`,
+//! `--resume`) and partial films added together ([`Film::add`]) give the
+//! same sums bit for bit as one render of all the samples. The rounding
+//! is at most 2^-57 per sample, far below what an f32 image resolves; a
+//! sample's magnitude is clamped to [`MAX_SAMPLE`] (2^56), which leaves
+//! room for 2^15 such samples in a pixel before the sum would wrap (sums
+//! wrap rather than trap, so even then the result is order-independent).
 //!
 //! **Splats** (light tracing, BDPT's t = 1 strategies) are kept apart from
 //! the per-pixel samples: a light path may add to any pixel, so its
@@ -17,14 +27,61 @@
 use crate::camera::PixelFilter;
 use crate::math::Rgb;
 
+/// A sum of sample values in units of [`QUANTUM`].
+pub type Fixed = i128;
+/// An RGB sum of [`Fixed`] values.
+pub type Fixed3 = [Fixed; 3];
+
+/// log2 of the film's fixed-point unit.
+pub const QUANTUM_BITS: i32 = 56;
+/// The unit sums count in: 2^-56.
+pub const QUANTUM: f64 = 1.0 / (1u64 << QUANTUM_BITS) as f64;
+/// The largest sample magnitude the film adds; larger ones are clamped.
+pub const MAX_SAMPLE: f64 = (1u64 << QUANTUM_BITS) as f64;
+
+/// `v` in film units: a multiple of [`QUANTUM`], rounded toward zero
+/// (exact for every |v| >= 2^-33, whose scaled value is a whole number),
+/// clamped to +-[`MAX_SAMPLE`]. The scaled value is below 2^112, which an
+/// i128 holds; the common case, |v| < 128, converts in one instruction.
+#[inline]
+pub fn to_fixed(v: f64) -> Fixed {
+    const SCALE: f64 = (1u64 << QUANTUM_BITS) as f64;
+    let x = v * SCALE;
+    if x.abs() < 9.2e18 {
+        x as i64 as Fixed
+    } else {
+        (v.clamp(-MAX_SAMPLE, MAX_SAMPLE) * SCALE) as Fixed
+    }
+}
+
+/// A film sum as a float (the nearest f64).
+#[inline]
+pub fn from_fixed(s: Fixed) -> f64 {
+    s as f64 * QUANTUM
+}
+
+#[inline]
+fn add_rgb(d: &mut Fixed3, l: Rgb) {
+    for (d, v) in d.iter_mut().zip(l.0) {
+        *d = d.wrapping_add(to_fixed(v as f64));
+    }
+}
+
+#[inline]
+fn add_fixed(d: &mut Fixed3, s: &Fixed3) {
+    for (d, s) in d.iter_mut().zip(s) {
+        *d = d.wrapping_add(*s);
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Film {
     pub width: u32,
     pub height: u32,
-    sum: Vec<[f64; 3]>,
+    sum: Vec<Fixed3>,
     count: Vec<u32>,
     /// Sums of splats (empty until the first one).
-    splat: Vec<[f64; 3]>,
+    splat: Vec<Fixed3>,
     /// Light paths traced for the splats, over the whole film.
     light_paths: u64,
 }
@@ -86,7 +143,7 @@ pub struct SplatImage {
     width: u32,
     height: u32,
     filter: PixelFilter,
-    sum: Vec<[f64; 3]>,
+    sum: Vec<Fixed3>,
     /// Light paths (or chain steps) these splats came from.
     pub light_paths: u64,
 }
@@ -102,7 +159,7 @@ impl SplatImage {
             return;
         }
         if self.sum.is_empty() {
-            self.sum = vec![[0.0; 3]; (self.width * self.height) as usize];
+            self.sum = vec![[0; 3]; (self.width * self.height) as usize];
         }
         let sum = &mut self.sum;
         spread(self.filter, self.width, self.height, raster, |i, wgt| add_weighted(&mut sum[i], l, wgt));
@@ -118,10 +175,8 @@ fn counts(width: u32, height: u32, raster: [f32; 2], l: Rgb) -> bool {
 
 /// `d += l * wgt`, the product in f32 (as a camera sample's value is).
 #[inline]
-fn add_weighted(d: &mut [f64; 3], l: Rgb, wgt: f32) {
-    for (d, v) in d.iter_mut().zip(l.0) {
-        *d += (v * wgt) as f64;
-    }
+fn add_weighted(d: &mut Fixed3, l: Rgb, wgt: f32) {
+    add_rgb(d, Rgb(l.0.map(|v| v * wgt)));
 }
 
 /// Each pixel `filter` gives a sample at `raster` weight in, with that weight.
@@ -150,24 +205,21 @@ pub struct Tile {
     pub y0: u32,
     pub w: u32,
     pub h: u32,
-    sum: Vec<[f64; 3]>,
+    sum: Vec<Fixed3>,
     count: Vec<u32>,
 }
 
 impl Tile {
     pub fn new(x0: u32, y0: u32, w: u32, h: u32) -> Tile {
         let n = (w * h) as usize;
-        Tile { x0, y0, w, h, sum: vec![[0.0; 3]; n], count: vec![0; n] }
+        Tile { x0, y0, w, h, sum: vec![[0; 3]; n], count: vec![0; n] }
     }
 
     /// Adds one finite sample to pixel (x, y) in film coordinates.
     #[inline]
     pub fn add_sample(&mut self, x: u32, y: u32, l: Rgb) {
         let i = ((y - self.y0) * self.w + (x - self.x0)) as usize;
-        let s = &mut self.sum[i];
-        s[0] += l.0[0] as f64;
-        s[1] += l.0[1] as f64;
-        s[2] += l.0[2] as f64;
+        add_rgb(&mut self.sum[i], l);
         self.count[i] += 1;
     }
 }
@@ -175,7 +227,7 @@ impl Tile {
 impl Film {
     pub fn new(width: u32, height: u32) -> Film {
         let n = (width * height) as usize;
-        Film { width, height, sum: vec![[0.0; 3]; n], count: vec![0; n], splat: Vec::new(), light_paths: 0 }
+        Film { width, height, sum: vec![[0; 3]; n], count: vec![0; n], splat: Vec::new(), light_paths: 0 }
     }
 
     /// Adds a tile's splats (in the order they were made).
@@ -183,9 +235,7 @@ impl Film {
         if s.is_empty() {
             return;
         }
-        if self.splat.is_empty() {
-            self.splat = vec![[0.0; 3]; (self.width * self.height) as usize];
-        }
+        self.splats_allocated();
         let splat = &mut self.splat;
         for (raster, l) in &s.list {
             s.spread(*raster, |i, wgt| add_weighted(&mut splat[i], *l, wgt));
@@ -195,15 +245,19 @@ impl Film {
 
     /// Adds a chain's summed splats.
     pub fn merge_splat_image(&mut self, s: &SplatImage) {
-        if self.splat.is_empty() && !s.sum.is_empty() {
-            self.splat = vec![[0.0; 3]; (self.width * self.height) as usize];
+        if !s.sum.is_empty() {
+            self.splats_allocated();
         }
         for (d, v) in self.splat.iter_mut().zip(&s.sum) {
-            for c in 0..3 {
-                d[c] += v[c];
-            }
+            add_fixed(d, v);
         }
         self.light_paths += s.light_paths;
+    }
+
+    fn splats_allocated(&mut self) {
+        if self.splat.is_empty() {
+            self.splat = vec![[0; 3]; (self.width * self.height) as usize];
+        }
     }
 
     /// Light paths traced for splats so far.
@@ -227,10 +281,7 @@ impl Film {
             for x in 0..t.w {
                 let ti = (y * t.w + x) as usize;
                 let fi = ((t.y0 + y) * self.width + t.x0 + x) as usize;
-                let (s, d) = (&t.sum[ti], &mut self.sum[fi]);
-                d[0] += s[0];
-                d[1] += s[1];
-                d[2] += s[2];
+                add_fixed(&mut self.sum[fi], &t.sum[ti]);
                 self.count[fi] += t.count[ti];
             }
         }
@@ -239,21 +290,18 @@ impl Film {
     /// Adds one sample directly (for integrators that splat).
     pub fn add_sample(&mut self, x: u32, y: u32, l: Rgb) {
         let i = (y * self.width + x) as usize;
-        for c in 0..3 {
-            self.sum[i][c] += l.0[c] as f64;
-        }
+        add_rgb(&mut self.sum[i], l);
         self.count[i] += 1;
     }
 
     pub fn pixel(&self, x: u32, y: u32) -> Rgb {
         let i = (y * self.width + x) as usize;
         let n = self.count[i].max(1) as f64;
-        let s = self.sum[i];
-        let mut v = [s[0] / n, s[1] / n, s[2] / n];
+        let mut v = self.sum[i].map(|s| from_fixed(s) / n);
         if self.light_paths > 0 && !self.splat.is_empty() {
             let scale = (self.width as f64 * self.height as f64) / self.light_paths as f64;
-            for (c, v) in v.iter_mut().enumerate() {
-                *v += self.splat[i][c] * scale;
+            for (v, s) in v.iter_mut().zip(self.splat[i]) {
+                *v += from_fixed(s) * scale;
             }
         }
         Rgb(v.map(|c| c as f32))
@@ -264,8 +312,65 @@ impl Film {
         (0..self.height).flat_map(|y| (0..self.width).map(move |x| (x, y))).map(|(x, y)| self.pixel(x, y)).collect()
     }
 
+    /// Each pixel's sum of samples, row by row from the top.
+    pub fn sums(&self) -> &[Fixed3] {
+        &self.sum
+    }
+
+    /// Each pixel's number of samples.
+    pub fn counts(&self) -> &[u32] {
+        &self.count
+    }
+
+    /// Each pixel's sum of splats; empty if nothing splatted.
+    pub fn splat_sums(&self) -> &[Fixed3] {
+        &self.splat
+    }
+
+    /// A film from what [`Film::sums`], [`Film::counts`], [`Film::splat_sums`]
+    /// and [`Film::light_paths`] gave (a partial render read back); `None`
+    /// if a part is not `width * height` long (the splats may be empty).
+    pub fn from_parts(
+        width: u32,
+        height: u32,
+        sum: Vec<Fixed3>,
+        count: Vec<u32>,
+        splat: Vec<Fixed3>,
+        light_paths: u64,
+    ) -> Option<Film> {
+        let n = width as usize * height as usize;
+        (sum.len() == n && count.len() == n && (splat.is_empty() || splat.len() == n)).then_some(Film {
+            width,
+            height,
+            sum,
+            count,
+            splat,
+            light_paths,
+        })
+    }
+
+    /// Adds another film of the same size: its samples, splats and light
+    /// paths, exactly (the sums are integers), so films of disjoint sample
+    /// sets add up to the film of their union in any order.
+    pub fn add(&mut self, o: &Film) {
+        assert_eq!((self.width, self.height), (o.width, o.height), "films of different sizes");
+        for (d, s) in self.sum.iter_mut().zip(&o.sum) {
+            add_fixed(d, s);
+        }
+        for (d, c) in self.count.iter_mut().zip(&o.count) {
+            *d += c;
+        }
+        if !o.splat.is_empty() {
+            self.splats_allocated();
+            for (d, s) in self.splat.iter_mut().zip(&o.splat) {
+                add_fixed(d, s);
+            }
+        }
+        self.light_paths += o.light_paths;
+    }
+
     pub fn clear(&mut self) {
-        self.sum.iter_mut().for_each(|s| *s = [0.0; 3]);
+        self.sum.iter_mut().for_each(|s| *s = [0; 3]);
         self.count.iter_mut().for_each(|c| *c = 0);
         self.splat = Vec::new();
         self.light_paths = 0;

@@ -79,4 +79,8 @@ impl Integrator for GuardedIntegrator {
     fn handles_media(&self) -> bool {
         catch_panic(|| self.inner.handles_media()).unwrap_or(false)
     }
+
+    fn independent_samples(&self) -> bool {
+        catch_panic(|| self.inner.independent_samples()).unwrap_or(false)
+    }
 }

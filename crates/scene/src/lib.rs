@@ -23,6 +23,7 @@ pub mod live;
 pub mod mitsuba;
 pub mod mtl;
 pub mod obj;
+pub mod partial;
 pub mod reload;
 pub mod ron;
 pub mod stamp;

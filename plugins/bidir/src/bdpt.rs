@@ -98,6 +98,10 @@ impl Integrator for Bdpt {
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
         render_pixel_pass(self, scene, film, ctx)
     }
+
+    fn independent_samples(&self) -> bool {
+        true
+    }
 }
 
 impl PixelIntegrator for Bdpt {

@@ -32,6 +32,10 @@ impl Integrator for DebugIntegrator {
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
         render_pixel_pass(self, scene, film, ctx)
     }
+
+    fn independent_samples(&self) -> bool {
+        true
+    }
 }
 
 impl PixelIntegrator for DebugIntegrator {
@@ -72,6 +76,10 @@ macro_rules! debug_views {
             }
             // A view of the surfaces: media have no say in it.
             fn handles_media(&self) -> bool {
+                true
+            }
+
+            fn independent_samples(&self) -> bool {
                 true
             }
         }

@@ -16,6 +16,10 @@ impl Integrator for DirectIntegrator {
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
         self.0.render_pass(scene, film, ctx)
     }
+
+    fn independent_samples(&self) -> bool {
+        true
+    }
 }
 
 impl BuiltinIntegrator for DirectIntegrator {

@@ -127,6 +127,16 @@ pub trait Integrator: Send + Sync {
     fn handles_media(&self) -> bool {
         false
     }
+    /// Whether sample `s` of a pixel depends only on (seed, pixel, `s`),
+    /// never on the passes before it, so that sample ranges rendered
+    /// apart (`--shard`, `--resume`) add up to the render of all of them.
+    /// Per-pixel integrators ([`render_pixel_pass`]) are; ones that carry
+    /// state from pass to pass (Markov chains, reservoirs of the last
+    /// frame) are not, and are refused shards and resumes. The default is
+    /// the safe answer, no.
+    fn independent_samples(&self) -> bool {
+        false
+    }
 }
 
 /// Radiance along one camera ray; `rays` counts the rays traced.

@@ -69,6 +69,10 @@ impl Integrator for PathIntegrator {
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
         render_pixel_pass(self, scene, film, ctx)
     }
+
+    fn independent_samples(&self) -> bool {
+        true
+    }
 }
 
 impl BuiltinIntegrator for PathIntegrator {

@@ -75,6 +75,10 @@ impl Integrator for VolPathIntegrator {
     fn handles_media(&self) -> bool {
         true
     }
+
+    fn independent_samples(&self) -> bool {
+        true
+    }
 }
 
 impl BuiltinIntegrator for VolPathIntegrator {
