@@ -3,7 +3,7 @@
 use super::{output_paths, write_outputs, RenderRecord};
 use anyhow::{Context, Result};
 use caustic::image_io::RgbImage;
-use caustic::scene::partial::{merge, read_partial};
+use caustic::scene::partial::{merge, read_partial_info};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -27,12 +27,8 @@ pub struct MergeArgs {
 
 pub fn run(a: MergeArgs) -> Result<i32> {
     let start = std::time::Instant::now();
-    let mut parts = Vec::with_capacity(a.parts.len());
-    for p in &a.parts {
-        parts.push((p.clone(), read_partial(p).with_context(|| format!("cannot merge {}", p.display()))?));
-    }
-    let settings = parts.first().map(|(_, p)| p.header.settings.clone()).unwrap_or_default();
-    let m = merge(parts, a.partial)?;
+    let settings = read_partial_info(&a.parts[0]).map(|i| i.header.settings).unwrap_or_default();
+    let m = merge(&a.parts, a.partial).context("cannot merge")?;
     let (w, h) = (m.film.width, m.film.height);
     let img = RgbImage { width: w, height: h, pixels: m.film.image() };
     let (png, exr) = output_paths(&a.out, Some(&a.out));

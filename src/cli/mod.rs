@@ -155,6 +155,9 @@ pub enum Command {
 /// Runs the command; the exit code on success (130 when interrupted).
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
+        Command::Render(a) if a.watch && (a.shard.is_some() || a.checkpoint.is_some()) => {
+            bail!("--watch renders the scene again on every change; it does not go with --shard or --checkpoint")
+        }
         Command::Render(a) if a.watch => watch::run(&a, render::overrides(&a)?),
         Command::Render(a) => render::run(a),
         Command::View { scene, size, plugins } => view::run(scene, size, &plugins),

@@ -144,17 +144,19 @@ pub fn write_partial(path: &Path, p: &Partial) -> Result<()> {
     })
 }
 
-/// Reads a partial written by [`write_partial`]; a clear error for any
-/// other file.
-pub fn read_partial(path: &Path) -> Result<Partial> {
-    use exr::prelude::{read_all_flat_layers_from_file, AttributeValue, FlatSamples, Text};
-    crate::images::check_exr_header(path)?;
-    let img = read_all_flat_layers_from_file(path).map_err(|e| Error::image(path, e.to_string()))?;
-    let [layer] = img.layer_data.as_slice() else {
-        return Err(bad(path, "expected one layer"));
-    };
+/// What a partial's header says, without its pixels: the header, the
+/// size and the splats' light paths.
+pub struct PartialInfo {
+    pub header: PartialHeader,
+    pub width: u32,
+    pub height: u32,
+    pub light_paths: u64,
+}
+
+fn parse_header(path: &Path, attrs: &exr::meta::header::LayerAttributes, size: (usize, usize)) -> Result<PartialInfo> {
+    use exr::prelude::{AttributeValue, Text};
     let attr = |k: &str| -> Result<String> {
-        match layer.attributes.other.get(&Text::from(k)) {
+        match attrs.other.get(&Text::from(k)) {
             Some(AttributeValue::Text(t)) => Ok(String::from_utf8_lossy(t.bytes()).into_owned()),
             _ => Err(bad(path, format!("no `{k}` attribute"))),
         }
@@ -186,7 +188,30 @@ pub fn read_partial(path: &Path) -> Result<Partial> {
         stop: Stop::parse(&stop).ok_or_else(|| bad(path, format!("`caustic.stop` is `{stop}`")))?,
         version: attr("caustic.version")?,
     };
-    let size = layer.size;
+    Ok(PartialInfo { header, width: size.0 as u32, height: size.1 as u32, light_paths: num("caustic.light_paths")? })
+}
+
+/// Reads only a partial's header (fast: no pixels).
+pub fn read_partial_info(path: &Path) -> Result<PartialInfo> {
+    crate::images::check_exr_header(path)?;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| Error::image(path, e.to_string()))?;
+    let [h] = meta.headers.as_slice() else {
+        return Err(bad(path, "expected one layer"));
+    };
+    parse_header(path, &h.own_attributes, (h.layer_size.0, h.layer_size.1))
+}
+
+/// Reads a partial written by [`write_partial`]; a clear error for any
+/// other file.
+pub fn read_partial(path: &Path) -> Result<Partial> {
+    use exr::prelude::{read_all_flat_layers_from_file, FlatSamples};
+    crate::images::check_exr_header(path)?;
+    let img = read_all_flat_layers_from_file(path).map_err(|e| Error::image(path, e.to_string()))?;
+    let [layer] = img.layer_data.as_slice() else {
+        return Err(bad(path, "expected one layer"));
+    };
+    let size = (layer.size.0, layer.size.1);
+    let info = parse_header(path, &layer.attributes, size)?;
     let n = size.0 * size.1;
     let mut u32s: HashMap<String, &Vec<u32>> = HashMap::new();
     for ch in &layer.channel_data.list {
@@ -212,9 +237,9 @@ pub fn read_partial(path: &Path) -> Result<Partial> {
     let count = channel(COUNT)?.clone();
     let sum = sums("sum")?;
     let splat = if u32s.contains_key(&word_channel("splat", 0, 0)) { sums("splat")? } else { Vec::new() };
-    let film = Film::from_parts(size.0 as u32, size.1 as u32, sum, count, splat, num("caustic.light_paths")?)
+    let film = Film::from_parts(info.width, info.height, sum, count, splat, info.light_paths)
         .ok_or_else(|| bad(path, "channels of the wrong size"))?;
-    Ok(Partial { header, film })
+    Ok(Partial { header: info.header, film })
 }
 
 /// A hash (SHA-256, hex) of the scene file and every file it loaded:
@@ -311,11 +336,15 @@ pub struct Merged {
 /// have finished its range (or stopped at its time limit); errors name
 /// the missing or unfinished ones. The sums are exact, so the result is
 /// the same in any order of `parts`; they are added in shard order anyway.
-pub fn merge(mut parts: Vec<(PathBuf, Partial)>, allow_incomplete: bool) -> Result<Merged> {
+pub fn merge(paths: &[PathBuf], allow_incomplete: bool) -> Result<Merged> {
     let invalid = |m: String| Error::new(ErrorKind::Invalid, m);
-    if parts.is_empty() {
+    if paths.is_empty() {
         return Err(invalid("no partial renders to merge".into()));
     }
+    // The headers first (no pixels), so that a bad set fails at once and
+    // only one part's pixels are in memory at a time.
+    let mut parts: Vec<(PathBuf, PartialInfo)> =
+        paths.iter().map(|p| Ok((p.clone(), read_partial_info(p)?))).collect::<Result<_>>()?;
     parts.sort_by_key(|(_, p)| p.header.shard.0);
     let (first_path, first) = (&parts[0].0, &parts[0].1);
     let h0 = &first.header;
@@ -360,11 +389,11 @@ pub fn merge(mut parts: Vec<(PathBuf, Partial)>, allow_incomplete: bool) -> Resu
         if h.shard.1 != n {
             return Err(differs("shard counts", &n.to_string(), &h.shard.1.to_string()));
         }
-        if (p.film.width, p.film.height) != (first.film.width, first.film.height) {
+        if (p.width, p.height) != (first.width, first.height) {
             return Err(differs(
                 "sizes",
-                &format!("{}x{}", first.film.width, first.film.height),
-                &format!("{}x{}", p.film.width, p.film.height),
+                &format!("{}x{}", first.width, first.height),
+                &format!("{}x{}", p.width, p.height),
             ));
         }
         let i = h.shard.0;
@@ -421,9 +450,13 @@ pub fn merge(mut parts: Vec<(PathBuf, Partial)>, allow_incomplete: bool) -> Resu
             }
         }
     }
-    let mut film = Film::new(first.film.width, first.film.height);
-    for (_, p) in &parts {
-        film.add(&p.film);
+    let mut film = Film::new(first.width, first.height);
+    for (path, info) in &parts {
+        let part = read_partial(path)?;
+        if part.header != info.header {
+            return Err(invalid(format!("{}: changed while it was being merged", path.display())));
+        }
+        film.add(&part.film);
     }
     let counts = film.counts();
     let spp = (counts.iter().copied().min().unwrap_or(0), counts.iter().copied().max().unwrap_or(0));
