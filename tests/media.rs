@@ -370,3 +370,49 @@ fn subsurface_builds_a_dielectric_over_the_inverted_medium() {
         last = m;
     }
 }
+
+/// The native XML tags take media as RON does: `<medium>` elements,
+/// `interior`/`exterior` on shapes and `medium` on the camera; the two
+/// spellings of one scene render the same image bit for bit.
+#[test]
+fn media_in_the_native_xml_tags_render_as_in_ron() {
+    let ron = r#"(
+        camera: (eye: (0.0, 0.0, 4.0), look_at: (0.0, 0.0, 0.0), fovy: 30.0, width: 12, height: 10, medium: "fog"),
+        materials: [(name: "boundary", type: "null", params: {}), (name: "glass", type: "dielectric", params: {"eta": 1.33})],
+        media: [
+            (name: "fog", type: "homogeneous", params: {"sigma_t": 0.05, "albedo": 0.9}),
+            (name: "milk", type: "homogeneous", params: {"sigma_a": (0.1, 0.2, 0.4), "sigma_s": 3.0, "phase": "hg", "g": 0.5}),
+        ],
+        shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "glass", medium: (interior: "milk", exterior: "fog"))],
+        lights: [Named((type: "point", params: {"position": (0.0, 2.0, 3.0), "intensity": (5.0, 5.0, 5.0)}))],
+    )"#;
+    let xml = r#"
+        <camera type="perspective" width="12" height="10" fovy="30" medium="fog">
+            <eye x="0" y="0" z="4"/> <lookat x="0" y="0" z="0"/> <up x="0" y="1" z="0"/>
+        </camera>
+        <material name="boundary" type="null"/>
+        <material name="glass" type="dielectric"><float name="eta" value="1.33"/></material>
+        <medium name="fog" type="homogeneous"><float name="sigma_t" value="0.05"/><float name="albedo" value="0.9"/></medium>
+        <medium name="milk" type="homogeneous">
+            <rgb name="sigma_a" value="0.1 0.2 0.4"/><float name="sigma_s" value="3"/>
+            <string name="phase" value="hg"/><float name="g" value="0.5"/>
+        </medium>
+        <shape type="sphere" center="0 0 0" radius="1" material="glass" interior="milk" exterior="fog"/>
+        <light type="point"><rgb name="position" value="0 2 3"/><rgb name="intensity" value="5 5 5"/></light>
+    "#;
+    let p = Path::new("tags.xml");
+    let from_xml =
+        caustic::scene::xml::parse_xml(xml, p).and_then(|f| f.into_scene(p)).unwrap_or_else(|e| panic!("{e}"));
+    let from_xml = build_scene(&from_xml).unwrap_or_else(|e| panic!("{e}")).0;
+    let from_ron = scene(ron);
+    assert!(from_xml.has_media() && from_xml.camera_medium != caustic::scene::NONE);
+    let a = render_with(&from_xml, &volpath(6), 8, 5);
+    let b = render_with(&from_ron, &volpath(6), 8, 5);
+    assert_eq!(a.film.sums(), b.film.sums(), "the XML tags and RON give different images");
+    assert!(a.image.pixels.iter().any(|c| !c.is_black()));
+    // A medium name that does not exist is an error naming the closest.
+    let bad = xml.replace(r#"interior="milk""#, r#"interior="mlik""#);
+    let desc = caustic::scene::xml::parse_xml(&bad, p).and_then(|f| f.into_scene(p)).unwrap();
+    let e = build_scene(&desc).err().expect("unknown medium");
+    assert!(e.to_string().contains("'milk'"), "{e}");
+}

@@ -27,8 +27,19 @@ use roxmltree::{Document, Node};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const TOP_LEVEL: [&str; 10] =
-    ["camera", "light", "render", "integrator", "sampler", "light_sampler", "texture", "material", "shape", "include"];
+const TOP_LEVEL: [&str; 11] = [
+    "camera",
+    "light",
+    "render",
+    "integrator",
+    "sampler",
+    "light_sampler",
+    "texture",
+    "material",
+    "medium",
+    "shape",
+    "include",
+];
 
 const ROOT_OPEN: &str = "<caustic-root>";
 
@@ -140,7 +151,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                         _ => d.render.light_sampler = Some(named),
                     }
                 }
-                "texture" | "material" => {
+                "texture" | "material" | "medium" => {
                     self.check_attrs(el, &["name", "type"])?;
                     let item = ItemDesc {
                         name: self.req_attr(el, "name")?.to_string(),
@@ -148,10 +159,10 @@ impl<'a, 'i> Reader<'a, 'i> {
                         params: self.params(el)?,
                         origin: Origin::at(self.loc(el)),
                     };
-                    if el.tag_name().name() == "texture" {
-                        d.textures.push(item)
-                    } else {
-                        d.materials.push(item)
+                    match el.tag_name().name() {
+                        "texture" => d.textures.push(item),
+                        "material" => d.materials.push(item),
+                        _ => d.media.push(item),
                     }
                 }
                 "shape" => d.shapes.push(self.shape(el)?),
@@ -286,15 +297,19 @@ impl<'a, 'i> Reader<'a, 'i> {
                 }
             }
         }
-        // The native tags name no media (RON and Mitsuba XML do).
-        let medium = crate::desc::MediumInterfaceDesc::default();
+        // The media on the shape's two sides (exterior: the side its
+        // normals face), as RON's `medium: (interior, exterior)`.
+        let medium = crate::desc::MediumInterfaceDesc {
+            interior: el.attribute("interior").map(str::to_string),
+            exterior: el.attribute("exterior").map(str::to_string),
+        };
         Ok(match kind {
             "obj" => {
-                self.check_attrs(el, &["type", "filename"])?;
+                self.check_attrs(el, &["type", "filename", "interior", "exterior"])?;
                 ShapeDesc::Obj { path: PathBuf::from(self.req_attr(el, "filename")?), materials, transform, medium }
             }
             "sphere" => {
-                self.check_attrs(el, &["type", "center", "radius", "material"])?;
+                self.check_attrs(el, &["type", "center", "radius", "material", "interior", "exterior"])?;
                 let loc = self.attr_loc(el, "center");
                 let c = el.attribute("center").map(|t| parse_list(t, &loc)).transpose()?.unwrap_or(vec![0.0; 3]);
                 if c.len() != 3 {
@@ -310,7 +325,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                 }
             }
             "quad" => {
-                self.check_attrs(el, &["type", "material"])?;
+                self.check_attrs(el, &["type", "material", "interior", "exterior"])?;
                 ShapeDesc::Quad { material: self.req_attr(el, "material")?.to_string(), transform, medium }
             }
             other => {
@@ -350,7 +365,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                 ));
             }
         }
-        self.check_attrs(el, &["type", "width", "height", "fovy", "aperture", "focus_distance"])?;
+        self.check_attrs(el, &["type", "width", "height", "fovy", "aperture", "focus_distance", "medium"])?;
         let mut matrix = None;
         let mut eye = None;
         let mut look_at = None;
@@ -395,7 +410,7 @@ impl<'a, 'i> Reader<'a, 'i> {
             aperture: self.opt_num(el, "aperture")?.unwrap_or(0.0),
             focus_distance: self.opt_num(el, "focus_distance")?,
             filter: Default::default(),
-            medium: None,
+            medium: el.attribute("medium").map(str::to_string),
         };
         if !(cam.fovy > 0.0 && cam.fovy < 180.0) {
             return Err(self.err(el, format!("fovy {} is out of range: expected degrees in (0, 180)", cam.fovy)));
