@@ -297,18 +297,6 @@ impl ShapeDesc {
             | ShapeDesc::Mesh { medium, .. } => medium,
         }
     }
-
-    /// The interface, to set.
-    pub fn medium_mut(&mut self) -> &mut MediumInterfaceDesc {
-        match self {
-            ShapeDesc::Obj { medium, .. }
-            | ShapeDesc::Sphere { medium, .. }
-            | ShapeDesc::Quad { medium, .. }
-            | ShapeDesc::Disk { medium, .. }
-            | ShapeDesc::Cylinder { medium, .. }
-            | ShapeDesc::Mesh { medium, .. } => medium,
-        }
-    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -21,9 +21,9 @@
 //! boundary; a dielectric boundary and a thin object make the surface
 //! somewhat darker than A.
 
-use super::{BsdfSample, BuiltinMaterial, BxdfFlags, BxdfModel, DielectricBxdf, TransportMode};
+use super::{BuiltinMaterial, DielectricBxdf};
 use crate::context::BuildContext;
-use crate::math::{Rgb, Vec2, Vec3};
+use crate::math::{Rgb, Vec2};
 use crate::medium::{Homogeneous, Phase};
 use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
 use crate::Result;
@@ -63,30 +63,12 @@ impl SubsurfaceMaterial {
     }
 }
 
-/// The boundary: the smooth dielectric's lobes.
-#[derive(Clone, Copy, Debug)]
-pub struct SubsurfaceBxdf(pub DielectricBxdf);
-
-impl BxdfModel for SubsurfaceBxdf {
-    fn f(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
-        self.0.f(wo, wi, mode)
-    }
-    fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample> {
-        self.0.sample_f(wo, uc, u, mode)
-    }
-    fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
-        self.0.pdf(wo, wi, mode)
-    }
-    fn flags(&self) -> BxdfFlags {
-        self.0.flags()
-    }
-}
-
 impl BuiltinMaterial for SubsurfaceMaterial {
     const NAME: &'static str = "subsurface";
     const DOC: &'static str =
         "random-walk subsurface: a dielectric boundary over a medium made from a surface colour and a mean free path (volpath)";
-    type Bxdf<'a> = SubsurfaceBxdf;
+    /// The boundary: the smooth dielectric's lobes.
+    type Bxdf<'a> = DielectricBxdf;
 
     fn params() -> Vec<ParamSpec> {
         vec![
@@ -115,8 +97,8 @@ impl BuiltinMaterial for SubsurfaceMaterial {
     }
 
     #[inline]
-    fn bxdf(&self, _: Vec2) -> SubsurfaceBxdf {
-        SubsurfaceBxdf(self.boundary)
+    fn bxdf(&self, _: Vec2) -> DielectricBxdf {
+        self.boundary
     }
 
     fn uses_uv(&self) -> bool {
