@@ -82,4 +82,7 @@ slurm_secs=$(( $(date +%s) - start ))
 "$CAUSTIC" render "$scene" "${args[@]}" --out "$work/single.png"
 "$CAUSTIC" compare --exact "$work/out/cornell-box.exr" "$work/single.exr" || fail "the merged image differs from the single render"
 echo "slurm test: passed (the cluster, 4 shards with two killed and requeued, and the merge took ${slurm_secs} s; $(( $(date +%s) - start )) s in all)"
+# The daemons' pid files are in $work: stop them before it goes.
+"$here/local-cluster.sh" stop "$work/cluster"
+trap - EXIT
 rm -rf "$work"

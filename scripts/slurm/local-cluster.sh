@@ -19,7 +19,11 @@ stop() {
         if [ -f "$dir/$p.pid" ]; then
             pid=$(cat "$dir/$p.pid")
             kill "$pid" 2>/dev/null || true
-            for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+            # Gone, or a zombie (where nothing reaps the daemons).
+            for _ in $(seq 50); do
+                case $(ps -o stat= -p "$pid" 2>/dev/null) in "" | Z*) break ;; esac
+                sleep 0.1
+            done
             rm -f "$dir/$p.pid"
         fi
     done
@@ -35,6 +39,13 @@ for b in munged slurmctld slurmd sbatch; do
     command -v "$b" > /dev/null || { echo "local-cluster.sh: $b not found; apt-get install slurm-wlm munge" >&2; exit 1; }
 done
 
+for d in slurmctld slurmd; do
+    if pid=$(pgrep -x "$d"); then
+        echo "local-cluster.sh: a $d is running already (pid $(echo $pid)); stop it first (local-cluster.sh stop ITS_DIR, or kill it)" >&2
+        exit 1
+    fi
+done
+
 # munge: a key (the package makes one; make one if it did not) and its daemon.
 mkdir -p /etc/munge /run/munge /var/lib/munge /var/log/munge
 [ -s /etc/munge/munge.key ] || dd if=/dev/urandom of=/etc/munge/munge.key bs=1 count=1024 status=none
@@ -42,9 +53,10 @@ chown -R munge:munge /etc/munge /run/munge /var/lib/munge /var/log/munge
 chmod 0700 /etc/munge
 chmod 0400 /etc/munge/munge.key
 if ! munge -n > /dev/null 2>&1; then
-    runuser -u munge -- munged --pid-file="$dir/munged.pid" 2>/dev/null \
-        || runuser -u munge -- munged
+    runuser -u munge -- munged
     for _ in $(seq 50); do munge -n > /dev/null 2>&1 && break; sleep 0.1; done
+    # Ours to stop (one that ran already is left alone).
+    if [ -s /run/munge/munged.pid ]; then cp /run/munge/munged.pid "$dir/munged.pid"; else pgrep -n -x munged > "$dir/munged.pid"; fi
 fi
 munge -n | unmunge > /dev/null
 
