@@ -77,3 +77,28 @@ fn mlt_makes_the_same_image_on_one_thread_and_many_and_counts_every_step() {
     assert!(one.image.pixels.iter().any(|p| p.luminance() > 0.0));
     assert_eq!(one.image.pixels, many.image.pixels);
 }
+
+/// BDPT's samples are independent (its light paths are seeded by pixel and
+/// sample index), so its renders shard: the films of two sample ranges,
+/// splats included, add up to the film of the whole render bit for bit.
+#[test]
+fn bdpt_sample_ranges_with_splats_add_up_to_the_whole_render() {
+    use caustic::film::Film;
+    use caustic::render::{render_range, RenderSettings};
+    let scene = load(&repo("scenes/caustics.ron"), Some((24, 18)));
+    let bdpt = bdpt_for(&scene);
+    assert!(bdpt.independent_samples());
+    let settings = RenderSettings { spp: 5, seed: 2, pass_spp: 2 };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let range = |r: std::ops::Range<u32>| {
+        render_range(&scene, &bdpt, &settings, r, Film::new(24, 18), &cancel, &|_| {}, &mut |_, _| {}).film
+    };
+    let whole = range(0..5);
+    assert!(!whole.splat_sums().is_empty(), "the scene must exercise the splats");
+    let mut sum = range(2..5);
+    sum.add(&range(0..2));
+    assert_eq!(sum.sums(), whole.sums());
+    assert_eq!(sum.splat_sums(), whole.splat_sums());
+    assert_eq!(sum.light_paths(), whole.light_paths());
+    assert_eq!(sum.image(), whole.image());
+}
