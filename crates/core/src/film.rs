@@ -7,7 +7,7 @@
 //! tiles merged in any order, sample ranges rendered apart (`--shard`,
 //! `--resume`) and partial films added together ([`Film::add`]) give the
 //! same sums bit for bit as one render of all the samples. The rounding
-//! is at most 2^-57 per sample, far below what an f32 image resolves; a
+//! is less than 2^-56 per sample, far below what an f32 image resolves; a
 //! sample's magnitude is clamped to [`MAX_SAMPLE`] (2^56), which leaves
 //! room for 2^15 such samples in a pixel before the sum would wrap (sums
 //! wrap rather than trap, so even then the result is order-independent).

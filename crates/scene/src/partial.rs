@@ -331,8 +331,8 @@ pub struct Merged {
 
 /// Adds up the partials of one render, after checking that they belong
 /// together: the same scene (hash), settings, caustic version, shard
-/// count and size, no shard twice, and no sample range overlapping
-/// another. With `allow_incomplete` false, every shard must be there and
+/// count and size, each shard's sample range the one its index gives
+/// ([`shard_samples`]), and no shard twice, so no two ranges overlap. With `allow_incomplete` false, every shard must be there and
 /// have finished its range (or stopped at its time limit); errors name
 /// the missing or unfinished ones. The sums are exact, so the result is
 /// the same in any order of `parts`; they are added in shard order anyway.
@@ -412,18 +412,6 @@ pub fn merge(paths: &[PathBuf], allow_incomplete: bool) -> Result<Merged> {
             )));
         }
         seen[i as usize] = Some(path);
-    }
-    for w in parts.windows(2) {
-        let (a, b) = (&w[0].1.header, &w[1].1.header);
-        if a.samples.end > b.samples.start {
-            return Err(invalid(format!(
-                "{} (samples {:?}) and {} (samples {:?}) overlap",
-                w[0].0.display(),
-                a.samples,
-                w[1].0.display(),
-                b.samples
-            )));
-        }
     }
     if !allow_incomplete {
         let missing: Vec<String> =
