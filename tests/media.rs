@@ -301,11 +301,14 @@ fn a_constant_grid_renders_as_the_homogeneous_medium() {
 
 /// The white furnace for a heterogeneous medium: null collisions in
 /// free flight and ratio tracking on shadow rays, with their density
-/// factors in the MIS weights, must still give exactly 1 on average.
+/// factors in the MIS weights, must still give exactly 1 on average. The
+/// chromatic case takes 2048 spp: without the light density's factor at
+/// each of ratio tracking's null collisions (`r_l` in `ratio_track`) green
+/// shows 0.984 ± 0.0015, which 5 standard errors must catch.
 #[test]
 fn an_albedo_one_grid_is_a_white_furnace() {
     let f = vol_file("bumps", 6, |x, y, z| 4.0 * (1.0 + (9.0 * x).sin() * (7.0 * y).cos() * (5.0 * z).sin()).max(0.0));
-    for sigma in ["1.0", "(0.2, 1.0, 3.0)"] {
+    for (sigma, spp) in [("1.0", 32), ("(0.2, 1.0, 3.0)", 2048)] {
         let s = grid_sphere(
             &format!(
                 r#"(name: "m", type: "grid", params: {{"filename": "{}", "sigma_t": {sigma}, "albedo": 1.0}})"#,
@@ -313,7 +316,7 @@ fn an_albedo_one_grid_is_a_white_furnace() {
             ),
             32,
         );
-        let out = render_with(&s, &volpath(100_000), 32, 9);
+        let out = render_with(&s, &volpath(100_000), spp, 9);
         assert_eq!(out.nonfinite, 0);
         for (c, (m, se)) in region_stats(&out.image.pixels, 32, on_sphere(32)).into_iter().enumerate() {
             assert!((m - 1.0).abs() <= 5.0 * se + 2e-3, "sigma_t {sigma}: channel {c} is {m:.4} ± {se:.4}, expected 1");
