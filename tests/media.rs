@@ -5,6 +5,8 @@
 //! - the white furnace for volumes: a sphere of albedo-1 medium in a sky of
 //!   radiance 1 shows 1 everywhere, grey or chromatic;
 //! - pure absorption: an albedo-0 sphere shows `exp(-sigma_t chord)`;
+//! - emission: an emitting slab shows `exp(-τ) + Le (1 - exp(-τ))`, and a
+//!   sphere emitting the sky's radiance shows 1 whatever its albedo;
 //!
 //! each over optical scales from 1e-3 to 1e3 per scene unit; and `volpath`
 //! renders a scene without media as `path` does, bit for bit. Bounds are 5 standard
@@ -148,35 +150,91 @@ fn albedo_zero_spheres_are_pure_absorption() {
 #[test]
 fn a_slab_transmits_by_beer_lambert() {
     for sigma in [1e-3f32, 1.0, 3.0, 1e3] {
-        // Thickness so that sigma d spans thin to opaque-ish: 1 unit, or
-        // 2e-3 at 1e3 per unit.
-        let d = if sigma > 10.0 { 2e-3f32 } else { 1.0 };
-        let s = scene(&format!(
-            r#"(
-            camera: (eye: (0.0, 0.0, 3.0), look_at: (0.0, 0.0, 0.0), fovy: 20.0, width: 32, height: 32),
-            materials: [(name: "boundary", type: "null", params: {{}})],
-            media: [(name: "slab", type: "homogeneous", params: {{"sigma_a": ({sigma}, {half}, {twice}), "sigma_s": 0.0}})],
-            shapes: [
-                Quad(material: "boundary", transform: [Scale((20.0, 20.0, 1.0)), Translate((0.0, 0.0, {z}))], medium: (interior: "slab")),
-                Quad(material: "boundary", transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 180.0), Scale((20.0, 20.0, 1.0)), Translate((0.0, 0.0, -{z}))], medium: (interior: "slab")),
-            ],
-            lights: [Named((type: "environment", params: {{"radiance": 1.0}}))],
-        )"#,
-            half = 0.5 * sigma,
-            twice = 2.0 * sigma,
-            z = 0.5 * d
-        ));
-        let out = render_with(&s, &volpath(5), 16, 5);
-        for c in 0..3 {
-            let k = [1.0, 0.5, 2.0][c] * sigma as f64 * d as f64;
-            let expected = pixel_means(&s, |ray| (-k / ray.d.normalize().z.abs() as f64).exp());
-            // Free flight is stochastic (an absorbed path is 0): compare
-            // the mean difference with its standard error.
-            let diffs: Vec<f64> = out.image.pixels.iter().zip(&expected).map(|(p, e)| p.0[c] as f64 - e).collect();
-            let n = diffs.len() as f64;
-            let m = diffs.iter().sum::<f64>() / n;
-            let se = (diffs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
-            assert!(m.abs() <= 5.0 * se + 1e-4, "sigma {sigma}, channel {c}: mean difference {m:.5} ± {se:.5}");
+        slab(sigma, [0.0; 3]);
+    }
+}
+
+/// An emissive slab in a sky of radiance 1 shows
+/// `exp(-τ) + Le (1 - exp(-τ))` per channel (the emission integral along
+/// the ray in closed form), thin to dense.
+#[test]
+fn an_emissive_slab_glows_by_its_closed_form() {
+    for sigma in [1e-3f32, 1.0, 1e3] {
+        slab(sigma, [3.0, 0.5, 0.0]);
+    }
+}
+
+/// A slab of absorbing medium (`sigma_a` (1, 0.5, 2) x `sigma`, emitting
+/// radiance `le`) between the camera and a sky of radiance 1, against
+/// its closed form per pixel and channel.
+fn slab(sigma: f32, le: [f64; 3]) {
+    // Thickness so that sigma d spans thin to opaque-ish: 1 unit, or 2e-3
+    // at 1e3 per unit.
+    let d = if sigma > 10.0 { 2e-3f32 } else { 1.0 };
+    let s = scene(&format!(
+        r#"(
+        camera: (eye: (0.0, 0.0, 3.0), look_at: (0.0, 0.0, 0.0), fovy: 20.0, width: 32, height: 32),
+        materials: [(name: "boundary", type: "null", params: {{}})],
+        media: [(name: "slab", type: "homogeneous", params: {{"sigma_a": ({sigma}, {half}, {twice}), "sigma_s": 0.0, "radiance": ({}, {}, {})}})],
+        shapes: [
+            Quad(material: "boundary", transform: [Scale((20.0, 20.0, 1.0)), Translate((0.0, 0.0, {z}))], medium: (interior: "slab")),
+            Quad(material: "boundary", transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: 180.0), Scale((20.0, 20.0, 1.0)), Translate((0.0, 0.0, -{z}))], medium: (interior: "slab")),
+        ],
+        lights: [Named((type: "environment", params: {{"radiance": 1.0}}))],
+    )"#,
+        le[0],
+        le[1],
+        le[2],
+        half = 0.5 * sigma,
+        twice = 2.0 * sigma,
+        z = 0.5 * d
+    ));
+    let out = render_with(&s, &volpath(5), 16, 5);
+    assert_eq!(out.nonfinite, 0);
+    for c in 0..3 {
+        let k = [1.0, 0.5, 2.0][c] * sigma as f64 * d as f64;
+        let expected = pixel_means(&s, |ray| {
+            let t = (-k / ray.d.normalize().z.abs() as f64).exp();
+            t + le[c] * (1.0 - t)
+        });
+        // Free flight is stochastic (an absorbed path is 0): compare the
+        // mean difference with its standard error.
+        let diffs: Vec<f64> = out.image.pixels.iter().zip(&expected).map(|(p, e)| p.0[c] as f64 - e).collect();
+        let n = diffs.len() as f64;
+        let m = diffs.iter().sum::<f64>() / n;
+        let se = (diffs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        assert!(m.abs() <= 5.0 * se + 1e-4, "sigma {sigma}, Le {le:?}, channel {c}: mean difference {m:.5} ± {se:.5}");
+    }
+}
+
+/// Emission that balances absorption: a sphere of medium of any albedo
+/// emitting radiance 1 in a sky of radiance 1 shows exactly 1, grey and
+/// chromatic, thin to dense.
+#[test]
+fn emission_equal_to_the_sky_is_a_white_furnace() {
+    for (sigma, r) in [(1e-2f32, 1.0f32), (1.0, 1.0), (1e3, 3e-3)] {
+        for (label, coeffs) in [
+            ("grey", format!(r#"{{"sigma_t": {sigma}, "albedo": 0.4, "radiance": 1.0}}"#)),
+            (
+                "chromatic",
+                format!(
+                    r#"{{"sigma_a": ({}, {}, {}), "sigma_s": ({}, {sigma}, 0.0), "radiance": 1.0}}"#,
+                    0.5 * sigma,
+                    0.1 * sigma,
+                    2.0 * sigma,
+                    0.5 * sigma
+                ),
+            ),
+        ] {
+            let s = sphere_scene(r, &coeffs, 24);
+            let out = render_with(&s, &volpath(100_000), 32, 3);
+            assert_eq!(out.nonfinite, 0);
+            for (c, (m, se)) in region_stats(&out.image.pixels, 24, on_sphere(24)).into_iter().enumerate() {
+                assert!(
+                    (m - 1.0).abs() <= 5.0 * se + 2e-3,
+                    "{label} sigma {sigma}, r {r}: channel {c} is {m:.4} ± {se:.4}, expected 1"
+                );
+            }
         }
     }
 }
@@ -322,6 +380,65 @@ fn an_albedo_one_grid_is_a_white_furnace() {
             assert!((m - 1.0).abs() <= 5.0 * se + 2e-3, "sigma_t {sigma}: channel {c} is {m:.4} ± {se:.4}, expected 1");
         }
     }
+}
+
+/// A `.vol` file of three channels per voxel: `f(x, y, z)` at voxel
+/// centres of an n³ grid.
+fn vol_file_rgb(tag: &str, n: usize, f: impl Fn(f32, f32, f32) -> [f32; 3]) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("caustic-media-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c = |i: usize| (i as f32 + 0.5) / n as f32;
+    let data: Vec<f32> = (0..n * n * n).flat_map(|i| f(c(i % n), c(i / n % n), c(i / (n * n)))).collect();
+    let p = dir.join("albedo.vol");
+    let v = caustic::math::Vec3::new;
+    caustic::scene::volume::write_vol(&p, [n, n, n], &data, v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0)).unwrap();
+    p
+}
+
+/// Albedo grids: one of a constant colour renders as that constant albedo;
+/// a varying one, in an emitting grid whose emission balances the sky,
+/// still shows exactly 1 (the per-point albedo goes into scattering and
+/// emission alike).
+#[test]
+fn an_albedo_grid_renders_as_its_albedos() {
+    let density = vol_file("albedo-density", 6, |x, y, z| 3.0 * (1.0 + (8.0 * x).sin() * (6.0 * y + z).cos()));
+    let constant = vol_file_rgb("albedo-constant", 3, |_, _, _| [0.3, 0.6, 0.9]);
+    let medium = |albedo: &str| {
+        format!(
+            r#"(name: "m", type: "grid", params: {{"filename": "{}", "sigma_t": (2.0, 1.0, 3.0), {albedo}}})"#,
+            density.display()
+        )
+    };
+    let by_grid = grid_sphere(&medium(&format!(r#""albedo_filename": "{}""#, constant.display())), 24);
+    let by_value = grid_sphere(&medium(r#""albedo": (0.3, 0.6, 0.9)"#), 24);
+    let (e, bound) = converges_to((&by_value, &volpath(20), 64), (&by_grid, &volpath(20), 64));
+    assert!(e <= bound, "block relMSE {e:.3e} > bound {bound:.3e}");
+    let varying = vol_file_rgb("albedo-varying", 5, |x, y, z| [x, 1.0 - y, (0.5 + 0.5 * (9.0 * z).sin()).min(1.0)]);
+    let glowing = grid_sphere(&medium(&format!(r#""albedo_filename": "{}", "radiance": 1.0"#, varying.display())), 24);
+    let out = render_with(&glowing, &volpath(100_000), 64, 3);
+    for (c, (m, se)) in region_stats(&out.image.pixels, 24, on_sphere(24)).into_iter().enumerate() {
+        assert!((m - 1.0).abs() <= 5.0 * se + 2e-3, "channel {c} is {m:.4} ± {se:.4}, expected 1");
+    }
+}
+
+/// A grid turned a quarter about y renders as the grid of its density
+/// turned by hand: `rotate_axis`/`rotate_degrees` turn the box about its
+/// centre (+x goes to -z), with the density in it.
+#[test]
+fn a_rotated_grid_renders_as_its_rotated_density() {
+    let f = |x: f32, y: f32, z: f32| 6.0 * x * x + 2.0 * y * (1.0 - z) + if x > 0.7 { 4.0 } else { 0.0 };
+    let original = vol_file("turn-original", 8, f);
+    let by_hand = vol_file("turn-by-hand", 8, move |x, y, z| f(1.0 - z, y, x));
+    let medium = |file: &std::path::Path, turn: &str| {
+        format!(
+            r#"(name: "m", type: "grid", params: {{"filename": "{}", "sigma_t": (1.0, 2.0, 0.5), "albedo": 0.5{turn}}})"#,
+            file.display()
+        )
+    };
+    let turned = grid_sphere(&medium(&original, r#", "rotate_axis": (0.0, 1.0, 0.0), "rotate_degrees": 90.0"#), 24);
+    let reference = grid_sphere(&medium(&by_hand, ""), 24);
+    let (e, bound) = converges_to((&reference, &volpath(20), 64), (&turned, &volpath(20), 64));
+    assert!(e <= bound, "block relMSE {e:.3e} > bound {bound:.3e}");
 }
 
 fn subsurface_sphere(material: &str, media: &str, medium: &str) -> Scene {

@@ -1,7 +1,8 @@
 //! Density grids for the `grid` medium: Mitsuba's `.vol` format (version
 //! 3: "VOL", 3, encoding 1 = float32, x/y/z resolution, channels, the
-//! bounding box as 6 float32, then the values x fastest; the first channel
-//! is the density) and raw little-endian float32 (`.raw`, x fastest, with a
+//! bounding box as 6 float32, then the values x fastest, every channel of a
+//! voxel together; a density is the first channel, an albedo grid has one
+//! or three) and raw little-endian float32 (`.raw`, x fastest, with a
 //! resolution given beside it). The files read are recorded with their
 //! stamps, for watching, and kept while their stamps are unchanged: a
 //! rebuild for an edit elsewhere does not read a grid again.
@@ -63,13 +64,14 @@ pub fn parse_vol(bytes: &[u8], path: &Path) -> Result<(DensityGrid, (Vec3, Vec3)
     }
     let b: Vec<f32> = (0..6).map(|k| f32_at(24 + 4 * k).unwrap()).collect();
     let res = dims.map(|d| d as usize);
-    let (n, ch) = (res.iter().product::<usize>(), channels as usize);
-    let need = 48 + 4 * n * ch;
+    let ch = channels as usize;
+    let n = res.iter().try_fold(1usize, |a, &r| a.checked_mul(r)).unwrap_or(usize::MAX);
+    let need = n.checked_mul(ch).and_then(|v| v.checked_mul(4)).and_then(|v| v.checked_add(48)).unwrap_or(usize::MAX);
     if bytes.len() < need {
         return Err(bad(path, format!("{} bytes: a {res:?} grid of {ch} channels needs {need}", bytes.len())));
     }
-    let data = (0..n).map(|i| f32_at(48 + 4 * i * ch).unwrap()).collect();
-    let grid = DensityGrid::new(res, data).map_err(|e| bad(path, e))?;
+    let data = (0..n * ch).map(|i| f32_at(48 + 4 * i).unwrap()).collect();
+    let grid = DensityGrid::new(res, ch, data).map_err(|e| bad(path, e))?;
     Ok((grid, (Vec3::new(b[0], b[1], b[2]), Vec3::new(b[3], b[4], b[5]))))
 }
 
@@ -99,8 +101,11 @@ fn read_grid(path: &Path, resolution: [usize; 3]) -> Result<Loaded> {
             if bytes.len() % 4 != 0 {
                 return Err(bad(path, "a .raw grid is float32: its size is not a multiple of 4"));
             }
-            let data = bytes.chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
-            let grid = DensityGrid::new(resolution, data).map_err(|e| bad(path, e))?;
+            let data: Vec<f32> = bytes.chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
+            // One value per voxel, or three (an RGB albedo grid).
+            let n = resolution.iter().product::<usize>().max(1);
+            let channels = if data.len() == 3 * n { 3 } else { 1 };
+            let grid = DensityGrid::new(resolution, channels, data).map_err(|e| bad(path, e))?;
             return Ok((grid, None));
         }
         let (grid, bounds) = parse_vol(&bytes, path)?;
@@ -108,13 +113,15 @@ fn read_grid(path: &Path, resolution: [usize; 3]) -> Result<Loaded> {
     }
 }
 
-/// Writes a density grid as a Mitsuba `.vol` file (tests, and scenes made
-/// by tools), atomically.
+/// Writes a grid as a Mitsuba `.vol` file (tests, and scenes made by
+/// tools), atomically; `data` holds one or more channels per voxel (its
+/// length over the voxel count).
 pub fn write_vol(path: &Path, res: [usize; 3], data: &[f32], min: Vec3, max: Vec3) -> Result<()> {
+    let channels = data.len() / res.iter().product::<usize>().max(1);
     let mut out = Vec::with_capacity(48 + 4 * data.len());
     out.extend_from_slice(b"VOL");
     out.push(3);
-    for v in [1i32, res[0] as i32, res[1] as i32, res[2] as i32, 1] {
+    for v in [1i32, res[0] as i32, res[1] as i32, res[2] as i32, channels as i32] {
         out.extend_from_slice(&v.to_le_bytes());
     }
     for v in [min.x, min.y, min.z, max.x, max.y, max.z].iter().chain(data) {

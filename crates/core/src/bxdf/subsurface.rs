@@ -59,7 +59,7 @@ impl SubsurfaceMaterial {
             subsurface_extinction(self.color.0[2], self.radius.0[2]),
         );
         let phase = if self.g == 0.0 { Phase::Isotropic } else { Phase::HenyeyGreenstein { g: self.g } };
-        Homogeneous { sigma_a: sigma_t * (Rgb::WHITE - alpha), sigma_s: sigma_t * alpha, phase }
+        Homogeneous { sigma_a: sigma_t * (Rgb::WHITE - alpha), sigma_s: sigma_t * alpha, radiance: Rgb::BLACK, phase }
     }
 }
 

@@ -31,6 +31,11 @@
 //! matches what the shadow ray would have done: for closed-form segments it
 //! has no distance sampling in it, for tracked ones it has pbrt's factors.
 //!
+//! **Emissive media** (a medium's `radiance`) add their emission at every
+//! tentative collision of free flight, as pbrt-v4 does; light sampling
+//! does not aim at them, so they are found by the paths that pass through
+//! them.
+//!
 //! **Interfaces.** A surface whose shape names media changes the ray's
 //! medium to the side the ray leaves to (exterior along the geometric
 //! normal); a `null` surface does only that and is no scattering event
@@ -304,8 +309,22 @@ impl VolPathIntegrator {
         let mut outcome = Flight::Through;
         let u = rng.next_f32();
         let closed_form = m.transmittance(ray, 0.0).is_some();
+        let emissive = m.is_emissive();
         let t_maj = m.sample_t_maj(ray, t_max, h, u, rng, |p, mp, sigma_maj, t_maj, rng| {
             let sigma_t = mp.sigma_a + mp.sigma_s;
+            if emissive {
+                // Emission at every tentative collision (pbrt-v4): the
+                // collisions are a Poisson process of rate sigma_maj, so
+                // T_maj sigma_a Le / (T_maj sigma_maj) in the hero's density
+                // sums to the emission integral; its density per channel
+                // goes into the balance heuristic like r_u's.
+                let pdf = t_maj.0[h] * sigma_maj.0[h];
+                let r_e = st.r_u * ratio(sigma_maj * t_maj, pdf);
+                let emitted = st.beta * ratio(t_maj * mp.sigma_a * mp.le, pdf);
+                if r_e.max_component() > 0.0 && !emitted.is_black() {
+                    *l += emitted / avg(r_e);
+                }
+            }
             let p_real = sigma_t.0[h] / sigma_maj.0[h];
             if rng.next_f32() < p_real {
                 // A real collision scatters, weighted by the albedo (as

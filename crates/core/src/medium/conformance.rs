@@ -34,15 +34,23 @@ const FLIGHTS: usize = 40_000;
 const ALPHA: f64 = 1e-4;
 
 /// The file name the suite's volume loader serves a made-up grid for (any
-/// name gets the same grid).
+/// name but [`ALBEDO_GRID`] gets the same grid).
 pub const GRID: &str = "conformance.vol";
+/// The name it serves a 3-channel grid of albedos in [0, 1] for.
+pub const ALBEDO_GRID: &str = "conformance-albedo.vol";
 
 /// Serves an 8x6x5 grid of smooth bumps, holes (zeros) and one spike, in
-/// the box [-0.5, 1.5] x [0, 1] x [0, 2], for any path.
+/// the box [-0.5, 1.5] x [0, 1] x [0, 2], for any path but
+/// [`ALBEDO_GRID`], for which a 3x4x2 grid of RGB albedos.
 struct ConformanceVolumes;
 
 impl super::VolumeLoader for ConformanceVolumes {
-    fn load(&self, _: &std::path::Path, _: [usize; 3]) -> crate::Result<(super::DensityGrid, Option<(Vec3, Vec3)>)> {
+    fn load(&self, path: &std::path::Path, _: [usize; 3]) -> crate::Result<(super::DensityGrid, Option<(Vec3, Vec3)>)> {
+        if path == std::path::Path::new(ALBEDO_GRID) {
+            let data = (0..24).flat_map(|i| [(i % 5) as f32 / 4.0, 0.9, (i % 3) as f32 / 2.0]).collect();
+            let grid = super::DensityGrid::new([3, 4, 2], 3, data).map_err(crate::Error::invalid)?;
+            return Ok((grid, None));
+        }
         let res = [8usize, 6, 5];
         let mut data = Vec::with_capacity(240);
         for z in 0..res[2] {
@@ -53,7 +61,7 @@ impl super::VolumeLoader for ConformanceVolumes {
                 }
             }
         }
-        let grid = super::DensityGrid::new(res, data).map_err(crate::Error::invalid)?;
+        let grid = super::DensityGrid::new(res, 1, data).map_err(crate::Error::invalid)?;
         Ok((grid, Some((Vec3::new(-0.5, 0.0, 0.0), Vec3::new(1.5, 1.0, 2.0)))))
     }
 }
@@ -297,6 +305,7 @@ mod tests {
             let m = Medium::Homogeneous(Homogeneous {
                 sigma_a: Rgb::new(0.5 * sigma, 0.0, sigma),
                 sigma_s: Rgb::new(0.5 * sigma, 0.1 * sigma, 0.0),
+                radiance: Rgb::BLACK,
                 phase: Phase::Isotropic,
             });
             let f = check_transmittance(&format!("sigma {sigma}"), &m);

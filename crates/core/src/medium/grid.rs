@@ -1,61 +1,85 @@
-//! A heterogeneous medium: a density on a regular 3D grid over an
-//! axis-aligned box, trilinearly interpolated between samples at the voxel
-//! centres (clamped at the faces, as Mitsuba's `gridvolume`), scaling
-//! `sigma_t`; the albedo and the phase function are constant.
+//! A heterogeneous medium: a density on a regular 3D grid over a box (any
+//! position, size and rotation), trilinearly interpolated between samples
+//! at the voxel centres (clamped at the faces, as Mitsuba's
+//! `gridvolume`), scaling `sigma_t`; the albedo is a constant or a second
+//! grid over the same box, and the phase function is constant.
 //!
 //! | parameter | default | meaning |
 //! |---|---|---|
 //! | `filename` | (required) | the density: Mitsuba's `.vol` grid (float32, first channel), or a `.raw` file of little-endian float32 x-fastest with `resolution` |
 //! | `resolution` | (0, 0, 0) | voxels along x, y, z of a `.raw` file |
 //! | `min`, `max` | (0, 0, 0), (1, 1, 1) | the box the grid fills (scene units; before the scene's render-space shift) |
+//! | `rotate_axis`, `rotate_degrees` | (0, 1, 0), 0 | a rotation of the box about its centre |
 //! | `sigma_t` | 1 | extinction per unit of density, per RGB channel |
 //! | `albedo` | 0.75 | single-scattering albedo |
+//! | `albedo_filename` | | a grid of albedos over the same box (1 or 3 channels, values in [0, 1]; its own resolution) in place of `albedo` |
 //! | `scale` | 1 | factor on the density |
+//! | `radiance` | 0 | emitted radiance: the medium emits `sigma_a · radiance` per unit length |
 //! | `phase`, `g` | isotropic, 0 | as `homogeneous` |
 //!
 //! **Tracking.** The majorant is the maximum density over each of up to
 //! 16³ coarse cells (each voxel's support: the interpolation reaches half
-//! a voxel into its neighbours), walked along a ray by a 3D DDA: free
-//! flight makes few null collisions where the density is low.
+//! a voxel into its neighbours), walked along a ray by a 3D DDA in the
+//! grid's unit cube (an affine map, so distances along the ray are the
+//! same there): free flight makes few null collisions where the density
+//! is low.
 
 use super::{MediumPoint, Phase};
 use crate::math::{Ray, Rgb, Vec3};
+use glam::{Affine3A, Quat};
 use std::sync::Arc;
 
-/// Densities on a regular grid, x fastest.
+/// Values on a regular grid, x fastest, `channels` per voxel (a density
+/// has one; an albedo grid one or three).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DensityGrid {
     pub res: [usize; 3],
+    pub channels: usize,
     pub data: Arc<[f32]>,
 }
 
 impl DensityGrid {
     /// The grid, or why not (sizes disagree, a negative or non-finite value).
-    pub fn new(res: [usize; 3], data: Vec<f32>) -> Result<DensityGrid, String> {
+    pub fn new(res: [usize; 3], channels: usize, data: Vec<f32>) -> Result<DensityGrid, String> {
         let n = res.iter().product::<usize>();
-        if res.contains(&0) || n != data.len() {
+        if res.contains(&0) || channels == 0 || n.checked_mul(channels) != Some(data.len()) {
             return Err(format!(
-                "a {}x{}x{} grid needs {n} values, the data has {}",
+                "a {}x{}x{} grid of {channels} channel(s) needs {} values, the data has {}",
                 res[0],
                 res[1],
                 res[2],
+                n.saturating_mul(channels),
                 data.len()
             ));
         }
         if let Some(i) = data.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(format!("density {} at index {i}: expected finite and >= 0", data[i]));
+            return Err(format!("value {} at index {i}: expected finite and >= 0", data[i]));
         }
-        Ok(DensityGrid { res, data: data.into() })
+        Ok(DensityGrid { res, channels, data: data.into() })
+    }
+
+    /// The largest value.
+    pub fn max_value(&self) -> f32 {
+        self.data.iter().fold(0.0, |m, &v| m.max(v))
+    }
+
+    #[inline]
+    fn index(&self, x: usize, y: usize, z: usize) -> usize {
+        ((z * self.res[1] + y) * self.res[0] + x) * self.channels
     }
 
     #[inline]
     fn at(&self, x: usize, y: usize, z: usize) -> f32 {
-        self.data[(z * self.res[1] + y) * self.res[0] + x]
+        self.data[self.index(x, y, z)]
     }
 
-    /// The density at `u` in the unit cube (clamped to it).
+    /// Trilinear interpolation at `u` in the unit cube (clamped to it) of
+    /// `fetch(voxel's first value index)`.
     #[inline]
-    pub fn lookup(&self, u: Vec3) -> f32 {
+    fn interpolate<T>(&self, u: Vec3, fetch: impl Fn(usize) -> T) -> T
+    where
+        T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f32, Output = T>,
+    {
         let mut i = [0usize; 3];
         let mut f = [0.0f32; 3];
         for a in 0..3 {
@@ -68,13 +92,40 @@ impl DensityGrid {
         let step = |a: usize| usize::from(self.res[a] > 1);
         let (x0, y0, z0) = (i[0], i[1], i[2]);
         let (x1, y1, z1) = (x0 + step(0), y0 + step(1), z0 + step(2));
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = lerp(self.at(x0, y0, z0), self.at(x1, y0, z0), f[0]);
-        let c10 = lerp(self.at(x0, y1, z0), self.at(x1, y1, z0), f[0]);
-        let c01 = lerp(self.at(x0, y0, z1), self.at(x1, y0, z1), f[0]);
-        let c11 = lerp(self.at(x0, y1, z1), self.at(x1, y1, z1), f[0]);
+        let v = |x, y, z| fetch(self.index(x, y, z));
+        let lerp = |a: T, b: T, t: f32| a + (b - a) * t;
+        let c00 = lerp(v(x0, y0, z0), v(x1, y0, z0), f[0]);
+        let c10 = lerp(v(x0, y1, z0), v(x1, y1, z0), f[0]);
+        let c01 = lerp(v(x0, y0, z1), v(x1, y0, z1), f[0]);
+        let c11 = lerp(v(x0, y1, z1), v(x1, y1, z1), f[0]);
         lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2])
     }
+
+    /// The first channel at `u` in the unit cube (clamped to it).
+    #[inline]
+    pub fn lookup(&self, u: Vec3) -> f32 {
+        self.interpolate(u, |i| self.data[i])
+    }
+
+    /// The first three channels at `u` (one channel: grey).
+    #[inline]
+    pub fn lookup_rgb(&self, u: Vec3) -> Rgb {
+        if self.channels >= 3 {
+            self.interpolate(u, |i| Rgb::new(self.data[i], self.data[i + 1], self.data[i + 2]))
+        } else {
+            Rgb::splat(self.lookup(u))
+        }
+    }
+}
+
+/// The map from a box `min..max`, rotated by `rotation` about its centre,
+/// to the unit cube.
+pub fn box_to_unit(min: Vec3, max: Vec3, rotation: Quat) -> Affine3A {
+    let (centre, ext) = ((min + max) * 0.5, max - min);
+    Affine3A::from_scale(ext.recip())
+        * Affine3A::from_translation(ext * 0.5)
+        * Affine3A::from_quat(rotation.inverse())
+        * Affine3A::from_translation(-centre)
 }
 
 /// Coarse cells per axis of the majorant grid (at most).
@@ -83,12 +134,15 @@ const COARSE: usize = 16;
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridMedium {
     pub grid: DensityGrid,
-    /// The box the grid fills, in render space.
-    pub min: Vec3,
-    pub max: Vec3,
+    /// Render space to the grid's unit cube.
+    pub to_unit: Affine3A,
     /// Extinction per unit density (the `scale` folded in) and albedo.
     pub sigma_t: Rgb,
     pub albedo: Rgb,
+    /// Albedos over the unit cube, in place of `albedo`.
+    pub albedo_grid: Option<DensityGrid>,
+    /// Emitted radiance (emission `sigma_a * radiance` per unit length).
+    pub radiance: Rgb,
     pub phase: Phase,
     coarse: [usize; 3],
     /// Maximum density per coarse cell, x fastest.
@@ -96,7 +150,9 @@ pub struct GridMedium {
 }
 
 impl GridMedium {
-    pub fn new(grid: DensityGrid, min: Vec3, max: Vec3, sigma_t: Rgb, albedo: Rgb, phase: Phase) -> GridMedium {
+    /// The medium with a constant albedo and no emission: set
+    /// `albedo_grid` and `radiance` after.
+    pub fn new(grid: DensityGrid, to_unit: Affine3A, sigma_t: Rgb, albedo: Rgb, phase: Phase) -> GridMedium {
         let coarse = grid.res.map(|r| r.clamp(1, COARSE));
         let mut majorants = vec![0.0f32; coarse.iter().product()];
         // Voxel v's value reaches the interpolated density over
@@ -123,28 +179,40 @@ impl GridMedium {
                 }
             }
         }
-        GridMedium { grid, min, max, sigma_t, albedo, phase, coarse, majorants: majorants.into() }
+        GridMedium {
+            grid,
+            to_unit,
+            sigma_t,
+            albedo,
+            albedo_grid: None,
+            radiance: Rgb::BLACK,
+            phase,
+            coarse,
+            majorants: majorants.into(),
+        }
     }
 
     /// Moves the box by `by` (into render space).
     pub fn translate(&mut self, by: Vec3) {
-        self.min += by;
-        self.max += by;
+        self.to_unit *= Affine3A::from_translation(-by);
     }
 
     #[inline]
-    fn to_unit(&self, p: Vec3) -> Vec3 {
-        (p - self.min) / (self.max - self.min)
+    fn unit(&self, p: Vec3) -> Vec3 {
+        self.to_unit.transform_point3(p)
     }
 
     /// The coefficients at `p`: zero outside the box.
     #[inline]
     pub fn at(&self, p: Vec3) -> MediumPoint {
-        let u = self.to_unit(p);
+        let u = self.unit(p);
         let inside = u.cmpge(Vec3::ZERO).all() && u.cmple(Vec3::ONE).all();
-        let d = if inside { self.grid.lookup(u) } else { 0.0 };
-        let sigma_t = self.sigma_t * d;
-        MediumPoint { sigma_a: sigma_t * (Rgb::WHITE - self.albedo), sigma_s: sigma_t * self.albedo }
+        if !inside {
+            return MediumPoint { sigma_a: Rgb::BLACK, sigma_s: Rgb::BLACK, le: self.radiance };
+        }
+        let sigma_t = self.sigma_t * self.grid.lookup(u);
+        let albedo = self.albedo_grid.as_ref().map_or(self.albedo, |g| g.lookup_rgb(u));
+        MediumPoint { sigma_a: sigma_t * (Rgb::WHITE - albedo), sigma_s: sigma_t * albedo, le: self.radiance }
     }
 
     /// Calls `f(t0, t1, sigma_maj)` for the majorant segments of `ray`
@@ -154,8 +222,7 @@ impl GridMedium {
     #[inline]
     pub fn for_each_segment(&self, ray: &Ray, t_max: f32, mut f: impl FnMut(f32, f32, Rgb) -> bool) {
         // The ray in the unit cube: t is unchanged by the affine map.
-        let ext = self.max - self.min;
-        let (o, d) = (self.to_unit(ray.o), ray.d / ext);
+        let (o, d) = (self.unit(ray.o), self.to_unit.transform_vector3(ray.d));
         let (mut t0, mut t1) = (0.0f32, t_max);
         for a in 0..3 {
             let inv = 1.0 / d[a];
@@ -224,13 +291,22 @@ impl GridMedium {
     }
 
     /// The optical depth over `[0, t)` by the midpoint rule on 4096
-    /// steps (the conformance suite's reference).
+    /// steps over the part of it inside the box (the conformance suite's
+    /// reference).
     pub fn optical_depth(&self, ray: &Ray, t: f32) -> Rgb {
         const N: usize = 4096;
-        let h = t / N as f32;
+        let (mut t0, mut t1) = (f32::INFINITY, 0.0f32);
+        self.for_each_segment(ray, t, |a, b, _| {
+            (t0, t1) = (t0.min(a), t1.max(b));
+            true
+        });
+        if !(t1 > t0) {
+            return Rgb::BLACK;
+        }
+        let h = (t1 - t0) / N as f32;
         let mut sum = Rgb::BLACK;
         for i in 0..N {
-            let mp = self.at(ray.at((i as f32 + 0.5) * h));
+            let mp = self.at(ray.at(t0 + (i as f32 + 0.5) * h));
             sum += mp.sigma_a + mp.sigma_s;
         }
         sum * h
@@ -245,15 +321,47 @@ mod tests {
     fn bumpy() -> GridMedium {
         let res = [7usize, 5, 9];
         let data = (0..res.iter().product::<usize>()).map(|i| ((i * 7919) % 13) as f32 * 0.3).collect();
-        let grid = DensityGrid::new(res, data).unwrap();
+        let grid = DensityGrid::new(res, 1, data).unwrap();
+        let rotation = Quat::from_axis_angle(Vec3::new(1.0, 2.0, 0.5).normalize(), 0.7);
         GridMedium::new(
             grid,
-            Vec3::new(-1.0, 0.5, 2.0),
-            Vec3::new(2.0, 1.5, 5.0),
+            box_to_unit(Vec3::new(-1.0, 0.5, 2.0), Vec3::new(2.0, 1.5, 5.0), rotation),
             Rgb::new(1.0, 2.0, 0.5),
             Rgb::splat(0.5),
             Phase::Isotropic,
         )
+    }
+
+    #[test]
+    fn the_box_maps_to_the_unit_cube_rotated_about_its_centre() {
+        let (min, max) = (Vec3::new(-1.0, 0.5, 2.0), Vec3::new(2.0, 1.5, 5.0));
+        let r = Quat::from_axis_angle(Vec3::Y, std::f32::consts::FRAC_PI_2);
+        let m = box_to_unit(min, max, r);
+        let centre = (min + max) * 0.5;
+        assert!((m.transform_point3(centre) - Vec3::splat(0.5)).length() < 1e-6);
+        // A quarter turn about y takes the box's +x face to -z.
+        let face = centre + r * Vec3::new(1.5, 0.0, 0.0);
+        assert!((m.transform_point3(face) - Vec3::new(1.0, 0.5, 0.5)).length() < 1e-5);
+        assert!((face - (centre - Vec3::new(0.0, 0.0, 1.5))).length() < 1e-5);
+        let moved = {
+            let mut g = bumpy();
+            g.to_unit = m;
+            g.translate(Vec3::new(3.0, -2.0, 1.0));
+            g.to_unit
+        };
+        assert!((moved.transform_point3(centre + Vec3::new(3.0, -2.0, 1.0)) - Vec3::splat(0.5)).length() < 1e-5);
+    }
+
+    #[test]
+    fn three_channel_grids_interpolate_each_channel() {
+        let data: Vec<f32> = (0..8).flat_map(|i| [i as f32, 0.5, 1.0 - i as f32 / 8.0]).collect();
+        let g = DensityGrid::new([2, 2, 2], 3, data).unwrap();
+        let c = g.lookup_rgb(Vec3::splat(0.5));
+        assert!(
+            (c.0[0] - 3.5).abs() < 1e-5 && (c.0[1] - 0.5).abs() < 1e-6 && (c.0[2] - (1.0 - 3.5 / 8.0)).abs() < 1e-5
+        );
+        assert_eq!(g.lookup(Vec3::splat(0.5)), c.0[0]);
+        assert!(DensityGrid::new([2, 2, 2], 3, vec![0.0; 8]).is_err());
     }
 
     #[test]
@@ -297,7 +405,7 @@ mod tests {
             // Outside the segments the density is 0.
             let mp = m.at(ray.at(last + 1e-3));
             let inside_box = {
-                let u = m.to_unit(ray.at(last + 1e-3));
+                let u = m.unit(ray.at(last + 1e-3));
                 u.cmpge(Vec3::splat(1e-3)).all() && u.cmple(Vec3::splat(1.0 - 1e-3)).all()
             };
             assert!(!inside_box || last >= 10.0 - 1e-3 || (mp.sigma_a + mp.sigma_s).max_component() == 0.0);

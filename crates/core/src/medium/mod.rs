@@ -11,7 +11,12 @@
 //!
 //! | name | parameters | medium |
 //! |---|---|---|
-//! | `homogeneous` | `sigma_a` + `sigma_s`, or `sigma_t` + `albedo`; `scale`; `phase`, `g` | constant coefficients everywhere |
+//! | `homogeneous` | `sigma_a` + `sigma_s`, or `sigma_t` + `albedo`; `scale`; `radiance`; `phase`, `g` | constant coefficients everywhere |
+//! | `grid` | a density grid file, its box; `sigma_t`, `albedo` or an albedo grid; `scale`; `radiance`; `phase`, `g` | [`GridMedium`] |
+//!
+//! **Emission.** A medium with a `radiance` emits `sigma_a · radiance`
+//! per unit length (pbrt-v4's `Le`): an optically thick absorber of it
+//! glows with that radiance, one of albedo 1 not at all.
 //!
 //! **Tracking.** An integrator reaches a medium's coefficients only
 //! through [`Medium::sample_t_maj`], which walks a ray through majorant
@@ -32,7 +37,7 @@ pub mod conformance;
 mod grid;
 mod phase;
 
-pub use grid::{DensityGrid, GridMedium};
+pub use grid::{box_to_unit, DensityGrid, GridMedium};
 pub use phase::{henyey_greenstein, Phase, PhaseSample};
 
 use crate::error::{Error, ErrorKind, Result};
@@ -44,8 +49,9 @@ pub type MediumRegistry = Registry<Medium, MediumContext>;
 /// Reads density grids for the `grid` medium (the scene layer's reads
 /// files; the conformance suite's makes them up).
 pub trait VolumeLoader: Send + Sync {
-    /// The grid in `path` (absolute), and the box a `.vol` file gives;
-    /// `resolution` is what a `.raw` file needs.
+    /// The grid in `path` (absolute), with every channel the file has, and
+    /// the box a `.vol` file gives; `resolution` is what a `.raw` file
+    /// needs.
     fn load(&self, path: &std::path::Path, resolution: [usize; 3]) -> Result<(DensityGrid, Option<(Vec3, Vec3)>)>;
 }
 
@@ -55,8 +61,11 @@ pub struct MediumContext {
     pub volumes: std::sync::Arc<dyn VolumeLoader>,
 }
 
-/// A medium (built-ins only: the enum dispatches statically).
+/// A medium (built-ins only: the enum dispatches statically). A scene
+/// holds a few, so the grid's size is kept inline rather than boxed (no
+/// pointer chase per density lookup).
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum Medium {
     Homogeneous(Homogeneous),
     Grid(GridMedium),
@@ -67,6 +76,8 @@ pub enum Medium {
 pub struct Homogeneous {
     pub sigma_a: Rgb,
     pub sigma_s: Rgb,
+    /// Emitted radiance (emission `sigma_a * radiance` per unit length).
+    pub radiance: Rgb,
     pub phase: Phase,
 }
 
@@ -75,6 +86,8 @@ pub struct Homogeneous {
 pub struct MediumPoint {
     pub sigma_a: Rgb,
     pub sigma_s: Rgb,
+    /// Emitted radiance: the point emits `sigma_a * le` per unit length.
+    pub le: Rgb,
 }
 
 /// `-ln(1 - u) / a`: an exponential distance of rate `a`.
@@ -110,11 +123,19 @@ impl Medium {
         matches!(self, Medium::Homogeneous(_))
     }
 
+    /// Whether it emits anywhere.
+    pub fn is_emissive(&self) -> bool {
+        match self {
+            Medium::Homogeneous(h) => !h.radiance.is_black() && !h.sigma_a.is_black(),
+            Medium::Grid(g) => !g.radiance.is_black() && !g.sigma_t.is_black(),
+        }
+    }
+
     /// The coefficients at `p`.
     #[inline]
     pub fn at(&self, _p: Vec3) -> MediumPoint {
         match self {
-            Medium::Homogeneous(h) => MediumPoint { sigma_a: h.sigma_a, sigma_s: h.sigma_s },
+            Medium::Homogeneous(h) => MediumPoint { sigma_a: h.sigma_a, sigma_s: h.sigma_s, le: h.radiance },
             Medium::Grid(g) => g.at(_p),
         }
     }
@@ -204,6 +225,16 @@ impl Medium {
 
 const PHASES: [&str; 2] = ["isotropic", "hg"];
 
+fn radiance_param() -> ParamSpec {
+    param(
+        "radiance",
+        ParamKind::Rgb,
+        ParamValue::Float(0.0),
+        "emitted radiance: the medium emits sigma_a * radiance per unit length",
+    )
+    .range(0.0, 1e6)
+}
+
 fn phase_params() -> [ParamSpec; 2] {
     [
         param(
@@ -252,6 +283,7 @@ impl Homogeneous {
                 "factor on the coefficients (scene units to the data's)",
             )
             .range(0.0, 1e6),
+            radiance_param(),
         ];
         v.extend(phase_params());
         v
@@ -272,7 +304,12 @@ impl Homogeneous {
             let (t, a) = (p.rgb("sigma_t"), p.rgb("albedo"));
             (t * (Rgb::WHITE - a), t * a)
         };
-        Ok(Homogeneous { sigma_a: sigma_a * scale, sigma_s: sigma_s * scale, phase: build_phase(p) })
+        Ok(Homogeneous {
+            sigma_a: sigma_a * scale,
+            sigma_s: sigma_s * scale,
+            radiance: p.rgb("radiance"),
+            phase: build_phase(p),
+        })
     }
 
     fn cases() -> Vec<Case> {
@@ -282,6 +319,10 @@ impl Homogeneous {
         cases.push(Case::with(
             "chromatic",
             &[("sigma_a", ParamValue::Rgb([0.5, 0.0, 0.1])), ("sigma_s", ParamValue::Rgb([2.0, 0.1, 0.0]))],
+        ));
+        cases.push(Case::with(
+            "emissive",
+            &[("sigma_t", ParamValue::Rgb([2.0, 0.5, 1.0])), ("radiance", ParamValue::Rgb([3.0, 1.0, 0.0]))],
         ));
         for g in [0.9, -0.7, 0.0005] {
             cases.push(Case::with(
@@ -294,7 +335,7 @@ impl Homogeneous {
 }
 
 const GRID_DOC: &str =
-    "a density on a 3D grid (Mitsuba .vol or raw float32) over a box, trilinear, scaling sigma_t; constant albedo and phase";
+    "a density on a 3D grid (Mitsuba .vol or raw float32) over a box, trilinear, scaling sigma_t; albedo constant or a grid";
 
 fn grid_params() -> Vec<ParamSpec> {
     use crate::registry::required;
@@ -317,9 +358,24 @@ fn grid_params() -> Vec<ParamSpec> {
             ParamValue::Rgb([1.0; 3]),
             "the box's high corner (default: the .vol file's box, else 1)",
         ),
+        param(
+            "rotate_axis",
+            ParamKind::Vector,
+            ParamValue::Rgb([0.0, 1.0, 0.0]),
+            "the axis the box turns about (through its centre)",
+        ),
+        param("rotate_degrees", ParamKind::Float, ParamValue::Float(0.0), "the box's rotation about rotate_axis")
+            .range(-360.0, 360.0),
         param("sigma_t", ParamKind::Rgb, ParamValue::Float(1.0), "extinction per unit of density").range(0.0, 1e6),
         param("albedo", ParamKind::Rgb, ParamValue::Float(0.75), "single-scattering albedo").range(0.0, 1.0),
+        param(
+            "albedo_filename",
+            ParamKind::String,
+            ParamValue::String(String::new()),
+            "a grid of albedos (1 or 3 channels, in [0, 1]) over the same box, in place of albedo",
+        ),
         param("scale", ParamKind::Float, ParamValue::Float(1.0), "factor on the density").range(0.0, 1e6),
+        radiance_param(),
     ];
     v.extend(phase_params());
     v
@@ -337,8 +393,40 @@ fn build_grid(p: &CheckedParams, ctx: &MediumContext) -> Result<GridMedium> {
     if !(max.cmpgt(min).all()) {
         return Err(Error::new(ErrorKind::BadValue, format!("grid medium: the box {min} .. {max} is empty")));
     }
+    let degrees = p.float("rotate_degrees") as f32;
+    let axis = p.vector("rotate_axis");
+    let rotation = if degrees == 0.0 {
+        glam::Quat::IDENTITY
+    } else if axis.length_squared() > 0.0 && axis.is_finite() {
+        glam::Quat::from_axis_angle(axis.normalize(), degrees.to_radians())
+    } else {
+        return Err(Error::new(ErrorKind::BadValue, "grid medium: rotate_axis must be a non-zero vector"));
+    };
     let scale = p.float("scale") as f32;
-    Ok(GridMedium::new(grid, min, max, p.rgb("sigma_t") * scale, p.rgb("albedo"), build_phase(p)))
+    let mut m = GridMedium::new(
+        grid,
+        box_to_unit(min, max, rotation),
+        p.rgb("sigma_t") * scale,
+        p.rgb("albedo"),
+        build_phase(p),
+    );
+    m.radiance = p.rgb("radiance");
+    let albedo_file = p.string("albedo_filename");
+    if !albedo_file.is_empty() {
+        if p.is_given("albedo") {
+            return Err(Error::new(ErrorKind::BadValue, "grid medium: give albedo or albedo_filename, not both"));
+        }
+        let (albedo, _) = ctx.volumes.load(std::path::Path::new(albedo_file), res)?;
+        let top = albedo.max_value();
+        if top > 1.0 {
+            return Err(Error::new(
+                ErrorKind::BadValue,
+                format!("grid medium: the albedo grid {albedo_file} has a value {top} > 1 (albedos are in [0, 1])"),
+            ));
+        }
+        m.albedo_grid = Some(albedo);
+    }
+    Ok(m)
 }
 
 /// The grid's cases: every range end and choice with the suite's grid, and
@@ -363,10 +451,20 @@ fn grid_cases() -> Vec<Case> {
     cases.push(Case::with(
         "chromatic, in a box",
         &[
-            f,
+            f.clone(),
             ("sigma_t", ParamValue::Rgb([3.0, 0.5, 8.0])),
             ("min", ParamValue::Rgb([-1.0, 0.0, -2.0])),
             ("max", ParamValue::Rgb([1.0, 0.5, 2.0])),
+        ],
+    ));
+    cases.push(Case::with(
+        "rotated, with an albedo grid, emissive",
+        &[
+            f,
+            ("rotate_axis", ParamValue::Rgb([1.0, 1.0, 0.0])),
+            ("rotate_degrees", ParamValue::Float(35.0)),
+            ("albedo_filename", ParamValue::String(conformance::ALBEDO_GRID.into())),
+            ("radiance", ParamValue::Float(2.0)),
         ],
     ));
     cases
