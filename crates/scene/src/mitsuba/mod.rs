@@ -967,9 +967,10 @@ impl Mapper {
             }
         }
         self.no_effect(&mut p, &["sample_emitters"]);
+        let mut boxes = Vec::new();
         for (cname, c) in &o.children {
             match c.tag.as_str() {
-                "volume" if heterogeneous => self.volume(c, cname.as_deref(), &mut params)?,
+                "volume" if heterogeneous => self.volume(c, cname.as_deref(), &mut params, &mut boxes)?,
                 "phase" => {
                     let mut pp = Props::new(c);
                     match c.kind.as_str() {
@@ -1007,6 +1008,20 @@ impl Mapper {
                 "medium 'heterogeneous' needs a gridvolume for its sigma_t (3) or density (0.5)",
             ));
         }
+        // caustic looks an albedo grid up in the density's box.
+        if let [(_, a), (_, b)] = boxes.as_slice() {
+            let same = match (a, b) {
+                (Some(a), Some(b)) => a.abs_diff_eq(*b, 1e-5),
+                (None, None) => true,
+                _ => false,
+            };
+            if !same {
+                return Err(Error::at(
+                    o.loc.clone(),
+                    "medium 'heterogeneous': its albedo gridvolume must have the same to_world as its density",
+                ));
+            }
+        }
         self.desc.media.push(ItemDesc {
             name: name.clone(),
             kind: if heterogeneous { "grid" } else { "homogeneous" }.into(),
@@ -1018,27 +1033,42 @@ impl Mapper {
     }
 
     /// A heterogeneous medium's `<volume>`: the density grid (`sigma_t` in
-    /// Mitsuba 3, `density` in 0.5; a `gridvolume`) or a constant albedo
-    /// (`constvolume`).
-    fn volume(&mut self, c: &Obj, name: Option<&str>, params: &mut Params) -> Result<()> {
+    /// Mitsuba 3, `density` in 0.5; a `gridvolume`), a grid of albedos
+    /// (`albedo`, a `gridvolume` over the same box) or a constant albedo
+    /// (`constvolume`). A grid's box is recorded in `boxes` under its role,
+    /// for the medium to check that the two grids agree.
+    fn volume(
+        &mut self,
+        c: &Obj,
+        name: Option<&str>,
+        params: &mut Params,
+        boxes: &mut Vec<(String, Option<Mat4>)>,
+    ) -> Result<()> {
         let mut vp = Props::new(c);
         match (name, c.kind.as_str()) {
-            (Some("sigma_t" | "density"), "gridvolume") => {
+            (Some(role @ ("sigma_t" | "density" | "albedo")), "gridvolume") => {
                 let f = vp.string("filename")?.ok_or_else(|| Error::at(c.loc.clone(), "gridvolume needs a filename"))?;
                 let dir = c.loc.file.parent().unwrap_or(Path::new("")).to_path_buf();
-                params.set("filename", ParamValue::String(dir.join(f).to_string_lossy().into_owned()), None);
-                // Mitsuba 3 maps the unit cube by to_world; 0.5 uses the
-                // file's box (then to_world, which must be absent here).
+                let file = ParamValue::String(dir.join(f).to_string_lossy().into_owned());
                 let m = vp.transform("to_world")?;
-                if self.dialect == Dialect::V3 || m.is_some() {
-                    let m = m.unwrap_or(Mat4::IDENTITY);
-                    let (lo, hi) = (m.transform_point3(Vec3::ZERO), m.transform_point3(Vec3::ONE));
-                    let axis_aligned = (m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.z, m.z_axis.x, m.z_axis.y) == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-                    if !axis_aligned || !(hi.cmpgt(lo).all()) {
-                        return Err(Error::at(c.loc.clone(), "gridvolume: only a to_world of scales and translations is supported"));
+                boxes.push((role.to_string(), m));
+                if role == "albedo" {
+                    params.set("albedo_filename", file, Some(c.loc.clone()));
+                } else {
+                    params.set("filename", file, None);
+                    // Mitsuba 3 maps the unit cube by to_world; 0.5 uses the
+                    // file's box (then to_world, which must be absent here).
+                    if self.dialect == Dialect::V3 || m.is_some() {
+                        let (min, max, rotation) = grid_box(&m.unwrap_or(Mat4::IDENTITY)).map_err(|why| {
+                            Error::at(c.loc.clone(), format!("gridvolume: its to_world {why}"))
+                        })?;
+                        params.set("min", ParamValue::Rgb(min.to_array()), None);
+                        params.set("max", ParamValue::Rgb(max.to_array()), None);
+                        if let Some((axis, degrees)) = rotation {
+                            params.set("rotate_axis", ParamValue::Rgb(axis.to_array()), None);
+                            params.set("rotate_degrees", ParamValue::Float(degrees as f64), None);
+                        }
                     }
-                    params.set("min", ParamValue::Rgb(lo.to_array()), None);
-                    params.set("max", ParamValue::Rgb(hi.to_array()), None);
                 }
                 self.no_effect(&mut vp, &["use_grid_bbox", "filter_type", "wrap_mode", "raw", "accel"]);
                 self.finish(&vp, &["filename", "to_world", "use_grid_bbox", "filter_type", "wrap_mode", "raw", "accel"])
@@ -1051,7 +1081,7 @@ impl Mapper {
             (n, k) => Err(Error::at(
                 c.loc.clone(),
                 format!(
-                    "volume '{k}' as {}: supported are a gridvolume for sigma_t (density in 0.5) and a constvolume or constant albedo",
+                    "volume '{k}' as {}: supported are gridvolumes for sigma_t (density in 0.5) and albedo, and a constvolume or constant albedo",
                     n.unwrap_or("(unnamed)")
                 ),
             )),
@@ -1328,4 +1358,33 @@ pub fn parse_defines(items: &[String]) -> Result<Vec<(String, String)>> {
                 .ok_or_else(|| Error::new(ErrorKind::Invalid, format!("-D {s}: expected name=value")))
         })
         .collect()
+}
+
+/// A grid's box, `min` and `max`, and its turn about its centre (an axis
+/// and degrees) if it turns.
+type GridBox = (Vec3, Vec3, Option<(Vec3, f32)>);
+
+/// A gridvolume's `to_world` (the unit cube to the world) as our grid's box
+/// and rotation about its centre; or why not (a shear, a mirror, a zero
+/// scale).
+fn grid_box(m: &Mat4) -> std::result::Result<GridBox, &'static str> {
+    let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
+    let size = Vec3::new(cols[0].length(), cols[1].length(), cols[2].length());
+    if !(size.min_element() > 0.0) || !size.is_finite() || m.row(3) != glam::Vec4::W {
+        return Err("is not an affine map of non-zero scales");
+    }
+    let unit = cols.map(|c| c / c.length());
+    let dots = [unit[0].dot(unit[1]), unit[1].dot(unit[2]), unit[0].dot(unit[2])];
+    if dots.iter().any(|d| d.abs() > 1e-4) {
+        return Err("shears the box: rotations, scales and translations are supported");
+    }
+    let r = glam::Mat3::from_cols(unit[0], unit[1], unit[2]);
+    if r.determinant() < 0.0 {
+        return Err("mirrors the box: rotations, scales and translations are supported");
+    }
+    // world(u) = t + R (size * u); our box turns about its centre.
+    let centre = m.w_axis.truncate() + r * (size * 0.5);
+    let (axis, angle) = glam::Quat::from_mat3(&r).to_axis_angle();
+    let rotation = (angle.abs() > 1e-6).then(|| (axis, angle.to_degrees()));
+    Ok((centre - size * 0.5, centre + size * 0.5, rotation))
 }

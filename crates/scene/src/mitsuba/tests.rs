@@ -447,6 +447,46 @@ fn heterogeneous_media_map_to_grids() {
     assert_eq!((m.kind.as_str(), float(m, "scale")), ("grid", 3.0));
     assert_eq!((rgb(&m.params, "min"), rgb(&m.params, "max")), ([-1.0, 0.0, 0.0], [1.0, 2.0, 2.0]));
     crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
-    let e = err("rotated-grid", "3.0.0", &body.replace(r#"<translate x="-1"/>"#, r#"<rotate y="1" angle="30"/>"#));
-    assert!(e.contains("scales and translations"), "{e}");
+    // A turned grid: our box and rotation take each point of the unit
+    // cube where Mitsuba's to_world does.
+    let turned = r#"<scale x="2" y="0.5" z="1.5"/><rotate x="1" y="2" z="0.5" angle="40"/><translate x="3" y="-1"/>"#;
+    let (d, _) = ok("rotated-grid", "3.0.0", &body.replace(r#"<scale value="2"/><translate x="-1"/>"#, turned));
+    let m = &d.media[0];
+    let axis = Vec3::from_array(rgb(&m.params, "rotate_axis"));
+    let rotation = glam::Quat::from_axis_angle(axis.normalize(), (float(m, "rotate_degrees") as f32).to_radians());
+    let to_unit = caustic_core::medium::box_to_unit(
+        Vec3::from_array(rgb(&m.params, "min")),
+        Vec3::from_array(rgb(&m.params, "max")),
+        rotation,
+    );
+    let to_world = Mat4::from_translation(Vec3::new(3.0, -1.0, 0.0))
+        * Mat4::from_axis_angle(Vec3::new(1.0, 2.0, 0.5).normalize(), 40f32.to_radians())
+        * Mat4::from_scale(Vec3::new(2.0, 0.5, 1.5));
+    for u in [Vec3::ZERO, Vec3::ONE, Vec3::new(0.2, 0.9, 0.4), Vec3::new(1.0, 0.0, 0.5)] {
+        let back = to_unit.transform_point3(to_world.transform_point3(u));
+        assert!((back - u).length() < 1e-4, "{u} -> {back}");
+    }
+    crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
+    let sheared = r#"<matrix value="1 0.5 0 0  0 1 0 0  0 0 1 0  0 0 0 1"/>"#;
+    let e = err("sheared-grid", "3.0.0", &body.replace(r#"<scale value="2"/><translate x="-1"/>"#, sheared));
+    assert!(e.contains("shears the box"), "{e}");
+    // An albedo grid over the same box; over another, an error.
+    let albedo = dir_with("heterogeneous-albedo", &[]).join("albedo.vol");
+    let rgb8: Vec<f32> = (0..24).map(|i| (i % 4) as f32 / 4.0).collect();
+    crate::volume::write_vol(&albedo, [2, 2, 2], &rgb8, Vec3::ZERO, Vec3::ONE).unwrap();
+    let with_albedo = |xf: &str| {
+        body.replace(
+            r#"<float name="albedo" value="0.8"/>"#,
+            &format!(
+                r#"<volume name="albedo" type="gridvolume"><string name="filename" value="{}"/>
+                    <transform name="to_world">{xf}</transform></volume>"#,
+                albedo.display()
+            ),
+        )
+    };
+    let (d, _) = ok("albedo-grid", "3.0.0", &with_albedo(r#"<scale value="2"/><translate x="-1"/>"#));
+    assert_eq!(string(&d.media[0].params, "albedo_filename"), albedo.to_string_lossy());
+    crate::build_scene(&d).unwrap_or_else(|e| panic!("{e}"));
+    let e = err("albedo-elsewhere", "3.0.0", &with_albedo(r#"<scale value="3"/>"#));
+    assert!(e.contains("same to_world"), "{e}");
 }
