@@ -491,6 +491,81 @@ fn subsurface_builds_a_dielectric_over_the_inverted_medium() {
     }
 }
 
+/// `principled` with `subsurface` = 1 is a dielectric window over the
+/// medium the albedo inversion gives (what `subsurface` builds): it
+/// converges to the principled clear glass (spec_trans 1, white) with that
+/// medium written out inside. A partial `subsurface` mixes the diffuse
+/// base and the walk linearly, and a textured base colour needs a
+/// `subsurface_color`.
+#[test]
+fn principled_subsurface_is_a_window_over_the_inverted_medium() {
+    use caustic::bxdf::{subsurface_albedo, subsurface_extinction};
+    let (a, d) = ([0.85f32, 0.6, 0.3], [0.4f32, 0.2, 0.1]);
+    let walk = subsurface_sphere(
+        &format!(
+            r#"type: "principled", params: {{"base_color": ({}, {}, {}), "subsurface": 1.0, "subsurface_radius": ({}, {}, {}), "roughness": 0.3, "eta": 1.4}}"#,
+            a[0], a[1], a[2], d[0], d[1], d[2]
+        ),
+        "",
+        "",
+    );
+    assert!(walk.has_media() && walk.interfaces.len() == 1);
+    let sigma_t: Vec<f32> = (0..3).map(|c| subsurface_extinction(a[c], d[c])).collect();
+    let alpha: Vec<f32> = (0..3).map(|c| subsurface_albedo(a[c])).collect();
+    let explicit = subsurface_sphere(
+        r#"type: "principled", params: {"base_color": 1.0, "spec_trans": 1.0, "roughness": 0.3, "eta": 1.4}"#,
+        &format!(
+            r#"(name: "inside", type: "homogeneous", params: {{"sigma_t": ({}, {}, {}), "albedo": ({}, {}, {})}})"#,
+            sigma_t[0], sigma_t[1], sigma_t[2], alpha[0], alpha[1], alpha[2]
+        ),
+        r#", medium: (interior: "inside")"#,
+    );
+    let (e, bound) = converges_to((&explicit, &volpath(64), 64), (&walk, &volpath(64), 64));
+    assert!(e <= bound, "block relMSE {e:.3e} > bound {bound:.3e}");
+    let half = subsurface_sphere(
+        r#"type: "principled", params: {"base_color": (0.85, 0.6, 0.3), "subsurface": 0.5, "subsurface_radius": (0.4, 0.2, 0.1), "roughness": 0.3, "eta": 1.4}"#,
+        "",
+        "",
+    );
+    let none = subsurface_sphere(
+        r#"type: "principled", params: {"base_color": (0.85, 0.6, 0.3), "subsurface": 0.0, "subsurface_radius": (0.4, 0.2, 0.1), "roughness": 0.3, "eta": 1.4}"#,
+        "",
+        "",
+    );
+    // On a convex object the image is linear in the share: the walk's
+    // exit does not depend on it, so subsurface 0.5 is the mean of 0 and 1.
+    let means: Vec<[(f64, f64); 3]> = [&none, &half, &walk]
+        .iter()
+        .map(|sc| {
+            let out = render_with(sc, &volpath(64), 128, 5);
+            assert_eq!(out.nonfinite, 0);
+            region_stats(&out.image.pixels, 24, on_sphere(24))
+        })
+        .collect();
+    for (c, ((&(m0, e0), &(mh, eh)), &(m1, e1))) in means[0].iter().zip(&means[1]).zip(&means[2]).enumerate() {
+        let (mix, se) = (0.5 * (m0 + m1), (eh * eh + 0.25 * (e0 * e0 + e1 * e1)).sqrt());
+        assert!(
+            (mh - mix).abs() <= 5.0 * se,
+            "channel {c}: subsurface 0.5 shows {mh:.4}, the mean of 0 and 1 is {mix:.4} ± {se:.4}"
+        );
+    }
+    // A textured base colour leaves the medium's colour open.
+    let desc = parse_ron(
+        r#"(
+        camera: (eye: (0.0, 0.0, 4.0), look_at: (0.0, 0.0, 0.0), fovy: 32.0, width: 8, height: 8),
+        textures: [(name: "checks", type: "checkerboard", params: {})],
+        materials: [(name: "skin", type: "principled", params: {"base_color": (texture: "checks"), "subsurface": 1.0})],
+        shapes: [Sphere(center: (0.0, 0.0, 0.0), radius: 1.0, material: "skin")],
+        lights: [Named((type: "environment", params: {"radiance": 1.0}))],
+    )"#,
+        Path::new("t.ron"),
+    )
+    .and_then(|f| f.into_scene(Path::new("t.ron")))
+    .unwrap();
+    let e = build_scene(&desc).err().expect("no subsurface_color");
+    assert!(e.to_string().contains("subsurface_color"), "{e}");
+}
+
 /// The native XML tags take media as RON does: `<medium>` elements,
 /// `interior`/`exterior` on shapes and `medium` on the camera; the two
 /// spellings of one scene render the same image bit for bit.

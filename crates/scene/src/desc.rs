@@ -58,7 +58,14 @@ impl SceneDesc {
     pub fn uses_media(&self) -> bool {
         self.camera.medium.is_some()
             || self.shapes.iter().any(|s| s.medium().is_boundary())
-            || self.materials.iter().any(|m| m.kind == "subsurface")
+            || self.materials.iter().any(|m| {
+                m.kind == "subsurface"
+                    || (m.kind == "principled"
+                        && m.params.get("subsurface").is_some_and(|v| {
+                            !matches!(v, caustic_core::registry::ParamValue::Float(x) if *x == 0.0)
+                                && !matches!(v, caustic_core::registry::ParamValue::Int(0))
+                        }))
+            })
     }
 }
 

@@ -39,6 +39,16 @@ impl Material {
     pub fn is_null(&self) -> bool {
         matches!(self, Material::Null(_))
     }
+
+    /// The medium the material puts inside its triangles: a random walk's
+    /// (`subsurface`, and `principled` with a nonzero `subsurface`).
+    pub fn interior_medium(&self) -> Option<crate::medium::Homogeneous> {
+        match self {
+            Material::Subsurface(s) => Some(s.medium()),
+            Material::Principled(p) => p.interior_medium(),
+            _ => None,
+        }
+    }
 }
 pub use plugin::{bxdf_entry, ConstantModel, PluginBxdf, PluginMaterial, TexturedModel};
 

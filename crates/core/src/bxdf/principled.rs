@@ -19,6 +19,8 @@
 //! | `flatness` | `flatness` | float or texture | 0 | blend of the diffuse towards the Hanrahan–Krueger-like fake subsurface |
 //! | `clearcoat` | `clearcoat` | float or texture | 0 | clearcoat weight (the lobe carries 1/4 of it) |
 //! | `clearcoat_gloss` | `clearcoat_gloss` | float or texture | 0 | clearcoat α = lerp(0.1, 0.001, gloss) |
+//! | `subsurface` | (ours) | float or texture | 0 | share of the diffuse base that is a random walk: a GGX window into an interior medium (below) |
+//! | `subsurface_color`, `subsurface_radius`, `subsurface_anisotropy` | (ours) | rgb, rgb, float | base_color, 0.1, 0 | the walk's medium, by [`subsurface_medium`] |
 //! | `diffuse_sampling_rate` | `diffuse_reflectance_sampling_rate` | float | 1 | sampling weight of the cosine lobe |
 //! | `specular_sampling_rate` | `main_specular_sampling_rate` | float | 1 | sampling weight of the main lobes |
 //! | `clearcoat_sampling_rate` | `clearcoat_sampling_rate` | float | 1 | sampling weight of the clearcoat (the docs say 0, the code reads 1) |
@@ -27,7 +29,9 @@
 //! F0 + (1 - F0) S(c') with c' = |c| if the path's relative IOR > 1 else
 //! cos θt (Mitsuba's `calc_schlick`), lum = Mitsuba's luminance
 //! (0.212671, 0.715160, 0.072169), tint = base_color / lum (1 if lum = 0).
-//! With brdf = (1 - metallic)(1 - spec_trans) and bsdf = (1 - metallic) spec_trans,
+//! With brdf = (1 - metallic)(1 - spec_trans)(1 - subsurface) and bsdf =
+//! (1 - metallic)(spec_trans + (1 - spec_trans) subsurface) (Mitsuba's for
+//! subsurface = 0),
 //! wh the (generalised) half vector flipped to z > 0, D and G1·G1 the
 //! GGX distribution with separable masking, for wo above the surface
 //! (`front`) and wi:
@@ -36,8 +40,15 @@
 //!   F_p = (1 - m)(1 - spec_tint) F_d + m Schlick(base_color) +
 //!   (1 - m) spec_tint Schlick(tint F0(eta)); seen from inside only the
 //!   dielectric part remains, F_p = bsdf F_d;
-//! - **transmission** √base_color · bsdf · Walter's BTDF with F_d (see
-//!   roughdielectric.rs), /etap² in radiance mode;
+//! - **transmission** ((1 - m) spec_trans √base_color + (1 - m)(1 -
+//!   spec_trans) subsurface) · Walter's BTDF with F_d (see
+//!   roughdielectric.rs), /etap² in radiance mode; the subsurface share is
+//!   white (its medium gives the colour);
+//! - **a walk's exit**: with a subsurface medium, seen from inside the
+//!   boundary is a lossless GGX dielectric (F_d reflection, white 1 - F_d
+//!   transmission) whatever the share at that point, so light that entered
+//!   leaves and the look mixes linearly in `subsurface`; not reciprocal
+//!   with the entry below a share of 1 (volpath traces from the camera);
 //! - **clearcoat** (front only) 0.25 clearcoat · Schlick(0.04) D_gtr1 G_cc,
 //!   G_cc the separable GGX masking with α = 0.25; note that the lobe has
 //!   no 1/(4 cos θo cos θi) (as in Burley's reference code), Mitsuba's
@@ -76,10 +87,12 @@ use super::fresnel::ConductorFresnel;
 use super::fresnel::{schlick_f0, schlick_weight};
 use super::gtr1::Gtr1;
 use super::microfacet::{reflect, refract_about, Masking, MicrofacetDistribution, MicrofacetKind};
+use super::subsurface::subsurface_medium;
 use super::RoughConductorBxdf;
 use super::{BsdfSample, BuiltinMaterial, BxdfFlags, BxdfModel, TransportMode};
 use crate::context::BuildContext;
 use crate::math::{warp, Rgb, Vec2, Vec3, INV_PI};
+use crate::medium::Homogeneous;
 use crate::registry::{param, Case, CheckedParams, ParamKind, ParamSpec, ParamValue};
 use crate::texture::TexParam;
 use crate::Result;
@@ -99,6 +112,13 @@ pub struct PrincipledParams {
     pub flatness: f32,
     pub clearcoat: f32,
     pub clearcoat_gloss: f32,
+    /// Share of the diffuse base that enters the interior medium instead
+    /// (the random walk of `subsurface`).
+    pub subsurface: f32,
+    /// Whether the material has that interior medium: from inside, the
+    /// walk leaves through a lossless dielectric boundary, whatever the
+    /// share at the exit.
+    pub subsurface_walk: bool,
     pub diffuse_sampling_rate: f32,
     pub specular_sampling_rate: f32,
     pub clearcoat_sampling_rate: f32,
@@ -120,6 +140,8 @@ impl Default for PrincipledParams {
             flatness: 0.0,
             clearcoat: 0.0,
             clearcoat_gloss: 0.0,
+            subsurface: 0.0,
+            subsurface_walk: false,
             diffuse_sampling_rate: 1.0,
             specular_sampling_rate: 1.0,
             clearcoat_sampling_rate: 1.0,
@@ -165,6 +187,9 @@ pub struct PrincipledLobes {
     pub transmission: bool,
     pub metal: bool,
     pub spec_tint: bool,
+    /// The boundary seen from inside a subsurface walk: a lossless
+    /// dielectric (reflection F_d, white transmission 1 - F_d).
+    pub walk_exit: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -174,14 +199,17 @@ pub struct PrincipledBxdf {
     /// GGX of the main lobes.
     pub distribution: MicrofacetDistribution,
     clearcoat_distribution: Gtr1,
-    /// (1 - metallic)(1 - spec_trans) and (1 - metallic) spec_trans.
+    /// (1 - metallic)(1 - spec_trans)(1 - subsurface) and (1 - metallic)
+    /// (spec_trans + (1 - spec_trans) subsurface): the diffuse and the
+    /// dielectric window's weights.
     #[allow(dead_code)] // kept beside bsdf for the record; diffuse_colour folds it in
     brdf: f32,
     bsdf: f32,
     /// base_color / lum, or 1 where lum = 0.
     tint: Rgb,
-    /// √base_color, the transmission's colour.
-    sqrt_base: Rgb,
+    /// The transmission's weight and colour: √base_color for spec_trans's
+    /// share, white for subsurface's (the medium gives the colour).
+    trans_colour: Rgb,
     /// base_color · brdf / π.
     diffuse_colour: Rgb,
     /// Front-side probabilities of the diffuse and clearcoat lobes, and the
@@ -273,8 +301,12 @@ struct LobeProbabilities {
 impl PrincipledBxdf {
     pub fn new(params: PrincipledParams) -> Self {
         let p = params;
-        let brdf = (1.0 - p.metallic) * (1.0 - p.spec_trans);
-        let bsdf = (1.0 - p.metallic) * p.spec_trans;
+        let base = (1.0 - p.metallic) * (1.0 - p.spec_trans);
+        let walk = base * p.subsurface;
+        let brdf = base - walk;
+        let glass = (1.0 - p.metallic) * p.spec_trans;
+        let bsdf = glass + walk;
+        let sqrt_base = p.base_color.map(|c| c.max(0.0).sqrt());
         let lobes = PrincipledLobes {
             diffuse: brdf > 0.0,
             flatness: brdf > 0.0 && p.flatness != 0.0,
@@ -283,6 +315,7 @@ impl PrincipledBxdf {
             transmission: bsdf > 0.0,
             metal: p.metallic != 0.0,
             spec_tint: p.spec_tint != 0.0,
+            walk_exit: p.subsurface_walk,
         };
         let distribution = principled_distribution(p.roughness, p.anisotropic);
         let lum = mitsuba_luminance(p.base_color);
@@ -298,7 +331,9 @@ impl PrincipledBxdf {
             front_diffuse: pd * scale,
             front_clearcoat: pc * scale,
             front_main: pm * scale,
-            needs_dielectric_fresnel: lobes.transmission || (1.0 - p.metallic) * (1.0 - p.spec_tint) != 0.0,
+            needs_dielectric_fresnel: lobes.transmission
+                || lobes.walk_exit
+                || (1.0 - p.metallic) * (1.0 - p.spec_tint) != 0.0,
             params,
             lobes,
             distribution,
@@ -306,7 +341,7 @@ impl PrincipledBxdf {
             brdf,
             bsdf,
             tint,
-            sqrt_base: p.base_color.map(|c| c.max(0.0).sqrt()),
+            trans_colour: sqrt_base * glass + Rgb::splat(walk),
             diffuse_colour: p.base_color * (brdf * INV_PI),
             incident_cosine: false,
         }
@@ -341,8 +376,16 @@ impl PrincipledBxdf {
             transmission: true,
             metal: true,
             spec_tint: true,
+            walk_exit: self.lobes.walk_exit,
         };
         self
+    }
+
+    /// Whether anything is seen from inside (below the surface): the
+    /// transmission lobe, or a walk's exit.
+    #[inline]
+    fn seen_from_inside(&self) -> bool {
+        self.lobes.transmission || self.lobes.walk_exit
     }
 
     /// Mitsuba's `principled_fresnel` for the main reflection lobe.
@@ -350,7 +393,7 @@ impl PrincipledBxdf {
     fn reflection_fresnel(&self, f_dielectric: f32, cos_om: f32, front: bool) -> Rgb {
         let p = &self.params;
         if !front {
-            return Rgb::splat(self.bsdf * f_dielectric);
+            return Rgb::splat(if self.lobes.walk_exit { f_dielectric } else { self.bsdf * f_dielectric });
         }
         let mut f = Rgb::splat((1.0 - p.metallic) * (1.0 - p.spec_tint) * f_dielectric);
         if self.lobes.metal {
@@ -395,11 +438,12 @@ impl PrincipledBxdf {
     fn eval<const F: bool, const PDF: bool>(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
         let (cos_o, cos_i) = (wo.z, wi.z);
         let front = cos_o > 0.0;
-        if cos_o == 0.0 || cos_i == 0.0 || (!front && !self.lobes.transmission) {
+        if cos_o == 0.0 || cos_i == 0.0 || (!front && !self.seen_from_inside()) {
             return (Rgb::BLACK, 0.0);
         }
         let reflection = cos_o * cos_i > 0.0;
-        if !reflection && !self.lobes.transmission {
+        let transmits = self.lobes.transmission || (!front && self.lobes.walk_exit);
+        if !reflection && !transmits {
             return (Rgb::BLACK, 0.0);
         }
         let p = &self.params;
@@ -417,7 +461,7 @@ impl PrincipledBxdf {
         // F_d matters to f when there is a dielectric share or transmission,
         // to the pdf only with transmission; otherwise it only gates the
         // lobe (F_d > 0 for every eta ≠ 1).
-        let needed = (F && self.needs_dielectric_fresnel) || (PDF && self.lobes.transmission);
+        let needed = (F && self.needs_dielectric_fresnel) || (PDF && self.seen_from_inside());
         let f_dielectric = if needed {
             dielectric_fresnel(cos_f, p.eta)
         } else if p.eta == 1.0 {
@@ -480,7 +524,8 @@ impl PrincipledBxdf {
                     let scale = if mode == TransportMode::Radiance { 1.0 / (eta_path * eta_path) } else { 1.0 };
                     let value = scale * (1.0 - f_dielectric) * dm * g(lambda_o) * eta_path * eta_path * dot_o * dot_i
                         / (cos_o * cos_i * denom);
-                    f += self.sqrt_base * (self.bsdf * value.abs());
+                    let colour = if !front && self.lobes.walk_exit { Rgb::WHITE } else { self.trans_colour };
+                    f += colour * value.abs();
                 }
                 if PDF {
                     pdf += probs.transmission * main_pdf * (eta_path * eta_path * dot_i / (cos_o * denom)).abs();
@@ -518,7 +563,7 @@ impl BxdfModel for PrincipledBxdf {
     fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample> {
         let cos_o = wo.z;
         let front = cos_o > 0.0;
-        if cos_o == 0.0 || !wo.is_finite() || (!front && !self.lobes.transmission) {
+        if cos_o == 0.0 || !wo.is_finite() || (!front && !self.seen_from_inside()) {
             return None;
         }
         let p = &self.params;
@@ -526,7 +571,7 @@ impl BxdfModel for PrincipledBxdf {
         // Fresnel term splits reflection from transmission.
         let m = self.distribution.sample_visible(wo, u);
         // Only transmission's share depends on F_d (see `probabilities`).
-        let f_dielectric = if self.lobes.transmission { dielectric_fresnel(wo.dot(m), p.eta) } else { 0.0 };
+        let f_dielectric = if self.seen_from_inside() { dielectric_fresnel(wo.dot(m), p.eta) } else { 0.0 };
         let probs = self.probabilities(f_dielectric, front);
         let (wi, eta, reflection) = if uc < probs.diffuse {
             (warp::cosine_hemisphere(u[0], u[1]), 1.0, true)
@@ -557,7 +602,7 @@ impl BxdfModel for PrincipledBxdf {
     }
 
     fn flags(&self) -> BxdfFlags {
-        BxdfFlags { reflection: true, transmission: self.lobes.transmission, specular_only: false }
+        BxdfFlags { reflection: true, transmission: self.seen_from_inside(), specular_only: false }
     }
 }
 
@@ -601,6 +646,10 @@ pub struct PrincipledMaterial {
     /// metallic = 1 and clearcoat = 0 everywhere: built as the rough
     /// conductor it equals (no diffuse, sheen, transmission or coat).
     metal_only: bool,
+    /// The share of the diffuse base that is a random walk, and the
+    /// interior medium that walk goes through (`None`: no walk anywhere).
+    subsurface: TexParam,
+    walk: Option<Homogeneous>,
     /// The BxDF itself when no parameter is a texture: made once, copied
     /// per hit.
     constant: Option<PrincipledHit>,
@@ -649,6 +698,12 @@ impl PrincipledMaterial {
     fn scalar(&self, i: usize, uv: Vec2) -> f32 {
         self.scalars[i].eval_scalar(uv)
     }
+
+    /// The homogeneous medium inside, when `subsurface` is not 0: the
+    /// scene build puts it inside every triangle of the material.
+    pub fn interior_medium(&self) -> Option<Homogeneous> {
+        self.walk
+    }
 }
 
 impl BuiltinMaterial for PrincipledMaterial {
@@ -666,6 +721,21 @@ impl BuiltinMaterial for PrincipledMaterial {
         for (name, doc) in RATES {
             specs.push(param(name, ParamKind::Float, ParamValue::Float(1.0), doc).range(0.0, 1e3));
         }
+        specs.extend([
+            param(
+                "subsurface",
+                ParamKind::FloatTexture,
+                ParamValue::Float(0.0),
+                "share of the diffuse base that is a random walk in an interior medium (volpath)",
+            )
+            .range(0.0, 1.0),
+            param("subsurface_color", ParamKind::Rgb, ParamValue::Float(0.8), "the walk's surface colour (default: base_color)")
+                .range(0.0, 1.0),
+            param("subsurface_radius", ParamKind::Rgb, ParamValue::Float(0.1), "the walk's mean free path per channel (scene units)")
+                .range(1e-6, 1e6),
+            param("subsurface_anisotropy", ParamKind::Float, ParamValue::Float(0.0), "the walk's Henyey-Greenstein mean cosine")
+                .range(-0.999, 0.999),
+        ]);
         specs
     }
 
@@ -701,6 +771,8 @@ impl BuiltinMaterial for PrincipledMaterial {
                     ("flatness", v(0.5)),
                 ],
             ),
+            with("subsurface=0.6", &[("subsurface", v(0.6)), ("roughness", v(0.3)), ("base_color", ParamValue::Rgb([0.9, 0.5, 0.3]))]),
+            with("subsurface=0.5 spec_trans=0.4 metallic=0.2", &[("subsurface", v(0.5)), ("spec_trans", v(0.4)), ("metallic", v(0.2))]),
             with("sampling rates", &[("clearcoat", v(0.5)), ("diffuse_sampling_rate", v(0.2)), ("specular_sampling_rate", v(3.0)), ("clearcoat_sampling_rate", v(0.5))]),
         ]);
         // Burley's diffuse and the sheen are not coupled to the specular
@@ -746,14 +818,25 @@ impl BuiltinMaterial for PrincipledMaterial {
         let rates = RATES.map(|(name, _)| p.float(name) as f32);
         let is = |i: usize, x: f32| scalars[i].as_const().is_some_and(|c| c.0[0] == x);
         let metal_only = is(2, 1.0) && is(8, 0.0) && eta != 1.0;
-        let mut m = PrincipledMaterial {
-            base_color: ctx.tex_param(p, "base_color")?,
-            scalars,
-            eta,
-            rates,
-            metal_only,
-            constant: None,
+        let base_color = ctx.tex_param(p, "base_color")?;
+        let subsurface = ctx.tex_param(p, "subsurface")?;
+        let walk = if subsurface.as_const().is_some_and(|c| c.0[0] == 0.0) || metal_only {
+            None
+        } else {
+            // The medium is homogeneous: its colour is one constant.
+            let color = match (p.is_given("subsurface_color"), base_color.as_const()) {
+                (true, _) => p.rgb("subsurface_color"),
+                (false, Some(c)) => c,
+                (false, None) => {
+                    return Err(crate::error::Error::new(
+                        crate::error::ErrorKind::BadValue,
+                        "principled: with subsurface and a textured base_color, give subsurface_color (the interior medium is homogeneous)",
+                    ))
+                }
+            };
+            Some(subsurface_medium(color, p.rgb("subsurface_radius"), p.float("subsurface_anisotropy") as f32))
         };
+        let mut m = PrincipledMaterial { base_color, scalars, eta, rates, metal_only, subsurface, walk, constant: None };
         if !m.uses_uv() {
             m.constant = Some(m.resolve(Vec2::ZERO));
         }
@@ -769,7 +852,7 @@ impl BuiltinMaterial for PrincipledMaterial {
     }
 
     fn uses_uv(&self) -> bool {
-        !self.base_color.is_const() || self.scalars.iter().any(|t| !t.is_const())
+        !self.base_color.is_const() || !self.subsurface.is_const() || self.scalars.iter().any(|t| !t.is_const())
     }
 }
 
@@ -801,6 +884,8 @@ impl PrincipledMaterial {
             flatness: self.scalar(7, uv),
             clearcoat: self.scalar(8, uv),
             clearcoat_gloss: self.scalar(9, uv),
+            subsurface: if self.walk.is_some() { self.subsurface.eval_scalar(uv) } else { 0.0 },
+            subsurface_walk: self.walk.is_some(),
             diffuse_sampling_rate: self.rates[0],
             specular_sampling_rate: self.rates[1],
             clearcoat_sampling_rate: self.rates[2],

@@ -49,17 +49,24 @@ pub fn subsurface_extinction(a: f32, d: f32) -> f32 {
     1.0 / (d * s).max(1e-12)
 }
 
+/// The interior medium whose random walk shows the multiple-scattering
+/// albedo `color` at mean free path `radius` (per channel), with an HG
+/// phase of mean cosine `g`: the albedo inversion above.
+pub fn subsurface_medium(color: Rgb, radius: Rgb, g: f32) -> Homogeneous {
+    let alpha = color.map(subsurface_albedo);
+    let sigma_t = Rgb::new(
+        subsurface_extinction(color.0[0], radius.0[0]),
+        subsurface_extinction(color.0[1], radius.0[1]),
+        subsurface_extinction(color.0[2], radius.0[2]),
+    );
+    let phase = if g == 0.0 { Phase::Isotropic } else { Phase::HenyeyGreenstein { g } };
+    Homogeneous { sigma_a: sigma_t * (Rgb::WHITE - alpha), sigma_s: sigma_t * alpha, radiance: Rgb::BLACK, phase }
+}
+
 impl SubsurfaceMaterial {
     /// The interior medium the parameters call for.
     pub fn medium(&self) -> Homogeneous {
-        let alpha = self.color.map(subsurface_albedo);
-        let sigma_t = Rgb::new(
-            subsurface_extinction(self.color.0[0], self.radius.0[0]),
-            subsurface_extinction(self.color.0[1], self.radius.0[1]),
-            subsurface_extinction(self.color.0[2], self.radius.0[2]),
-        );
-        let phase = if self.g == 0.0 { Phase::Isotropic } else { Phase::HenyeyGreenstein { g: self.g } };
-        Homogeneous { sigma_a: sigma_t * (Rgb::WHITE - alpha), sigma_s: sigma_t * alpha, radiance: Rgb::BLACK, phase }
+        subsurface_medium(self.color, self.radius, self.g)
     }
 }
 

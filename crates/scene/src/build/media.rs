@@ -19,7 +19,7 @@ pub(crate) struct Media {
     /// Per shape, its index in `interfaces` (`NONE`: no boundary).
     pub shape_interface: Vec<u32>,
     pub camera: u32,
-    /// Per material, the interior medium a `subsurface` material made
+    /// Per material, the interior medium a random-walk material made
     /// (`NONE` for other materials).
     pub subsurface: Vec<u32>,
 }
@@ -44,18 +44,19 @@ impl Media {
         })) as u32
     }
 
-    /// Makes the interior media of the `subsurface` materials.
+    /// Makes the interior media of the random-walk materials (`subsurface`,
+    /// a `principled` with `subsurface`).
     pub fn add_subsurface(&mut self, materials: &[Material], names: &[String]) {
         self.subsurface = materials
             .iter()
             .enumerate()
-            .map(|(i, m)| match m {
-                Material::Subsurface(s) => {
-                    self.list.push(Medium::Homogeneous(s.medium()));
+            .map(|(i, m)| match m.interior_medium() {
+                Some(h) => {
+                    self.list.push(Medium::Homogeneous(h));
                     self.names.push(format!("{}.interior", names.get(i).map_or("subsurface", String::as_str)));
                     (self.list.len() - 1) as u32
                 }
-                _ => NONE,
+                None => NONE,
             })
             .collect();
     }
