@@ -1,8 +1,9 @@
 //! Participating media under `volpath`: volume white furnaces (a sphere of
 //! albedo-1 medium behind a null boundary, in a sky of radiance 1, shows 1)
 //! for a thin medium, a dense one, one far from the origin and a chromatic
-//! one, and a very dense absorbing sphere that must show exactly 0 with no
-//! NaN.
+//! one; emitting spheres whose emission balances the sky (1) or, opaque,
+//! shows its own radiance; and a very dense absorbing sphere that must
+//! show exactly 0 with no NaN.
 
 use super::files::TempDir;
 use super::{guarded, load, render_scene, Check, Row, Settings};
@@ -48,6 +49,20 @@ fn cases() -> Vec<Case> {
             radius: 1.0,
             at: 0.0,
             expected: 1.0,
+        },
+        Case {
+            label: "emission balancing the sky (sigma_t (5, 20, 80), albedo 0.3, radiance 1)",
+            medium: r#"{"sigma_t": (5.0, 20.0, 80.0), "albedo": 0.3, "radiance": 1.0}"#,
+            radius: 1.0,
+            at: 0.0,
+            expected: 1.0,
+        },
+        Case {
+            label: "opaque emitter (sigma_t 1e5, albedo 0, radiance 2)",
+            medium: r#"{"sigma_t": 100000.0, "albedo": 0.0, "radiance": 2.0}"#,
+            radius: 1.0,
+            at: 0.0,
+            expected: 2.0,
         },
         Case {
             label: "opaque absorber (sigma_t 1e5, albedo 0)",
