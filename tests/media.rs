@@ -419,6 +419,27 @@ fn an_albedo_grid_renders_as_its_albedos() {
     for (c, (m, se)) in region_stats(&out.image.pixels, 24, on_sphere(24)).into_iter().enumerate() {
         assert!((m - 1.0).abs() <= 5.0 * se + 2e-3, "channel {c} is {m:.4} ± {se:.4}, expected 1");
     }
+    // Both file names are relative to the scene file's folder.
+    let dir = density.parent().unwrap().to_path_buf();
+    std::fs::copy(&constant, dir.join("albedo.vol")).unwrap();
+    let file = dir.join("relative.ron");
+    std::fs::write(
+        &file,
+        r#"(
+        camera: (eye: (0.5, 0.5, 2.3), look_at: (0.5, 0.5, 0.5), fovy: 32.0, width: 8, height: 8),
+        materials: [(name: "boundary", type: "null", params: {})],
+        media: [(name: "m", type: "grid", params: {"filename": "grid.vol", "albedo_filename": "albedo.vol"})],
+        shapes: [Sphere(center: (0.5, 0.5, 0.5), radius: 0.45, material: "boundary", medium: (interior: "m"))],
+        lights: [Named((type: "environment", params: {"radiance": 1.0}))],
+    )"#,
+    )
+    .unwrap();
+    let desc = caustic::scene::read_desc(&file).unwrap_or_else(|e| panic!("{e}"));
+    let (relative, _) = build_scene(&desc).unwrap_or_else(|e| panic!("{e}"));
+    match &relative.media[0] {
+        caustic::medium::Medium::Grid(g) => assert!(g.albedo_grid.is_some()),
+        m => panic!("{m:?}"),
+    }
 }
 
 /// A grid turned a quarter about y renders as the grid of its density

@@ -73,9 +73,13 @@ pub fn resolve_paths(desc: &mut FileDesc, dir: &Path) {
         fix(inc);
     }
     for t in desc.textures.iter_mut().chain(desc.media.iter_mut()) {
-        if let Some(caustic_core::registry::ParamValue::String(f)) = t.params.values.get_mut("filename") {
-            let p = dir.join(&*f);
-            *f = p.to_string_lossy().into_owned();
+        for key in ["filename", "albedo_filename"] {
+            if let Some(caustic_core::registry::ParamValue::String(f)) = t.params.values.get_mut(key) {
+                if !f.is_empty() {
+                    let p = dir.join(&*f);
+                    *f = p.to_string_lossy().into_owned();
+                }
+            }
         }
     }
 }
