@@ -77,9 +77,9 @@ fn analytic_furnaces() {
 }
 
 #[test]
-fn media_furnaces_and_an_opaque_absorber() {
+fn media_furnaces_emitters_and_an_opaque_absorber() {
     let r = run(&[Check::Media]);
-    assert_eq!(r.rows.len(), 5, "{r}");
+    assert_eq!(r.rows.len(), 7, "{r}");
     assert_passes(&r);
 }
 
