@@ -103,8 +103,8 @@ fn read_grid(path: &Path, resolution: [usize; 3]) -> Result<Loaded> {
             }
             let data: Vec<f32> = bytes.chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
             // One value per voxel, or three (an RGB albedo grid).
-            let n = resolution.iter().product::<usize>().max(1);
-            let channels = if data.len() == 3 * n { 3 } else { 1 };
+            let n = resolution.iter().try_fold(1usize, |a, &r| a.checked_mul(r)).unwrap_or(usize::MAX);
+            let channels = if n.checked_mul(3) == Some(data.len()) { 3 } else { 1 };
             let grid = DensityGrid::new(resolution, channels, data).map_err(|e| bad(path, e))?;
             return Ok((grid, None));
         }

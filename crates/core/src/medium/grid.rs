@@ -41,7 +41,7 @@ pub struct DensityGrid {
 impl DensityGrid {
     /// The grid, or why not (sizes disagree, a negative or non-finite value).
     pub fn new(res: [usize; 3], channels: usize, data: Vec<f32>) -> Result<DensityGrid, String> {
-        let n = res.iter().product::<usize>();
+        let n = res.iter().try_fold(1usize, |a, &r| a.checked_mul(r)).unwrap_or(usize::MAX);
         if res.contains(&0) || channels == 0 || n.checked_mul(channels) != Some(data.len()) {
             return Err(format!(
                 "a {}x{}x{} grid of {channels} channel(s) needs {} values, the data has {}",
@@ -362,6 +362,8 @@ mod tests {
         );
         assert_eq!(g.lookup(Vec3::splat(0.5)), c.0[0]);
         assert!(DensityGrid::new([2, 2, 2], 3, vec![0.0; 8]).is_err());
+        // A resolution whose voxel count overflows is an error, not a panic.
+        assert!(DensityGrid::new([usize::MAX / 2, 4, 4], 1, vec![0.0; 8]).is_err());
     }
 
     #[test]
