@@ -19,7 +19,7 @@ pub use caustic_bench as bench;
 pub use caustic_bench::stress;
 pub use caustic_core::{
     bxdf, camera, context, error, film, geometry, guard, integrator, light, light_sampler, math, medium, registries,
-    registry, render, sampler, texture, Error, ErrorKind, Result,
+    registry, render, sampler, shading, texture, Error, ErrorKind, Result,
 };
 pub use caustic_plugin as plugin;
 pub use caustic_plugin::export_plugin;

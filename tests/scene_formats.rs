@@ -233,6 +233,58 @@ fn mtl_pbr_keys_make_a_principled_and_the_courses_plates_stay_phong() {
     ));
 }
 
+#[test]
+fn mtl_normal_and_bump_maps_become_frame_rules() {
+    use caustic::shading::Perturbation;
+    let colour = tmp("mtl-normal.png", "");
+    image::RgbImage::from_pixel(2, 2, image::Rgb([128, 150, 240])).save(&colour).unwrap();
+    let grey = tmp("mtl-height.png", "");
+    image::RgbImage::from_fn(2, 2, |x, _| image::Rgb([x as u8 * 200; 3])).save(&grey).unwrap();
+    let tri = |m: &str| format!("usemtl {m}\nf 1/1 2/2 3/3\n");
+    let obj = format!(
+        "mtllib maps.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n{}{}{}{}",
+        tri("Norm"),
+        tri("BlenderBump"),
+        tri("Height"),
+        tri("Plain")
+    );
+    let obj = tmp("maps.obj", &obj);
+    tmp(
+        "maps.mtl",
+        "newmtl Norm\nKd 0.5 0.5 0.5\nnorm mtl-normal.png\n\
+         newmtl BlenderBump\nKd 0.5 0.5 0.5\nPr 0.4\nmap_Bump -bm 1.0 mtl-normal.png\n\
+         newmtl Height\nKd 0.5 0.5 0.5\nbump -bm 0.25 mtl-height.png\n\
+         newmtl Plain\nKd 0.5 0.5 0.5\n",
+    );
+    let xml = tmp(
+        "maps.xml",
+        &format!(
+            "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<shape type=\"obj\" filename=\"{}\"/>\n",
+            obj.display()
+        ),
+    );
+    let (scene, warnings) = caustic::scene::load_scene(&xml).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let rule = |name: &str| {
+        let i = scene.material_names.iter().position(|n| n == name).unwrap();
+        &scene.frame_rules[i]
+    };
+    // A colour image is a normal map, read raw (128/255, not sRGB-decoded).
+    match &rule("Norm").perturbation {
+        Perturbation::NormalMap(t) => {
+            assert!((t.eval(caustic::math::Vec2::splat(0.5)).0[0] - 128.0 / 255.0).abs() < 1e-6)
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(rule("BlenderBump").perturbation, Perturbation::NormalMap(_)));
+    match &rule("Height").perturbation {
+        Perturbation::BumpMap { scale, .. } => assert_eq!(*scale, 0.25),
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(rule("Plain").perturbation, Perturbation::None) && !rule("Plain").uv_tangent);
+    assert!(rule("Norm").uv_tangent);
+}
+
 /// `caustic convert`: every scene we read, written as RON, reads back as
 /// the same description (so it renders the same image), and renders the
 /// same pixels here.

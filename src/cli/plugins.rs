@@ -30,6 +30,12 @@ pub fn run(extra: &[PathBuf]) -> Result<i32> {
         };
     }
     print("bxdfs", list!(r.bxdfs));
+    // Not a registry entry: what every material takes besides its BxDF's own.
+    let frame = caustic::shading::frame_params();
+    print(
+        "every material (built-in or plugin) also takes",
+        vec![("(shading frame)", "normal or bump map bending the shading normal", "built-in", frame.iter().collect())],
+    );
     print("textures", list!(r.textures));
     print("lights", list!(r.lights));
     print("integrators", list!(r.integrators));

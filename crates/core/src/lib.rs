@@ -28,6 +28,7 @@ pub mod registry;
 pub mod render;
 pub mod sampler;
 pub mod scene;
+pub mod shading;
 pub mod texture;
 
 pub use error::{Error, ErrorKind, Result};

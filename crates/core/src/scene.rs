@@ -7,14 +7,15 @@
 //! triangle is read back from there ([`Bvh::triangle`]), in the order the
 //! triangles were built in, which is the order of `prims`.
 
-use crate::bxdf::Material;
+use crate::bxdf::{BxdfModel, Material};
 use crate::camera::Camera;
 use crate::geometry::{barycentric_point, Bvh};
 use crate::light::{AreaLight, Light, SceneSphere};
 use crate::light_sampler::{LightSampler, PowerLightSampler};
-use crate::math::{Ray, Vec2, Vec3};
+use crate::math::{Frame, Ray, Vec2, Vec3};
 use crate::medium::Medium;
 use crate::sampler::Sampler;
+use crate::shading::{orient_normals, uv_derivatives, FrameRule, Shading};
 use std::sync::Arc;
 
 /// "No index": a triangle without normals, UVs, a light or a material.
@@ -65,19 +66,10 @@ pub struct SurfaceHit {
 
 impl SurfaceHit {
     /// The geometric and shading normals a BxDF here shades with, seen
-    /// from `wo` (pointing back along the ray that arrived). Opaque
-    /// surfaces face the viewer (the course renderer flipped the normal
-    /// toward the incoming ray); refractive ones keep their outside, so
-    /// that wo below the horizon means the ray is inside. An interpolated
-    /// normal can face away from a viewer the surface faces (silhouettes of
-    /// coarse meshes): an opaque BxDF would see wo below its horizon and
-    /// reflect nothing, a visible energy loss in a white furnace, so the
-    /// geometric normal shades there.
+    /// from `wo` ([`orient_normals`]).
     #[inline]
     pub fn oriented_normals(&self, wo: Vec3, transmission: bool) -> (Vec3, Vec3) {
-        let (ng, ns) = if !transmission && self.ng.dot(wo) < 0.0 { (-self.ng, -self.ns) } else { (self.ng, self.ns) };
-        let ns = if !transmission && ns.dot(wo) <= 0.0 { ng } else { ns };
-        (ng, ns)
+        orient_normals(self.ng, self.ns, wo, transmission)
     }
 }
 
@@ -107,6 +99,9 @@ pub struct Scene {
     pub uvs: Arc<[[Vec2; 3]]>,
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
+    /// How each material makes its shading frame (by material index, as
+    /// `materials`): normal and bump maps, UV tangents ([`crate::shading`]).
+    pub frame_rules: Vec<FrameRule>,
     /// Area lights first (a triangle's `Prim::light` indexes them), then
     /// the lights the scene names.
     pub lights: Vec<Light>,
@@ -199,6 +194,34 @@ impl Scene {
             light: prim.light,
             interface: prim.interface,
         })
+    }
+
+    /// The BxDF at `hit` and the frame it shades in, seen from `wo`
+    /// (pointing back along the arriving ray): the material's
+    /// [`FrameRule`] applied ([`crate::shading`]).
+    #[inline]
+    pub fn shade(&self, hit: &SurfaceHit, wo: Vec3) -> Shading<'_> {
+        let bxdf = self.materials[hit.material as usize].bxdf(hit.uv);
+        let flags = bxdf.flags();
+        let rule = &self.frame_rules[hit.material as usize];
+        let (ng, frame) = if rule.is_plain() {
+            let (ng, ns) = hit.oriented_normals(wo, flags.transmission);
+            (ng, Frame::from_z(ns))
+        } else {
+            let derivatives = self.uv_derivatives(hit.prim);
+            rule.frame(hit.ng, hit.ns, hit.uv, derivatives, wo, flags.transmission)
+        };
+        Shading { bxdf, flags, ng, frame }
+    }
+
+    /// ∂p/∂u and ∂p/∂v of triangle `prim` from its UVs, `None` without
+    /// UVs or where they are degenerate.
+    pub fn uv_derivatives(&self, prim: u32) -> Option<(Vec3, Vec3)> {
+        let uvs = self.prims[prim as usize].uvs;
+        if uvs == NONE {
+            return None;
+        }
+        uv_derivatives(&self.bvh.triangle(prim), &self.uvs[uvs as usize])
     }
 
     /// A ray from farther than 16 scene radii (a camera 1e6 away from a

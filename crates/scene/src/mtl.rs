@@ -19,6 +19,7 @@ use super::obj::MtlLib;
 use caustic_core::error::Result;
 use caustic_core::math::Rgb;
 use caustic_core::registry::{ParamValue, Params};
+use caustic_core::shading::Perturbation;
 use caustic_core::texture::TexParam;
 
 /// Ns at or above which a material with black Kd is a perfect mirror.
@@ -35,6 +36,8 @@ pub struct Converted {
     pub textures: Vec<(String, TexParam)>,
     /// `Ke`, when the MTL gives a non-black one.
     pub emission: Option<Rgb>,
+    /// A normal or bump map (`norm`, `map_Bump`, `bump`).
+    pub perturbation: Option<Perturbation>,
 }
 
 /// The PBR keys (Blender's exporter's), any of which makes a principled.
@@ -177,9 +180,7 @@ pub fn convert(
             principled.push(("eta", ParamValue::Float(eta as f64)));
         }
     }
-    if m.normal_texture.is_some() || m.unknown_param.contains_key("norm") {
-        warn("normal and bump maps (norm, map_Bump, bump) are not supported yet; ignored".into());
-    }
+    let perturbation = perturbation(m, lib, image, &mut warn)?;
 
     let (kind, values) = match m.illumination_model {
         _ if !principled.is_empty() => ("principled", principled),
@@ -209,7 +210,62 @@ pub fn convert(
     // Only the textures the chosen model names.
     textures
         .retain(|(t, _)| params.values.values().any(|v| matches!(v, ParamValue::Texture { texture } if texture == t)));
-    Ok(Converted { kind, params, textures, emission })
+    Ok(Converted { kind, params, textures, emission, perturbation })
+}
+
+/// `norm FILE` is a tangent-space normal map. `map_Bump` / `bump
+/// [-bm s] FILE` is one too, as Blender's exporter writes it, unless the
+/// image is grey: a grey image is a height field (the MTL spec's bump
+/// map), displacing by s (default 1) scene units per unit of height. Both
+/// are data (`raw`). `norm` wins over `map_Bump` when both are given.
+fn perturbation(
+    m: &tobj::Material,
+    lib: &MtlLib,
+    image: &mut dyn FnMut(&std::path::Path, Rgb, bool) -> Result<TexParam>,
+    warn: &mut dyn FnMut(String),
+) -> Result<Option<Perturbation>> {
+    if let Some(line) = m.unknown_param.get("norm") {
+        let (file, _) = bump_options(line, "norm", warn);
+        if m.normal_texture.is_some() {
+            warn("both norm and map_Bump/bump are given; using norm".into());
+        }
+        return Ok(Some(Perturbation::NormalMap(image(&lib.dir.join(file), Rgb::WHITE, true)?)));
+    }
+    let Some(line) = &m.normal_texture else { return Ok(None) };
+    let (file, bm) = bump_options(line, "map_Bump", warn);
+    let tex = image(&lib.dir.join(file), Rgb::WHITE, true)?;
+    let grey = matches!(&tex, TexParam::Image(t) if t.image.is_grey());
+    Ok(Some(if grey {
+        Perturbation::BumpMap { height: tex, scale: bm.unwrap_or(1.0) }
+    } else {
+        if bm.is_some_and(|s| s != 1.0) {
+            warn("map_Bump -bm on a normal map (a colour image) is ignored".into());
+        }
+        Perturbation::NormalMap(tex)
+    }))
+}
+
+/// The file name of a `map_Bump` / `norm` line and its `-bm` value; other
+/// options are skipped with a warning.
+fn bump_options<'a>(line: &'a str, key: &str, warn: &mut dyn FnMut(String)) -> (&'a str, Option<f32>) {
+    let mut rest = line.trim();
+    let mut bm = None;
+    while let Some(opt) = rest.strip_prefix('-') {
+        let mut it = opt.splitn(2, char::is_whitespace);
+        let name = it.next().unwrap_or("");
+        let after = it.next().unwrap_or("").trim_start();
+        let (value, tail) = after.split_once(char::is_whitespace).unwrap_or((after, ""));
+        if name == "bm" {
+            match value.parse::<f32>() {
+                Ok(v) if v.is_finite() => bm = Some(v),
+                _ => warn(format!("{key} -bm '{value}' is not a number; ignored")),
+            }
+        } else {
+            warn(format!("{key} option -{name} is not supported; ignored"));
+        }
+        rest = tail.trim_start();
+    }
+    (rest, bm)
 }
 
 fn parse_rgb(s: &str) -> Option<Rgb> {

@@ -169,9 +169,16 @@ struct Eval {
 impl Surface {
     /// `wo` points back along the ray that reached `hit`.
     fn new(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Surface {
-        let flags = scene.materials[hit.material as usize].bxdf(hit.uv).flags();
-        let (ng, ns) = hit.oriented_normals(wo, flags.transmission);
-        Surface { p: hit.p, p_err: hit.p_err, ng, frame: Frame::from_z(ns), material: hit.material, uv: hit.uv, flags }
+        let sh = scene.shade(hit, wo);
+        Surface {
+            p: hit.p,
+            p_err: hit.p_err,
+            ng: sh.ng,
+            frame: sh.frame,
+            material: hit.material,
+            uv: hit.uv,
+            flags: sh.flags,
+        }
     }
 
     /// Connections and light samples can end here (a lobe that is not a delta).

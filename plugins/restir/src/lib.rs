@@ -214,9 +214,11 @@ impl Stream {
 struct Surface {
     p: Vec3,
     p_err: Vec3,
-    /// Normals oriented as the BxDF shades (`SurfaceHit::oriented_normals`).
+    /// Normals oriented as the BxDF shades (`Scene::shade`).
     ng: Vec3,
     ns: Vec3,
+    /// The shading frame (z = `ns`).
+    frame: Frame,
     /// Toward the camera.
     wo: Vec3,
     uv: Vec2,
@@ -241,7 +243,7 @@ impl<'a> Shading<'a> {
     fn new(scene: &'a Scene, s: &'a Surface) -> Shading<'a> {
         let bxdf = scene.materials[s.material as usize].bxdf(s.uv);
         let flags = bxdf.flags();
-        let frame = Frame::from_z(s.ns);
+        let frame = s.frame;
         Shading { s, wo: frame.to_local(s.wo), cos_go: s.ng.dot(s.wo), bxdf, flags, frame }
     }
 
@@ -572,12 +574,22 @@ fn pairwise(ma: f32, pa: f32, mb: f32, pb: f32) -> f32 {
 /// The surface a pixel's direct light is resampled at; `None` where no
 /// light can be resampled (no BxDF lobe but deltas).
 fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Option<Surface> {
-    let flags = scene.materials[hit.material as usize].bxdf(hit.uv).flags();
-    if flags.specular_only {
+    let sh = scene.shade(hit, wo);
+    if sh.flags.specular_only {
         return None;
     }
-    let (ng, ns) = hit.oriented_normals(wo, flags.transmission);
-    Some(Surface { p: hit.p, p_err: hit.p_err, ng, ns, wo, uv: hit.uv, material: hit.material, depth: hit.t })
+    let (ng, frame) = (sh.ng, sh.frame);
+    Some(Surface {
+        p: hit.p,
+        p_err: hit.p_err,
+        ng,
+        ns: frame.z,
+        frame,
+        wo,
+        uv: hit.uv,
+        material: hit.material,
+        depth: hit.t,
+    })
 }
 
 /// Runs `f` for each of `n` items through the pass's pool and collects the

@@ -36,6 +36,11 @@ pub trait BuiltinMaterial: Clone + std::fmt::Debug + Send + Sync + Sized + 'stat
     fn bxdf(&self, uv: Vec2) -> Self::Bxdf<'_>;
     /// Whether any parameter is a texture (then hits need UVs).
     fn uses_uv(&self) -> bool;
+    /// Whether the BxDF depends on the tangent's direction (anisotropic
+    /// roughness): its shading frame's x then follows the mesh's UVs.
+    fn anisotropic(&self) -> bool {
+        false
+    }
 }
 
 /// Declares the built-in BxDFs: `module::MaterialType => Variant,` per line.
@@ -101,6 +106,18 @@ macro_rules! builtin_bxdfs {
                     Material::Plugin(m) => m.guarded_uses_uv().unwrap_or_else(|p| {
                         crate::guard::record_panic(&p);
                         true
+                    }),
+                }
+            }
+
+            /// Whether the BxDF depends on the tangent's direction (then
+            /// the shading frame follows the mesh's UVs, `Scene::shade`).
+            pub fn anisotropic(&self) -> bool {
+                match self {
+                    $(Material::$variant(m) => m.anisotropic(),)+
+                    Material::Plugin(m) => m.guarded_anisotropic().unwrap_or_else(|p| {
+                        crate::guard::record_panic(&p);
+                        false
                     }),
                 }
             }

@@ -424,6 +424,15 @@ impl Roughness {
         self.alpha_u.max_value().0[0].max(v)
     }
 
+    /// Whether α differs between u and v somewhere.
+    pub fn is_anisotropic(&self) -> bool {
+        match (&self.alpha_v, self.alpha_u.as_const()) {
+            (None, _) => false,
+            (Some(v), Some(u)) => v.as_const() != Some(u),
+            (Some(_), None) => true,
+        }
+    }
+
     pub fn uses_uv(&self) -> bool {
         !self.alpha_u.is_const() || self.alpha_v.as_ref().is_some_and(|t| !t.is_const())
     }

@@ -56,6 +56,12 @@ pub trait PluginMaterial: Send + Sync {
     fn uses_uv(&self) -> bool {
         true
     }
+    /// Whether the model depends on the tangent's direction (then the
+    /// shading frame's x follows the mesh's UVs, as for built-in
+    /// anisotropic models).
+    fn anisotropic(&self) -> bool {
+        false
+    }
 
     // What the host calls: the methods above under `catch_unwind`, compiled
     // into the plugin. Never override these.
@@ -89,6 +95,10 @@ pub trait PluginMaterial: Send + Sync {
     #[doc(hidden)]
     fn guarded_uses_uv(&self) -> Result<bool, PluginPanic> {
         catch_panic(|| self.uses_uv())
+    }
+    #[doc(hidden)]
+    fn guarded_anisotropic(&self) -> Result<bool, PluginPanic> {
+        catch_panic(|| self.anisotropic())
     }
     /// The implementing type's name (its crate path names the plugin), for
     /// the warning about values the host discarded.

@@ -854,6 +854,10 @@ impl BuiltinMaterial for PrincipledMaterial {
     fn uses_uv(&self) -> bool {
         !self.base_color.is_const() || !self.subsurface.is_const() || self.scalars.iter().any(|t| !t.is_const())
     }
+
+    fn anisotropic(&self) -> bool {
+        self.scalars[1].as_const().is_none_or(|c| c.0[0] != 0.0)
+    }
 }
 
 impl PrincipledMaterial {

@@ -245,6 +245,10 @@ impl BuiltinMaterial for RoughConductorMaterial {
     fn uses_uv(&self) -> bool {
         self.roughness.uses_uv() || !self.specular_reflectance.is_const()
     }
+
+    fn anisotropic(&self) -> bool {
+        self.roughness.is_anisotropic()
+    }
 }
 
 #[cfg(test)]

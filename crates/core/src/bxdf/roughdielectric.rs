@@ -278,6 +278,10 @@ impl BuiltinMaterial for RoughDielectricMaterial {
     fn uses_uv(&self) -> bool {
         self.roughness.uses_uv() || !self.specular_reflectance.is_const() || !self.specular_transmittance.is_const()
     }
+
+    fn anisotropic(&self) -> bool {
+        self.roughness.is_anisotropic()
+    }
 }
 
 #[cfg(test)]

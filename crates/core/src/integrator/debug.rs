@@ -9,11 +9,12 @@
 use super::{render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
 use crate::bxdf::{BxdfModel, TransportMode};
 use crate::film::Film;
-use crate::math::{Frame, Ray, Rgb};
+use crate::math::{Ray, Rgb};
 use crate::sampler::layout::{bounce, Slot};
 use crate::sampler::Sampler;
 use crate::registry::{CheckedParams, Conformance, ParamSpec};
 use crate::scene::Scene;
+use crate::shading::Shading;
 use crate::Result;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,13 +46,14 @@ impl PixelIntegrator for DebugIntegrator {
         match self.view {
             DebugView::Depth => Rgb::splat(hit.t * ray.d.length()),
             DebugView::Normals => {
-                let n = if hit.ns.dot(ray.d) > 0.0 { -hit.ns } else { hit.ns };
+                // The shading normal the BxDF sees (normal and bump maps
+                // applied), facing the viewer.
+                let ns = scene.shade(&hit, -ray.d).frame.z;
+                let n = if ns.dot(ray.d) > 0.0 { -ns } else { ns };
                 Rgb::new(0.5 * (n.x + 1.0), 0.5 * (n.y + 1.0), 0.5 * (n.z + 1.0))
             }
             DebugView::Albedo => {
-                let bxdf = scene.materials[hit.material as usize].bxdf(hit.uv);
-                let ns = if !bxdf.flags().transmission && hit.ng.dot(ray.d) > 0.0 { -hit.ns } else { hit.ns };
-                let frame = Frame::from_z(ns);
+                let Shading { bxdf, frame, .. } = scene.shade(&hit, -ray.d);
                 let wo = frame.to_local(-ray.d);
                 sampler.set_dimension(bounce(0, Slot::Lobe));
                 let uc = sampler.next_1d();

@@ -17,11 +17,12 @@ use crate::bxdf::{BxdfModel, TransportMode};
 use crate::error::{suggest, Error, ErrorKind};
 use crate::film::Film;
 use crate::light::{LightHit, LightModel};
-use crate::math::{offset_ray_origin, power_heuristic, Frame, Ray, Rgb, Vec3};
+use crate::math::{offset_ray_origin, power_heuristic, Ray, Rgb, Vec3};
 use crate::sampler::layout::{bounce, Slot};
 use crate::sampler::Sampler;
 use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamSpec, ParamValue};
 use crate::scene::{Scene, SurfaceHit, NONE};
+use crate::shading::Shading;
 use crate::Result;
 
 const STRATEGIES: [&str; 3] = ["mis", "light", "bsdf"];
@@ -224,10 +225,8 @@ impl PathIntegrator {
                 break;
             }
 
-            let bxdf = scene.materials[hit.material as usize].bxdf(hit.uv);
-            let flags = bxdf.flags();
-            let (ng, ns) = hit.oriented_normals(wo_w, flags.transmission);
-            let frame = Frame::from_z(ns);
+            let Shading { bxdf, flags, ng, frame } = scene.shade(&hit, wo_w);
+            let ns = frame.z;
             let wo = frame.to_local(wo_w);
             let cos_go = ng.dot(wo_w);
 

@@ -58,6 +58,7 @@ use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamS
 use crate::sampler::layout::{bounce, Slot, MEDIUM_STREAM};
 use crate::sampler::Sampler;
 use crate::scene::{Scene, SurfaceHit, NONE};
+use crate::shading::Shading;
 use crate::Result;
 
 #[derive(Clone, Debug)]
@@ -216,10 +217,8 @@ impl PixelIntegrator for VolPathIntegrator {
                 break;
             }
             let wo_w = -ray.d;
-            let bxdf = scene.materials[hit.material as usize].bxdf(hit.uv);
-            let flags = bxdf.flags();
-            let (ng, ns) = hit.oriented_normals(wo_w, flags.transmission);
-            let frame = Frame::from_z(ns);
+            let Shading { bxdf, flags, ng, frame } = scene.shade(&hit, wo_w);
+            let ns = frame.z;
             let wo = frame.to_local(wo_w);
             let cos_go = ng.dot(wo_w);
             if !flags.specular_only {

@@ -21,6 +21,19 @@ impl Frame {
         Frame { x, y, z: n }
     }
 
+    /// The frame around unit `n` whose x is `tangent` made orthogonal to
+    /// `n` (Gram–Schmidt), y = n × x; [`from_z`](Self::from_z) where the
+    /// tangent is (nearly) parallel to `n`, zero or not finite.
+    pub fn from_z_x(n: Vec3, tangent: Vec3) -> Frame {
+        let t = tangent - n * n.dot(tangent);
+        let len2 = t.length_squared();
+        if !(len2 > 1e-12 * tangent.length_squared()) || !len2.is_finite() {
+            return Frame::from_z(n);
+        }
+        let x = t / len2.sqrt();
+        Frame { x, y: n.cross(x), z: n }
+    }
+
     #[inline]
     pub fn to_local(&self, v: Vec3) -> Vec3 {
         Vec3::new(v.dot(self.x), v.dot(self.y), v.dot(self.z))
@@ -54,6 +67,21 @@ mod tests {
             assert!((f.x.cross(f.y) - n).length() < 1e-3);
             let v = Vec3::new(0.3, -0.5, 0.8);
             assert!((f.to_world(f.to_local(v)) - v).length() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn tangent_frames_keep_the_tangent_and_fall_back_when_parallel() {
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        let f = Frame::from_z_x(n, Vec3::new(2.0, 1.0, 0.0));
+        assert!(f.x.dot(n).abs() < 1e-6 && (f.x.length() - 1.0).abs() < 1e-6);
+        // x is the tangent's part orthogonal to n, same direction.
+        assert!(f.x.dot(Vec3::new(2.0, 1.0, 0.0)) > 0.0 && f.x.x > 0.8);
+        assert!((f.x.cross(f.y) - n).length() < 1e-5);
+        for bad in [n * 3.0, Vec3::ZERO, Vec3::splat(f32::NAN)] {
+            let g = Frame::from_z_x(n, bad);
+            let h = Frame::from_z(n);
+            assert_eq!((g.x, g.y), (h.x, h.y), "{bad:?}");
         }
     }
 }

@@ -21,7 +21,24 @@ pub trait BuiltinTexture: Clone + std::fmt::Debug + Send + Sync + Sized + 'stati
     /// An upper bound of `eval` per channel (energy checks, MTL's
     /// Kd + Ks <= 1).
     fn max_value(&self) -> Rgb;
+    /// The derivative of the first channel with respect to u and v: what
+    /// bump mapping reads. By default central differences 1/1024 apart;
+    /// a texture with an exact derivative gives it.
+    fn scalar_gradient(&self, uv: Vec2) -> Vec2 {
+        central_difference(|uv| self.eval(uv).0[0], uv)
+    }
 }
+
+/// Central differences of `f` in u and v, [`GRADIENT_STEP`] apart.
+pub(super) fn central_difference(f: impl Fn(Vec2) -> f32, uv: Vec2) -> Vec2 {
+    let h = GRADIENT_STEP;
+    let du = f(uv + Vec2::new(h, 0.0)) - f(uv - Vec2::new(h, 0.0));
+    let dv = f(uv + Vec2::new(0.0, h)) - f(uv - Vec2::new(0.0, h));
+    Vec2::new(du, dv) / (2.0 * h)
+}
+
+/// The half-step of [`central_difference`], in uv units.
+pub(super) const GRADIENT_STEP: f32 = 1.0 / 2048.0;
 
 /// Declares the built-in textures: `module::Type => Variant,` per line.
 macro_rules! builtin_textures {
@@ -56,6 +73,16 @@ macro_rules! builtin_textures {
                         crate::guard::record_panic(&p);
                         Rgb::BLACK
                     }),
+                }
+            }
+
+            /// The derivative of the first channel along u and v
+            /// ([`BuiltinTexture::scalar_gradient`]; a plugin's by central
+            /// differences).
+            pub fn scalar_gradient(&self, uv: Vec2) -> Vec2 {
+                match self {
+                    $(TexParam::$variant(t) => t.scalar_gradient(uv),)+
+                    TexParam::Plugin(_) => builtin::central_difference(|uv| self.eval_scalar(uv), uv),
                 }
             }
 

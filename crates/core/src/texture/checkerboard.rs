@@ -51,4 +51,10 @@ impl BuiltinTexture for Checkerboard {
     fn max_value(&self) -> Rgb {
         Rgb::new(self.a.r().max(self.b.r()), self.a.g().max(self.b.g()), self.a.b().max(self.b.b()))
     }
+
+    /// Zero: the squares are flat (the steps have no derivative), so a
+    /// checkerboard bump map bends nothing.
+    fn scalar_gradient(&self, _: Vec2) -> Vec2 {
+        Vec2::ZERO
+    }
 }

@@ -37,4 +37,8 @@ impl BuiltinTexture for ConstantTexture {
     fn max_value(&self) -> Rgb {
         self.0
     }
+
+    fn scalar_gradient(&self, _: Vec2) -> Vec2 {
+        Vec2::ZERO
+    }
 }

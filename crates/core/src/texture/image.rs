@@ -55,4 +55,10 @@ impl BuiltinTexture for ImageMap {
     fn max_value(&self) -> Rgb {
         self.image.max_value() * self.scale
     }
+
+    /// The exact derivative of the bilinear interpolation (as Mitsuba 3's
+    /// bitmap gives it to `bumpmap`).
+    fn scalar_gradient(&self, uv: Vec2) -> Vec2 {
+        self.image.gradient(uv) * self.scale.0[0]
+    }
 }

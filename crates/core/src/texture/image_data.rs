@@ -48,11 +48,29 @@ impl ImageTexture {
         self.max
     }
 
+    /// Whether every texel has three equal channels.
+    pub fn is_grey(&self) -> bool {
+        self.texels.iter().all(|t| t.0[0] == t.0[1] && t.0[1] == t.0[2])
+    }
+
     #[inline]
     fn texel(&self, x: i64, y: i64) -> Rgb {
         let x = x.rem_euclid(self.width as i64) as usize;
         let y = y.rem_euclid(self.height as i64) as usize;
         self.texels[y * self.width as usize + x]
+    }
+
+    /// The texel cell `uv` falls in: its lower corner and the fractions
+    /// across it (texel centres at half-integers, wrapping in u and v).
+    #[inline]
+    fn cell(&self, uv: Vec2) -> (i64, i64, f32, f32) {
+        // Wrap first: huge UVs would otherwise lose all fractional bits in
+        // the texel arithmetic.
+        let (u, v) = (uv.x.rem_euclid(1.0), uv.y.rem_euclid(1.0));
+        let x = u * self.width as f32 - 0.5;
+        let y = (1.0 - v) * self.height as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        (x0 as i64, y0 as i64, x - x0, y - y0)
     }
 
     /// Bilinear lookup; texel centres at half-integers; wraps in u and v.
@@ -61,19 +79,26 @@ impl ImageTexture {
         if !uv.is_finite() {
             return self.texel(0, 0);
         }
-        // Wrap first: huge UVs would otherwise lose all fractional bits in
-        // the texel arithmetic.
-        let (u, v) = (uv.x.rem_euclid(1.0), uv.y.rem_euclid(1.0));
-        let x = u * self.width as f32 - 0.5;
-        let y = (1.0 - v) * self.height as f32 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (xi, yi) = (x0 as i64, y0 as i64);
+        let (xi, yi, fx, fy) = self.cell(uv);
         let a = self.texel(xi, yi) * ((1.0 - fx) * (1.0 - fy));
         let b = self.texel(xi + 1, yi) * (fx * (1.0 - fy));
         let c = self.texel(xi, yi + 1) * ((1.0 - fx) * fy);
         let d = self.texel(xi + 1, yi + 1) * (fx * fy);
         a + b + c + d
+    }
+
+    /// The derivative of [`lookup`](Self::lookup)'s first channel along u
+    /// and v (v runs up the image, rows down).
+    pub fn gradient(&self, uv: Vec2) -> Vec2 {
+        if !uv.is_finite() {
+            return Vec2::ZERO;
+        }
+        let (xi, yi, fx, fy) = self.cell(uv);
+        let t = |dx: i64, dy: i64| self.texel(xi + dx, yi + dy).0[0];
+        let (a, b, c, d) = (t(0, 0), t(1, 0), t(0, 1), t(1, 1));
+        let d_fx = (b - a) * (1.0 - fy) + (d - c) * fy;
+        let d_fy = (c - a) * (1.0 - fx) + (d - b) * fx;
+        Vec2::new(d_fx * self.width as f32, -d_fy * self.height as f32)
     }
 }
 
@@ -97,6 +122,31 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_gradient_is_the_bilinear_lookups_derivative() {
+        let (w, h) = (7u32, 5u32);
+        let texels = (0..w * h).map(|i| Rgb::splat(((i * 37) % 11) as f32 / 11.0)).collect();
+        let t = ImageTexture::from_texels(w, h, texels, PathBuf::new());
+        let mut rng = crate::math::Pcg32::new(3, 9);
+        for _ in 0..200 {
+            let uv = Vec2::new(rng.next_f32(), rng.next_f32());
+            // Central differences within the texel cell (the bilinear
+            // patch is smooth there): step far below a texel.
+            let e = 1e-3 / w.max(h) as f32;
+            let (x, y) = (uv.x * w as f32 - 0.5, (1.0 - uv.y) * h as f32 - 0.5);
+            let (fx, fy) = (x - x.floor(), y - y.floor());
+            if fx < 0.01 || fx > 0.99 || fy < 0.01 || fy > 0.99 {
+                continue;
+            }
+            let f = |d: Vec2| t.lookup(uv + d).0[0] as f64;
+            let du = (f(Vec2::new(e, 0.0)) - f(Vec2::new(-e, 0.0))) / (2.0 * e as f64);
+            let dv = (f(Vec2::new(0.0, e)) - f(Vec2::new(0.0, -e))) / (2.0 * e as f64);
+            let g = t.gradient(uv);
+            assert!((g.x as f64 - du).abs() < 0.02 * (1.0 + du.abs()), "{uv}: {g} vs ({du}, {dv})");
+            assert!((g.y as f64 - dv).abs() < 0.02 * (1.0 + dv.abs()), "{uv}: {g} vs ({du}, {dv})");
+        }
+    }
 
     #[test]
     fn bilinear_lookup_wraps_and_flips_v() {

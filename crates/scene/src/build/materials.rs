@@ -23,6 +23,7 @@ use caustic_core::math::Rgb;
 use caustic_core::registries::Registries;
 use caustic_core::registry::{ParamValue, Params};
 use caustic_core::scene::NONE;
+use caustic_core::shading::{self, FrameRule, Perturbation};
 use caustic_core::texture::{TexParam, TextureContext};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -46,6 +47,8 @@ pub(crate) enum ShapeMaterials {
 
 pub(crate) struct BuiltMaterials {
     pub list: Vec<Material>,
+    /// How each material makes its shading frame, as `list`.
+    pub frames: Vec<FrameRule>,
     pub names: Vec<String>,
     /// Slot -> material.
     pub slot_material: Vec<u32>,
@@ -108,16 +111,23 @@ impl MaterialStage {
         let tctx = TextureContext { base_dir: PathBuf::new(), images: Arc::new(cache.clone()) };
         let textures = build_textures(&desc.textures, registries, &tctx)?;
         let ctx = BuildContext::new(textures);
-        let mut mats = Materials { list: Vec::new(), names: Vec::new(), scene_defined: HashMap::new() };
+        let mut mats =
+            Materials { list: Vec::new(), frames: Vec::new(), names: Vec::new(), scene_defined: HashMap::new() };
         for m in &desc.materials {
+            let at = m.origin.location();
+            let mut params = m.params.clone();
+            let frame = shading::take_frame_params(&mut params);
             let made = registries
                 .bxdfs
-                .create(&m.kind, &m.params, &ctx, &m.origin.location())
+                .create(&m.kind, &params, &ctx, &at)
                 .map_err(|e| e.context(format!("material '{}'", m.name)))?;
+            let perturbation =
+                shading::perturbation(&frame, &ctx, &at).map_err(|e| e.context(format!("material '{}'", m.name)))?;
+            let rule = FrameRule::new(perturbation, made.anisotropic());
             warnings.extend(
                 ctx.take_warnings().into_iter().map(|w| format!("{}material '{}': {w}", m.origin.prefix(), m.name)),
             );
-            let id = mats.add(&m.name, made);
+            let id = mats.add(&m.name, made, rule);
             mats.scene_defined.insert(m.name.clone(), id);
         }
         let mut slot_material = vec![NONE; geo.slot_used.len()];
@@ -150,9 +160,10 @@ impl MaterialStage {
                         } else if let Some(&id) = mats.scene_defined.get(&m.name) {
                             id
                         } else {
-                            let material = mtl_material(m, lib, registries, &ctx, &tctx, path, &mut warnings)?;
-                            let id = mats.add(&m.name, material.0);
-                            if let Some(e) = material.1 {
+                            let (material, rule, emission) =
+                                mtl_material(m, lib, registries, &ctx, &tctx, path, &mut warnings)?;
+                            let id = mats.add(&m.name, material, rule);
+                            if let Some(e) = emission {
                                 mtl_emission.push((id, e));
                             }
                             id
@@ -162,8 +173,8 @@ impl MaterialStage {
                     if geo.slot_used[none_slot] {
                         let grey =
                             || Material::Diffuse(DiffuseMaterial { reflectance: TexParam::constant(Rgb::splat(0.5)) });
-                        slot_material[none_slot] =
-                            *default_material.get_or_insert_with(|| mats.add("(default)", grey()));
+                        slot_material[none_slot] = *default_material
+                            .get_or_insert_with(|| mats.add("(default)", grey(), FrameRule::default()));
                     }
                 }
                 ShapeDesc::Sphere { material, .. } => slot_material[base] = mats.scene_material(material, "sphere")?,
@@ -181,6 +192,7 @@ impl MaterialStage {
         fresh_warnings.extend(warnings.iter().cloned());
         let built = Arc::new(BuiltMaterials {
             list: mats.list,
+            frames: mats.frames,
             names: mats.names,
             slot_material,
             mtl_emission,
@@ -196,14 +208,16 @@ impl MaterialStage {
 /// Scene materials by name, growing as MTL materials are added.
 struct Materials {
     list: Vec<Material>,
+    frames: Vec<FrameRule>,
     names: Vec<String>,
     /// From scene `materials`: replace MTL materials of the same name.
     scene_defined: HashMap<String, u32>,
 }
 
 impl Materials {
-    fn add(&mut self, name: &str, m: Material) -> u32 {
+    fn add(&mut self, name: &str, m: Material, frame: FrameRule) -> u32 {
         self.list.push(m);
+        self.frames.push(frame);
         self.names.push(name.to_string());
         (self.list.len() - 1) as u32
     }
@@ -219,7 +233,8 @@ impl Materials {
     }
 }
 
-/// An MTL material through the registries, with its emission (`Ke`).
+/// An MTL material through the registries, with its frame rule (normal
+/// maps) and its emission (`Ke`).
 fn mtl_material(
     m: &tobj::Material,
     lib: &MtlLib,
@@ -228,7 +243,7 @@ fn mtl_material(
     tctx: &TextureContext,
     obj: &Path,
     warnings: &mut Vec<String>,
-) -> Result<(Material, Option<Rgb>)> {
+) -> Result<(Material, FrameRule, Option<Rgb>)> {
     let at = Location::file(obj);
     let mut image = |file: &Path, scale: Rgb, raw: bool| {
         let p = Params::new()
@@ -245,7 +260,8 @@ fn mtl_material(
         .create(c.kind, &c.params, &ctx, &at)
         .map_err(|e| e.context(format!("MTL material '{}'", m.name)))?;
     warnings.extend(ctx.take_warnings().into_iter().map(|w| format!("material '{}': {w}", m.name)));
-    Ok((made, c.emission))
+    let rule = FrameRule::new(c.perturbation.unwrap_or(Perturbation::None), made.anisotropic());
+    Ok((made, rule, c.emission))
 }
 
 fn build_textures(

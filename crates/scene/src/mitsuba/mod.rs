@@ -207,7 +207,7 @@ fn bsdf_params(kind: &str) -> Option<(&'static str, &'static [(&'static str, P)]
     })
 }
 
-const BSDFS: [&str; 11] = [
+const BSDFS: [&str; 13] = [
     "diffuse",
     "conductor",
     "roughconductor",
@@ -218,10 +218,12 @@ const BSDFS: [&str; 11] = [
     "roughplastic",
     "principled",
     "twosided",
+    "normalmap",
+    "bumpmap",
     "null",
 ];
 /// Mitsuba BSDFs we know and do not have yet.
-const BSDFS_MISSING: [&str; 5] = ["normalmap", "bumpmap", "blendbsdf", "mask", "hair"];
+const BSDFS_MISSING: [&str; 3] = ["blendbsdf", "mask", "hair"];
 const SHAPES: [&str; 8] = ["obj", "ply", "serialized", "rectangle", "cube", "sphere", "disk", "cylinder"];
 const SHAPES_MISSING: [&str; 2] = ["shapegroup", "instance"];
 const EMITTERS: [&str; 6] = ["area", "point", "spot", "directional", "constant", "envmap"];
@@ -440,6 +442,9 @@ impl Mapper {
                 )),
             };
         }
+        if o.kind == "normalmap" || o.kind == "bumpmap" {
+            return self.perturbing_bsdf(o, name);
+        }
         let Some((ours, table)) = bsdf_params(&o.kind) else {
             return Err(Self::unsupported(o, &BSDFS, &BSDFS_MISSING));
         };
@@ -572,6 +577,57 @@ impl Mapper {
             }
             _ => Err(wrong(prop, "a float or an IOR name")),
         }
+    }
+
+    /// `normalmap` and `bumpmap`: the nested BSDF's material with our
+    /// `normal_map` or `bump_map` (and `bump_scale`) added. Mitsuba 0.5
+    /// scales a bump map with a `scale` texture around the bitmap, Mitsuba
+    /// 3 with the wrapper's `scale`; both become `bump_scale`.
+    fn perturbing_bsdf(&mut self, o: &Rc<Obj>, name: &str) -> Result<ItemDesc> {
+        let kind = o.kind.as_str();
+        let of_tag =
+            |tag: &str| -> Vec<&Rc<Obj>> { o.children.iter().filter(|(_, c)| c.tag == tag).map(|(_, c)| c).collect() };
+        let (bsdfs, textures) = (of_tag("bsdf"), of_tag("texture"));
+        let mut p = Props::new(o);
+        let mut scale = if kind == "bumpmap" { p.float("scale")?.unwrap_or(1.0) } else { 1.0 };
+        self.finish(&p, if kind == "bumpmap" { &["scale"] } else { &[] })?;
+        let [inner] = bsdfs.as_slice() else {
+            return Err(Error::at(o.loc.clone(), format!("bsdf '{kind}' needs exactly one nested <bsdf>")));
+        };
+        let [tex] = textures.as_slice() else {
+            return Err(Error::at(o.loc.clone(), format!("bsdf '{kind}' needs exactly one <texture> (the map)")));
+        };
+        let mut tex: &Obj = tex;
+        if kind == "bumpmap" && tex.kind == "scale" {
+            let mut sp = Props::new(tex);
+            scale *= sp.float("scale")?.unwrap_or(1.0);
+            self.finish(&sp, &["scale"])?;
+            let nested: Vec<&Rc<Obj>> =
+                tex.children.iter().filter(|(_, c)| c.tag == "texture").map(|(_, c)| c).collect();
+            let [t] = nested.as_slice() else {
+                return Err(Error::at(tex.loc.clone(), "texture 'scale' needs exactly one nested <texture>"));
+            };
+            tex = t;
+        }
+        let mut item = self.bsdf(inner, name)?;
+        if item.params.get("normal_map").is_some() || item.params.get("bump_map").is_some() {
+            return Err(Error::at(
+                o.loc.clone(),
+                format!("bsdf '{kind}' around another normalmap or bumpmap is not supported"),
+            ));
+        }
+        let tname = tex.id.clone().unwrap_or_else(|| format!("{name}.{kind}"));
+        if !self.desc.textures.iter().any(|t| t.name == tname) {
+            self.texture(tex, &tname)?;
+        }
+        let texture = ParamValue::Texture { texture: tname };
+        if kind == "normalmap" {
+            item.params.set("normal_map", texture, Some(tex.loc.clone()));
+        } else {
+            item.params.set("bump_map", texture, Some(tex.loc.clone()));
+            item.params.set("bump_scale", ParamValue::Float(scale), Some(o.loc.clone()));
+        }
+        Ok(item)
     }
 
     fn texture(&mut self, o: &Obj, name: &str) -> Result<()> {

@@ -267,7 +267,7 @@ fn unknown_plugins_name_the_closest_and_what_is_supported() {
         e.contains("scene.xml:3:") && e.contains("did you mean 'diffuse'") && e.contains("supported: diffuse"),
         "{e}"
     );
-    let e = err("missing-bsdf", "3.0.0", r#"<bsdf type="bumpmap" id="x"/>"#);
+    let e = err("missing-bsdf", "3.0.0", r#"<bsdf type="blendbsdf" id="x"/>"#);
     assert!(e.contains("not supported by caustic yet"), "{e}");
     let e = err("unknown-shape", "3.0.0", r#"<shape type="sphre"/>"#);
     assert!(e.contains("did you mean 'sphere'"), "{e}");
@@ -275,6 +275,58 @@ fn unknown_plugins_name_the_closest_and_what_is_supported() {
     assert!(e.contains("sunsky") && e.contains("not supported by caustic yet"), "{e}");
     let e = err("envmap", "3.0.0", r#"<emitter type="envmap"/>"#);
     assert!(e.contains("emitter 'envmap' needs a filename"), "{e}");
+}
+
+#[test]
+fn normalmap_and_bumpmap_put_their_map_on_the_nested_material() {
+    let bitmap = |f: &str| {
+        format!(
+            r#"<texture type="bitmap"><string name="filename" value="{f}"/><boolean name="raw" value="true"/></texture>"#
+        )
+    };
+    let body = format!(
+        r#"
+        <bsdf type="normalmap" id="n">{}<bsdf type="roughconductor"><float name="alpha" value="0.2"/></bsdf></bsdf>
+        <bsdf type="bumpmap" id="b">{}<float name="scale" value="0.01"/><bsdf type="diffuse"/></bsdf>
+        <bsdf type="twosided" id="tb"><bsdf type="bumpmap"><texture type="scale"><float name="scale" value="0.5"/>{}</texture><bsdf type="diffuse"/></bsdf></bsdf>
+    "#,
+        bitmap("normals.png"),
+        bitmap("heights.png"),
+        bitmap("heights.png")
+    );
+    let (d, warnings) = ok("perturbing", "3.0.0", &body);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let tex_of = |m: &ItemDesc, p: &str| match m.params.get(p) {
+        Some(ParamValue::Texture { texture }) => {
+            let t = d.textures.iter().find(|t| &t.name == texture).unwrap();
+            (t.kind.clone(), t.params.get("raw").cloned())
+        }
+        v => panic!("{}.{p} = {v:?}", m.name),
+    };
+    let n = material(&d, "n");
+    assert_eq!(n.kind, "roughconductor");
+    assert_eq!(float(n, "alpha"), 0.2);
+    assert_eq!(tex_of(n, "normal_map"), ("image".into(), Some(ParamValue::Bool(true))));
+    let b = material(&d, "b");
+    assert_eq!((b.kind.as_str(), float(b, "bump_scale")), ("diffuse", 0.01));
+    assert_eq!(tex_of(b, "bump_map").0, "image");
+    // Mitsuba 0.5's way: a scale texture around the bitmap.
+    let tb = material(&d, "tb");
+    assert_eq!((float(tb, "bump_scale"), tex_of(tb, "bump_map").0.as_str()), (0.5, "image"));
+
+    let e = err("normalmap-no-bsdf", "3.0.0", &format!(r#"<bsdf type="normalmap" id="x">{}</bsdf>"#, bitmap("n.png")));
+    assert!(e.contains("needs exactly one nested <bsdf>"), "{e}");
+    let e = err("bumpmap-no-texture", "3.0.0", r#"<bsdf type="bumpmap" id="x"><bsdf type="diffuse"/></bsdf>"#);
+    assert!(e.contains("needs exactly one <texture>"), "{e}");
+    let e = err(
+        "normalmap-scale",
+        "3.0.0",
+        &format!(
+            r#"<bsdf type="normalmap" id="x">{}<float name="scale" value="2"/><bsdf type="diffuse"/></bsdf>"#,
+            bitmap("n.png")
+        ),
+    );
+    assert!(e.contains("scale"), "{e}");
 }
 
 #[test]
