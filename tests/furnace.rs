@@ -62,3 +62,33 @@ fn phong_in_a_furnace_never_gains_energy() {
         assert!(m < 1.0 + 4.0 * se && m > 0.8, "phong Ns {ns}: {m} +- {se}");
     }
 }
+
+/// A faceted sphere of `material` (RON params) in the furnace's enclosure.
+fn furnace_with(name: &str, material: &str) -> caustic::scene::Scene {
+    let xml = furnace(name, "Kd 0.5 0.5 0.5", false);
+    let ron = format!(
+        r#"(
+    camera: (eye: (0.0, 0.0, 4.0), look_at: (0.0, 0.0, 0.0), up: (0.0, 1.0, 0.0), fovy: 30.0, width: 32, height: 32),
+    materials: [(name: "object", {material})],
+    shapes: [Obj(path: "furnace.obj", materials: {{"Object": "object"}})],
+    lights: [Area(material: "Enclosure", radiance: (1.0, 1.0, 1.0))],
+)"#
+    );
+    let p = xml.with_file_name("furnace.ron");
+    std::fs::write(&p, ron).unwrap();
+    load(&p, None)
+}
+
+#[test]
+fn a_compensated_white_rough_conductor_in_a_furnace_is_white() {
+    // GGX at alpha 1: single scattering keeps about 0.4 of the light at
+    // normal incidence; Kulla-Conty compensation returns the rest.
+    let white = r#"type: "roughconductor", params: {"distribution": "ggx", "alpha": 1.0, "material": "none""#;
+    let single = furnace_with("rough-single", &format!("{white}}}"));
+    let (m1, se1, _) = centre_stats(&single, 5, 64);
+    let compensated = furnace_with("rough-ms", &format!(r#"{white}, "multiple_scattering": true}}"#));
+    let (m2, se2, _) = centre_stats(&compensated, 5, 64);
+    eprintln!("white GGX alpha 1 in the furnace: single {m1:.4} +- {se1:.4}, compensated {m2:.4} +- {se2:.4}");
+    assert!(m1 < 0.7, "single scattering at alpha 1 loses energy: {m1} +- {se1}");
+    assert!((m2 - 1.0).abs() < 4.0 * se2 + 2e-3, "compensated furnace: {m2} +- {se2}");
+}
