@@ -953,10 +953,9 @@ impl Mapper {
                 // The rotation part of to_world, as an axis and an angle.
                 let m = glam::Mat3::from_mat4(xf);
                 let m = glam::Mat3::from_cols(m.x_axis.normalize(), m.y_axis.normalize(), m.z_axis.normalize());
-                let (axis, angle) = glam::Quat::from_mat3(&m).to_axis_angle();
-                if angle.abs() > 1e-6 {
+                if let Some((axis, degrees)) = turn(&m) {
                     params.set("rotate_axis", vec(axis), None);
-                    params.set("rotate_degrees", ParamValue::Float(angle.to_degrees() as f64), None);
+                    params.set("rotate_degrees", ParamValue::Float(degrees as f64), None);
                 }
                 self.no_effect(&mut p, &["gamma", "cache", "filter_type", "mis_compensation"]);
                 (
@@ -1440,7 +1439,14 @@ fn grid_box(m: &Mat4) -> std::result::Result<GridBox, &'static str> {
     }
     // world(u) = t + R (size * u); our box turns about its centre.
     let centre = m.w_axis.truncate() + r * (size * 0.5);
-    let (axis, angle) = glam::Quat::from_mat3(&r).to_axis_angle();
-    let rotation = (angle.abs() > 1e-6).then(|| (axis, angle.to_degrees()));
-    Ok((centre - size * 0.5, centre + size * 0.5, rotation))
+    Ok((centre - size * 0.5, centre + size * 0.5, turn(&r)))
+}
+
+/// Rotation `r` as a unit axis and degrees in (0, 180]; `None` for (nearly)
+/// no turn.
+fn turn(r: &glam::Mat3) -> Option<(Vec3, f32)> {
+    let (axis, angle) = glam::Quat::from_mat3(r).to_axis_angle();
+    let (axis, angle) =
+        if angle > std::f32::consts::PI { (-axis, 2.0 * std::f32::consts::PI - angle) } else { (axis, angle) };
+    (angle.abs() > 1e-6).then(|| (axis, angle.to_degrees()))
 }
