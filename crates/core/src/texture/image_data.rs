@@ -136,7 +136,7 @@ mod tests {
             let e = 1e-3 / w.max(h) as f32;
             let (x, y) = (uv.x * w as f32 - 0.5, (1.0 - uv.y) * h as f32 - 0.5);
             let (fx, fy) = (x - x.floor(), y - y.floor());
-            if fx < 0.01 || fx > 0.99 || fy < 0.01 || fy > 0.99 {
+            if !(0.01..=0.99).contains(&fx) || !(0.01..=0.99).contains(&fy) {
                 continue;
             }
             let f = |d: Vec2| t.lookup(uv + d).0[0] as f64;
