@@ -182,6 +182,18 @@ fn scalar_material_parameters_can_be_textures() {
     assert_eq!((n_at(0.1, 0.1), n_at(0.6, 0.1)), (10.0, 1000.0));
 }
 
+/// An OBJ (with its MTL) alone in a course-layout XML scene, loaded.
+fn load_obj_scene(xml_name: &str, obj: &std::path::Path) -> (caustic::scene::Scene, Vec<String>) {
+    let xml = tmp(
+        xml_name,
+        &format!(
+            "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<shape type=\"obj\" filename=\"{}\"/>\n",
+            obj.display()
+        ),
+    );
+    caustic::scene::load_scene(&xml).unwrap()
+}
+
 #[test]
 fn mtl_pbr_keys_make_a_principled_and_the_courses_plates_stay_phong() {
     // A 2x1 texture: roughness data, read raw (128/255, not sRGB-decoded).
@@ -203,14 +215,7 @@ fn mtl_pbr_keys_make_a_principled_and_the_courses_plates_stay_phong() {
          newmtl Textured\nKd 0.5 0.5 0.5\nPm 0\nmap_Pr pbr-rough.png\nPc 0.5\nPcr 0.2\n\
          newmtl Glass\nillum 7\nNi 1.5\nKd 1 1 1\nPr 0.2\nPm 0\n",
     );
-    let xml = tmp(
-        "pbr.xml",
-        &format!(
-            "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<shape type=\"obj\" filename=\"{}\"/>\n",
-            obj.display()
-        ),
-    );
-    let (scene, warnings) = caustic::scene::load_scene(&xml).unwrap();
+    let (scene, warnings) = load_obj_scene("pbr.xml", &obj);
     let kinds: Vec<&str> = scene.materials.iter().map(|m| m.kind()).collect();
     // A lone Pr beside Ks/Ns is the course's glossy plate: Phong. Pm (or any
     // other PBR key) makes a principled, whatever the illum.
@@ -256,14 +261,7 @@ fn mtl_normal_and_bump_maps_become_frame_rules() {
          newmtl Height\nKd 0.5 0.5 0.5\nbump -bm 0.25 mtl-height.png\n\
          newmtl Plain\nKd 0.5 0.5 0.5\n",
     );
-    let xml = tmp(
-        "maps.xml",
-        &format!(
-            "<camera width=\"8\" height=\"8\" fovy=\"40\"><eye x=\"0\" y=\"0\" z=\"5\"/><lookat x=\"0\" y=\"0\" z=\"0\"/><up x=\"0\" y=\"1\" z=\"0\"/></camera>\n<shape type=\"obj\" filename=\"{}\"/>\n",
-            obj.display()
-        ),
-    );
-    let (scene, warnings) = caustic::scene::load_scene(&xml).unwrap();
+    let (scene, warnings) = load_obj_scene("maps.xml", &obj);
     assert!(warnings.is_empty(), "{warnings:?}");
     let rule = |name: &str| {
         let i = scene.material_names.iter().position(|n| n == name).unwrap();
