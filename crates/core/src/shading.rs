@@ -114,31 +114,13 @@ impl FrameRule {
         FrameRule { perturbation, uv_tangent }
     }
 
-    /// Whether the frame is the default one (no UV reads, no lookups).
+    /// Whether the frame is the default one (no UV reads, no lookups);
+    /// otherwise making it reads the hit's UVs.
     #[inline]
     pub fn is_plain(&self) -> bool {
         !self.uv_tangent
     }
 
-    /// Whether making the frame reads the hit's UVs.
-    pub fn uses_uv(&self) -> bool {
-        self.uv_tangent
-    }
-}
-
-/// What a BxDF at a hit needs: the model with its parameters resolved,
-/// its lobes, and the normals it shades with, seen from `wo`.
-#[derive(Clone, Copy, Debug)]
-pub struct Shading<'a> {
-    pub bxdf: Bxdf<'a>,
-    pub flags: BxdfFlags,
-    /// The geometric normal, on the side `orient_normals` chose.
-    pub ng: Vec3,
-    /// z: the shading normal.
-    pub frame: Frame,
-}
-
-impl FrameRule {
     /// The geometric normal and the shading frame at a hit whose normals
     /// are `ng` and `ns` (unoriented, as `SurfaceHit` has them) and whose
     /// triangle's ∂p/∂u, ∂p/∂v are `derivatives` (`None`: no usable UVs),
@@ -177,6 +159,18 @@ impl FrameRule {
         let (ng, n) = orient_normals(ng, n, wo, transmission);
         (ng, Frame::from_z_x(n, tangent))
     }
+}
+
+/// What a BxDF at a hit needs: the model with its parameters resolved,
+/// its lobes, and the normals it shades with, seen from `wo`.
+#[derive(Clone, Copy, Debug)]
+pub struct Shading<'a> {
+    pub bxdf: Bxdf<'a>,
+    pub flags: BxdfFlags,
+    /// The geometric normal, on the side `orient_normals` chose.
+    pub ng: Vec3,
+    /// z: the shading normal.
+    pub frame: Frame,
 }
 
 /// The geometric and shading normals a BxDF shades with, seen from `wo`

@@ -214,10 +214,9 @@ impl Stream {
 struct Surface {
     p: Vec3,
     p_err: Vec3,
-    /// Normals oriented as the BxDF shades (`Scene::shade`).
+    /// The geometric normal and the shading frame (z: the shading
+    /// normal), oriented as the BxDF shades (`Scene::shade`).
     ng: Vec3,
-    ns: Vec3,
-    /// The shading frame (z = `ns`).
     frame: Frame,
     /// Toward the camera.
     wo: Vec3,
@@ -408,7 +407,7 @@ impl Restir {
         let us: Vec<f32> =
             (0..m).map(|j| ((j as f32 + rng.next_f32()) / m as f32).min(1.0 - f32::EPSILON / 2.0)).collect();
         let mut picks = vec![None; m];
-        scene.light_sampler.sample_many(s.p, s.ns, &us, &mut picks);
+        scene.light_sampler.sample_many(s.p, s.frame.z, &us, &mut picks);
         for (i, pmf) in picks.into_iter().flatten() {
             let u2 = [rng.next_f32(), rng.next_f32()];
             let light = &scene.lights[i];
@@ -469,7 +468,7 @@ impl Restir {
             for (y, at) in found {
                 let Some((c, _, jac)) = sh.eval(scene, &y) else { continue };
                 let light = &scene.lights[y.light as usize];
-                let p_l = scene.light_sampler.pmf(s.p, s.ns, y.light as usize) * light.pdf_li(s.p, &at) * jac;
+                let p_l = scene.light_sampler.pmf(s.p, s.frame.z, y.light as usize) * light.pdf_li(s.p, &at) * jac;
                 let p_b = pdf * jac;
                 st.add(y, p_hat(c) / (ml * p_l + mb * p_b), p_hat(c), rng);
             }
@@ -551,7 +550,7 @@ impl Restir {
                 continue;
             }
             let Some(sq) = &surfaces[j] else { continue };
-            if sq.ns.dot(sc.ns) < NORMAL_COS || (sq.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
+            if sq.frame.z.dot(sc.frame.z) < NORMAL_COS || (sq.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
                 continue;
             }
             out.push(j);
@@ -578,13 +577,11 @@ fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Option<Surface> {
     if sh.flags.specular_only {
         return None;
     }
-    let (ng, frame) = (sh.ng, sh.frame);
     Some(Surface {
         p: hit.p,
         p_err: hit.p_err,
-        ng,
-        ns: frame.z,
-        frame,
+        ng: sh.ng,
+        frame: sh.frame,
         wo,
         uv: hit.uv,
         material: hit.material,
@@ -648,7 +645,7 @@ impl Restir {
             let (prev_s, prev_r, fresh) = (&history.surfaces, &history.reservoirs, &res);
             let reused = self.by_pixel(ctx, w, h, rays, &|i, r| {
                 let (Some(sc), Some(sp)) = (&surfaces[i], &prev_s[i]) else { return fresh[i] };
-                if sp.ns.dot(sc.ns) < NORMAL_COS || (sp.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
+                if sp.frame.z.dot(sc.frame.z) < NORMAL_COS || (sp.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
                     return fresh[i];
                 }
                 let mut prev = prev_r[i];

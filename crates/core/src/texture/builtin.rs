@@ -22,7 +22,7 @@ pub trait BuiltinTexture: Clone + std::fmt::Debug + Send + Sync + Sized + 'stati
     /// Kd + Ks <= 1).
     fn max_value(&self) -> Rgb;
     /// The derivative of the first channel with respect to u and v: what
-    /// bump mapping reads. By default central differences 1/1024 apart;
+    /// bump mapping reads. By default central differences (±1/2048 in uv);
     /// a texture with an exact derivative gives it.
     fn scalar_gradient(&self, uv: Vec2) -> Vec2 {
         central_difference(|uv| self.eval(uv).0[0], uv)

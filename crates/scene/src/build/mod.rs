@@ -224,7 +224,8 @@ impl SceneCache {
         let mut light_warnings = Vec::new();
         // A hit on a material that reads no texture skips the UV
         // interpolation (the material ignores the coordinate).
-        let reads_uv: Vec<bool> = mats.list.iter().zip(&mats.frames).map(|(m, f)| m.uses_uv() || f.uses_uv()).collect();
+        let reads_uv: Vec<bool> =
+            mats.list.iter().zip(&mats.frames).map(|(m, f)| m.uses_uv() || !f.is_plain()).collect();
         let mut prims: Vec<Prim> = (0..geo.tris.len())
             .map(|i| {
                 let material = mats.slot_material[geo.prim_slot[i] as usize];
