@@ -65,9 +65,31 @@ impl Bdpt {
     /// The sample dimensions one sample draws from (all below this): for
     /// samplers that hold a sample as a vector (MLT).
     pub fn dimensions(&self) -> u32 {
-        bounce(2 * self.max_depth + 2, Slot::LightChoice)
+        dimensions_for(self.max_depth)
     }
 }
+
+/// The dimensions the strategies of paths of up to `depth` scattering
+/// events draw from (all below this).
+pub fn dimensions_for(depth: u32) -> u32 {
+    bounce(2 * depth + 2, Slot::LightChoice)
+}
+
+/// The strategies one sample evaluates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategies {
+    /// Every strategy of every path length (the `bdpt` integrator; its
+    /// `debug_strategies` list still applies).
+    All,
+    /// Only strategy (s, t), with subpaths of exactly the vertices it
+    /// joins (s light vertices, t camera vertices) and nothing traced
+    /// past them: multiplexed MLT's sample of one path length.
+    One(u32, u32),
+}
+
+/// Where a sampler that picks one strategy per sample (multiplexed MLT)
+/// draws its choice: the emission vertex draws no BSDF lobe.
+pub const STRATEGY_DIM: u32 = bounce(EMISSION, Slot::Lobe);
 
 /// `s,t;s,t...` to pairs; empty is `None` (every strategy).
 pub fn parse_strategies(text: &str) -> Result<Option<Vec<(u32, u32)>>, String> {
@@ -116,13 +138,38 @@ impl PixelIntegrator for Bdpt {
     }
 
     fn li_splat(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64, splats: &mut Splats) -> Rgb {
+        self.sample(scene, ray, sampler, rays, splats, Strategies::All)
+    }
+}
+
+impl Bdpt {
+    /// One sample of `strategies`: the camera ray's estimate (returned) and
+    /// light tracing's splats (into `splats`), each weighted by its MIS
+    /// weight over all the strategies of its path length.
+    pub fn sample(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut Sampler,
+        rays: &mut u64,
+        splats: &mut Splats,
+        strategies: Strategies,
+    ) -> Rgb {
         LIGHT_PATH.with(|path| {
             let mut path = path.borrow_mut();
             path.clear();
-            if scene.has_lights() {
-                self.light_subpath(scene, sampler, rays, splats, &mut path);
+            let light_walk = match strategies {
+                Strategies::All => true,
+                Strategies::One(s, _) => s >= 2,
+            };
+            if light_walk && scene.has_lights() {
+                self.light_subpath(scene, sampler, rays, splats, &mut path, strategies);
             }
-            self.camera_subpath(scene, ray, sampler, rays, &path)
+            if strategies == Strategies::All || matches!(strategies, Strategies::One(_, t) if t >= 2) {
+                self.camera_subpath(scene, ray, sampler, rays, &path, strategies)
+            } else {
+                Rgb::BLACK
+            }
         })
     }
 }
@@ -266,8 +313,11 @@ struct Walk {
 }
 
 impl Bdpt {
-    fn wanted(&self, s: u32, t: u32) -> bool {
-        self.only.as_ref().is_none_or(|v| v.contains(&(s, t)))
+    fn wanted(&self, strategies: Strategies, s: u32, t: u32) -> bool {
+        match strategies {
+            Strategies::All => self.only.as_ref().is_none_or(|v| v.contains(&(s, t))),
+            Strategies::One(a, b) => (a, b) == (s, t),
+        }
     }
 
     /// 1 / (1 + others), or 1 when debugging a strategy unweighted.
@@ -348,7 +398,13 @@ impl Bdpt {
         rays: &mut u64,
         splats: &mut Splats,
         path: &mut Vec<LightVertex>,
+        strategies: Strategies,
     ) {
+        // Segments the walk may take: its last vertex is light vertex s - 1.
+        let max_len = match strategies {
+            Strategies::All => self.max_depth,
+            Strategies::One(s, _) => (s - 1).min(self.max_depth),
+        };
         sampler.set_dimension(bounce(EMISSION, Slot::LightChoice));
         let Some((li, pmf)) = scene.emission_sampler.sample(sampler.next_1d()) else { return };
         let u_pos = sampler.next_2d();
@@ -391,13 +447,13 @@ impl Bdpt {
             self.arrive(&mut w, &surf, dist);
             if surf.connectible() {
                 let v = LightVertex { surf, wo: -w.ray.d, beta: w.beta, mis: w.mis, len: w.len };
-                if self.light_tracing && self.wanted(w.len + 1, 1) {
+                if self.light_tracing && self.wanted(strategies, w.len + 1, 1) {
                     sampler.set_dimension(light_dim(depth, Slot::Light));
                     self.connect_to_camera(scene, &v, sampler.next_2d(), rays, splats);
                 }
                 path.push(v);
             }
-            if w.len >= self.max_depth {
+            if w.len >= max_len {
                 return;
             }
             if !self.scatter(scene, &mut w, &surf, TransportMode::Importance, |s| light_dim(depth, s), sampler) {
@@ -442,7 +498,13 @@ impl Bdpt {
         sampler: &mut Sampler,
         rays: &mut u64,
         path: &[LightVertex],
+        strategies: Strategies,
     ) -> Rgb {
+        // Segments the walk may take: its last vertex is camera vertex t - 1.
+        let max_len = match strategies {
+            Strategies::All => u32::MAX,
+            Strategies::One(_, t) => t - 1,
+        };
         let (_, cam_pdf) = scene.camera.pdf_we(ray.o, ray.d);
         // The t = 1 strategies against this camera sample (none off the film,
         // where light tracing cannot land, or without light tracing).
@@ -452,28 +514,31 @@ impl Bdpt {
         for depth in 0.. {
             *rays += 1;
             let Some(hit) = scene.intersect(&w.ray) else {
-                l += w.beta * self.escaped(scene, &w);
+                l += w.beta * self.escaped(scene, &w, strategies);
                 break;
             };
             w.len += 1;
             let surf = Surface::new(scene, &hit, -w.ray.d);
             let dist = hit.t * w.ray.d.length();
             self.arrive(&mut w, &surf, dist);
-            if hit.light != NONE && self.wanted(0, w.len + 1) {
+            if hit.light != NONE && self.wanted(strategies, 0, w.len + 1) {
                 l += w.beta * self.emitted(scene, &w, &hit);
             }
             if w.len > self.max_depth {
                 break;
             }
             if surf.connectible() {
-                if self.wanted(1, w.len + 1) {
+                if self.wanted(strategies, 1, w.len + 1) {
                     l += w.beta * self.light_sample(scene, &w, &surf, depth, sampler, rays);
                 }
                 for v in path {
-                    if w.len + v.len <= self.max_depth && self.wanted(v.len + 1, w.len + 1) {
+                    if w.len + v.len <= self.max_depth && self.wanted(strategies, v.len + 1, w.len + 1) {
                         l += self.connect(scene, &w, &surf, v, rays);
                     }
                 }
+            }
+            if w.len >= max_len {
+                break;
             }
             if !self.scatter(scene, &mut w, &surf, TransportMode::Radiance, |s| camera_dim(depth, s), sampler) {
                 break;
@@ -500,11 +565,11 @@ impl Bdpt {
     }
 
     /// s = 0 for a walk that left the scene: the lights at infinity.
-    fn escaped(&self, scene: &Scene, w: &Walk) -> Rgb {
+    fn escaped(&self, scene: &Scene, w: &Walk, strategies: Strategies) -> Rgb {
         let mut l = Rgb::BLACK;
         // The walk's segment that escaped would be segment len + 1.
         let len = w.len + 1;
-        if len > self.max_depth + 1 || !self.wanted(0, len + 1) {
+        if len > self.max_depth + 1 || !self.wanted(strategies, 0, len + 1) {
             return l;
         }
         for &i in &scene.infinite_lights {
