@@ -78,6 +78,30 @@ fn mlt_makes_the_same_image_on_one_thread_and_many_and_counts_every_step() {
     assert_eq!(one.image.pixels, many.image.pixels);
 }
 
+/// Multiplexed MLT (one strategy per state, chains per path length) and
+/// the whole-sample form converge to the path tracer's image: on the
+/// caustic scene (light through glass and off a mirror, where light tracing
+/// and connections carry most of it) and the Cornell box.
+#[test]
+fn mlt_converges_to_path() {
+    let mut failures = Vec::new();
+    for scene in ["scenes/caustics.ron", "datasets/cornell-box/cornell-box.xml"] {
+        let scene_path = repo(scene);
+        let scene = load(&scene_path, Some((W, H)));
+        let path = PathIntegrator { max_depth: scene.max_depth, ..Default::default() };
+        for multiplex in [true, false] {
+            let make = if multiplex { bidir::Mlt::new } else { bidir::Mlt::whole_samples };
+            let mlt = make(bdpt_for(&scene), 1.0, 0.3, 0.01, 200_000, 64);
+            let (e, allowed) = converges_to((&scene, &path, 2048), (&scene, &mlt, 1024));
+            println!("{scene_path:?}, multiplex {multiplex}: block relMSE {e:.2e} (allowed {allowed:.2e})");
+            if !(e < allowed) {
+                failures.push(format!("{scene_path:?}, multiplex {multiplex}: block relMSE against path {e:.2e}, above the {allowed:.2e} noise explains"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 /// BDPT's samples are independent (its light paths are seeded by pixel and
 /// sample index), so its renders shard: the films of two sample ranges,
 /// splats included, add up to the film of the whole render bit for bit.

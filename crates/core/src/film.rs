@@ -126,6 +126,13 @@ impl Splats {
         self.list.clear();
     }
 
+    /// Multiplies every contribution by `k`.
+    pub fn scale(&mut self, k: f32) {
+        for (_, l) in &mut self.list {
+            *l *= k;
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.list.is_empty() && self.light_paths == 0
     }
@@ -151,6 +158,12 @@ pub struct SplatImage {
 impl SplatImage {
     pub fn new(width: u32, height: u32, filter: PixelFilter) -> SplatImage {
         SplatImage { width, height, filter, sum: Vec::new(), light_paths: 0 }
+    }
+
+    /// Forgets the sums and the count (and keeps the memory).
+    pub fn clear(&mut self) {
+        self.sum.iter_mut().for_each(|v| *v = [0; 3]);
+        self.light_paths = 0;
     }
 
     /// As [`Splats::add`].

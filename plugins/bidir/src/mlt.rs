@@ -1,6 +1,7 @@
 //! Primary-sample-space Metropolis light transport, the `mlt` plugin's
 //! integrator `mlt` (Kelemen et al. 2002), over the BDPT plugin's sampler
-//! of paths. Build it with `cargo build --release -p mlt`, load it with
+//! of paths, multiplexed over path lengths and strategies (Hachisuka et
+//! al. 2014). Build it with `cargo build --release -p mlt`, load it with
 //! `--plugin mlt`, pick it with `--integrator mlt`.
 //!
 //! | parameter | type | default | meaning |
@@ -9,42 +10,54 @@
 //! | `mutations_per_pixel` | float | 1 | chain steps per pixel per sample per pixel of the pass |
 //! | `large_step_probability` | float | 0.3 | probability of a fresh, independent sample |
 //! | `sigma` | float | 0.01 | standard deviation of a small step per dimension |
-//! | `bootstrap_samples` | int | 100000 | samples that estimate the image's brightness b and pick the chains' starts |
-//! | `chains` | int | 16 | Markov chains per pass |
+//! | `bootstrap_samples` | int | 100000 | samples that estimate the image's brightness and pick the chains' starts |
+//! | `chains` | int | 256 | Markov chains (about: each path length with light gets at least one) |
+//! | `multiplex` | bool | true | one strategy per state, chains per path length (false: whole BDPT samples) |
 //!
-//! **The state** is one BDPT sample: the vector of its uniform numbers (the
-//! film position, the light subpath, the camera subpath: every dimension
-//! the BDPT plugin draws, `Bdpt::dimensions`), and its contributions are
-//! all that sample adds to the film: the camera ray's estimate at its film
-//! position and every light tracing splat. The target is their total
-//! luminance f; a step proposes a new vector (a large step draws it
-//! afresh, a small one moves each number by a normal of `sigma`, wrapped)
-//! and accepts with min(1, f(y)/f(x)). Both states deposit, weighted by
-//! their acceptance (the expected-value form, Veach 1997 section 11.4):
-//! `(1 - a) b / f(x)` for the current one and `a b / f(y)` for the
-//! proposal, so every step adds an unbiased share of the image. b is the
-//! mean of f over `bootstrap_samples` independent samples; chains start
-//! at bootstrap samples picked in proportion to f (no start-up bias).
+//! **Multiplexed (the default).** A chain explores the paths of one length
+//! d (scattering events). Its state is the vector of the uniform numbers
+//! one BDPT sample of that length draws, one of which picks a strategy
+//! (s, t) of the d + 2 (one for d = 0) that make such paths
+//! ([`STRATEGY_DIM`]); the state's contribution is that strategy alone,
+//! with its MIS weight, times the number of strategies: at the camera
+//! sample's film position for t >= 2, at the splat's for light tracing
+//! (t = 1). Subpaths are traced only as far as the strategy joins them
+//! and without Russian roulette, so a step costs one connection, not
+//! BDPT's all. The target f is the contribution's luminance. Each length
+//! has its own brightness b_d (the mean f of its bootstrap samples), its
+//! own chains (in proportion to b_d) and its share of a pass's steps (in
+//! proportion to b_d too), so lengths are stratified rather than left to
+//! the chains' starts.
+//!
+//! **Whole samples** (`multiplex: false`, Kelemen et al.'s form). A state
+//! is a whole BDPT sample: every dimension it draws, and its contribution
+//! everything the sample adds to the film (the camera ray's estimate and
+//! every light tracing splat), over one brightness b.
+//!
+//! **Steps.** A large step draws the vector afresh, a small one moves each
+//! number by a normal of `sigma`, wrapped; the proposal is accepted with
+//! min(1, f(y)/f(x)). Both states deposit, weighted by their acceptance
+//! (the expected-value form, Veach 1997 section 11.4): `(1 - a) b / f(x)`
+//! for the current one and `a b / f(y)` for the proposal, scaled by the
+//! pass's steps over its length's steps (1 without multiplexing). The
+//! chains start at bootstrap samples picked in proportion to f (no
+//! start-up bias).
 //!
 //! **Passes.** The first pass of a render (sample 0) bootstraps and starts
-//! `chains` chains seeded by (seed, chain); later passes continue them
-//! (the integrator holds them, so one render at a time uses it). Each
-//! chain sums a pass's deposits in a film-sized image, merged in chain
-//! order, so an image is the same on any thread count for the same passes. A pass of `spp` takes `spp x mutations_per_pixel x
-//! pixels` steps over its chains; the film divides the deposits by the
-//! steps taken (as it divides light tracing's splats by its light paths).
-//!
-//! Not (yet) here: multiplexing over path lengths (Hachisuka et al. 2014,
-//! pbrt-v3's `MLTIntegrator` picks one strategy (s, t) per state); this
-//! chain explores whole BDPT samples, all strategies at once, as Kelemen
-//! et al. did.
+//! the chains seeded by (seed, chain); later passes continue them (the
+//! integrator holds them, so one render at a time uses it). Each chain
+//! sums a pass's deposits in a film-sized image, merged in chain order,
+//! so an image is the same on any thread count for the same passes. A
+//! pass of `spp` takes `spp x mutations_per_pixel x pixels` steps; the
+//! film divides the deposits by the steps taken (as it divides light
+//! tracing's splats by its light paths). A multiplexed pass cancelled
+//! part way deposits nothing (its lengths' shares would be uneven); the
+//! chains keep the steps they took.
 
-use crate::bdpt::Bdpt;
+use crate::bdpt::{dimensions_for, Bdpt, Strategies, STRATEGY_DIM};
 use caustic_plugin::film::{Film, SplatImage, Splats};
-use caustic_plugin::integrator::{
-    max_depth, max_depth_param, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator,
-};
-use caustic_plugin::math::{hash_u64, Pcg32};
+use caustic_plugin::integrator::{max_depth, max_depth_param, Integrator, IntegratorContext, PassContext, PassStats};
+use caustic_plugin::math::{hash_u64, Pcg32, Ray};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
 use caustic_plugin::sampler::{layout, PrimarySampler, Sampler};
@@ -67,25 +80,59 @@ pub struct Mlt {
     pub sigma: f32,
     pub bootstrap: u32,
     pub chains: u32,
+    /// One strategy per state, chains per path length (Hachisuka et al.
+    /// 2014); false: whole BDPT samples (Kelemen et al. 2002).
+    pub multiplex: bool,
     /// The chains of the render in progress.
     state: Mutex<Option<Chains>>,
 }
 
 impl Mlt {
+    /// Multiplexed MLT over `bdpt`'s paths; its Russian roulette is turned
+    /// off (a state's length is fixed).
     pub fn new(bdpt: Bdpt, mutations_per_pixel: f32, large_step: f32, sigma: f32, bootstrap: u32, chains: u32) -> Mlt {
-        Mlt { bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains, state: Mutex::new(None) }
+        let bdpt = Bdpt { rr_depth: u32::MAX, ..bdpt };
+        Mlt {
+            bdpt,
+            mutations_per_pixel,
+            large_step,
+            sigma,
+            bootstrap,
+            chains,
+            multiplex: true,
+            state: Mutex::new(None),
+        }
+    }
+
+    /// Kelemen et al.'s form: a state is a whole BDPT sample (all its
+    /// strategies, `bdpt`'s Russian roulette).
+    pub fn whole_samples(
+        bdpt: Bdpt,
+        mutations_per_pixel: f32,
+        large_step: f32,
+        sigma: f32,
+        bootstrap: u32,
+        chains: u32,
+    ) -> Mlt {
+        let rr_depth = bdpt.rr_depth;
+        let mut m = Mlt::new(bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains);
+        m.bdpt.rr_depth = rr_depth;
+        m.multiplex = false;
+        m
     }
 }
 
 impl Default for Mlt {
     fn default() -> Self {
-        Mlt::new(Bdpt::default(), 1.0, 0.3, 0.01, 100_000, 16)
+        Mlt::new(Bdpt::default(), 1.0, 0.3, 0.01, 100_000, 256)
     }
 }
 
 /// One state of a chain: its numbers, the seed of the dimensions past them,
 /// and what it contributes.
 struct State {
+    /// The path length it samples (multiplexed), `None`: whole samples.
+    depth: Option<u32>,
     values: Vec<f32>,
     seed: u64,
     splats: Splats,
@@ -93,11 +140,25 @@ struct State {
 }
 
 impl Mlt {
-    fn dims(&self) -> usize {
-        self.bdpt.dimensions().min(MAX_DIMS) as usize
+    /// The dimensions a state of `depth` holds.
+    fn dims(&self, depth: Option<u32>) -> usize {
+        let d = match depth {
+            Some(d) => dimensions_for(d),
+            None => self.bdpt.dimensions(),
+        };
+        d.min(MAX_DIMS) as usize
     }
 
-    /// Evaluates the BDPT sample `st.values`: its contributions into
+    /// The path lengths a chain can sample: one per length, or one for all.
+    fn lengths(&self) -> Vec<Option<u32>> {
+        if self.multiplex {
+            (0..=self.bdpt.max_depth).map(Some).collect()
+        } else {
+            vec![None]
+        }
+    }
+
+    /// Evaluates the sample `st.values`: its contributions into
     /// `st.splats`, their luminance into `st.f`.
     fn eval(&self, scene: &Scene, st: &mut State, rays: &mut u64) {
         // The state's numbers move into the sampler and back (no copy).
@@ -108,14 +169,26 @@ impl Mlt {
         sampler.start_pixel_sample([0, 0], 0);
         let [u, v] = sampler.pixel_2d();
         let (x, y) = (u * cam.width as f32, v * cam.height as f32);
-        let ray = if cam.aperture > 0.0 {
+        let ray: Ray = if cam.aperture > 0.0 {
             sampler.set_dimension(layout::LENS);
             cam.generate_ray_lens(x, y, sampler.next_2d())
         } else {
             cam.generate_ray(x, y)
         };
-        let l = self.bdpt.li_splat(scene, ray, sampler, rays, &mut st.splats);
+        let (strategies, n) = match st.depth {
+            None => (Strategies::All, 1),
+            Some(0) => (Strategies::One(0, 2), 1),
+            Some(d) => {
+                let n = d + 2;
+                sampler.set_dimension(STRATEGY_DIM);
+                let s = ((sampler.next_1d() * n as f32) as u32).min(n - 1);
+                (Strategies::One(s, n - s), n)
+            }
+        };
+        let l = self.bdpt.sample(scene, ray, sampler, rays, &mut st.splats, strategies);
         st.splats.add([x, y], l);
+        // Each of the n strategies is picked with probability 1/n.
+        st.splats.scale(n as f32);
         st.f = st.splats.entries().iter().map(|(_, l)| l.luminance().max(0.0)).sum();
         if !st.f.is_finite() {
             st.f = 0.0;
@@ -127,46 +200,114 @@ impl Mlt {
 
     fn fresh(&self, rng: &mut Pcg32, st: &mut State) {
         st.values.clear();
-        st.values.extend((0..self.dims()).map(|_| rng.next_f32()));
+        st.values.extend((0..self.dims(st.depth)).map(|_| rng.next_f32()));
         st.seed = ((rng.next_u32() as u64) << 32) | rng.next_u32() as u64;
     }
 
     /// The bootstrap sample `i` of the pass keyed `key` (its numbers from
     /// its own stream, so a chain can make it again).
     fn bootstrap_state(&self, key: u64, i: u64, st: &mut State) {
+        let lengths = self.lengths();
+        st.depth = lengths[(i % lengths.len() as u64) as usize];
         let mut rng = Pcg32::new(hash_u64(key ^ hash_u64(i)), 7);
         self.fresh(&mut rng, st);
     }
 
     fn new_state(&self, scene: &Scene) -> State {
         let cam = &scene.camera;
-        State { values: Vec::new(), seed: 0, splats: Splats::new(cam.width, cam.height, cam.filter), f: 0.0 }
+        State {
+            depth: None,
+            values: Vec::new(),
+            seed: 0,
+            splats: Splats::new(cam.width, cam.height, cam.filter),
+            f: 0.0,
+        }
     }
 }
 
-/// A normal deviate (Box-Muller).
-fn normal(rng: &mut Pcg32) -> f32 {
-    let (u1, u2) = (rng.next_f32().max(1e-12), rng.next_f32());
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos()
+/// A symmetric deviate of standard deviation 1: the triangular density on
+/// (-sqrt 6, sqrt 6), the difference of two 16-bit uniforms from one draw
+/// (a small step moves every number of a state, so this is per dimension:
+/// a normal's log and cosine cost more than a connection).
+fn step_deviate(rng: &mut Pcg32) -> f32 {
+    let r = rng.next_u32();
+    let d = (r & 0xffff) as f32 - (r >> 16) as f32;
+    d * (6.0f32.sqrt() / 65536.0)
 }
 
-/// What a render's chains carry from one pass to the next: the brightness
-/// and each chain's state and random stream.
+/// The chains of one path length (or of all, without multiplexing).
+struct Group {
+    /// The targets of its independent samples so far (the bootstrap's and
+    /// every large step's), summed, and their count: the brightness b is
+    /// their mean, refined pass by pass.
+    f_sum: f64,
+    f_count: u64,
+    /// Its chains' indices.
+    chains: std::ops::Range<usize>,
+}
+
+impl Group {
+    fn b(&self) -> f64 {
+        if self.f_count == 0 {
+            0.0
+        } else {
+            self.f_sum / self.f_count as f64
+        }
+    }
+}
+
+/// A chain: its state, its random stream, and what its large steps found
+/// this pass (f summed, count).
+struct Chain {
+    x: State,
+    rng: Pcg32,
+    large: (f64, u64),
+}
+
+/// Deposits are summed per lane, a film-sized image a fixed set of chains
+/// share (chain k in lane k mod lanes, in chain order), kept from pass to
+/// pass: as many lanes as this, or chains if fewer.
+const LANES: usize = 16;
+
+/// What a render's chains carry from one pass to the next: the groups'
+/// brightness, each chain, and the lanes' images.
 struct Chains {
     width: u32,
     height: u32,
-    b: f64,
-    chains: Vec<Mutex<(State, Pcg32)>>,
+    groups: Vec<Group>,
+    chains: Vec<Mutex<Chain>>,
+    lanes: Vec<Mutex<SplatImage>>,
+}
+
+/// `total` split into integers in proportion to `weights` (cumulative
+/// rounding: the parts add up to `total`).
+fn apportion(total: u64, weights: &[f64]) -> Vec<u64> {
+    let sum: f64 = weights.iter().sum();
+    let (mut acc, mut prev) = (0.0, 0u64);
+    weights
+        .iter()
+        .map(|&w| {
+            acc += w;
+            let upto = if sum > 0.0 { ((total as f64 * acc / sum).round() as u64).min(total) } else { 0 };
+            let part = upto.saturating_sub(prev);
+            prev = prev.max(upto);
+            part
+        })
+        .collect()
 }
 
 impl Mlt {
     /// The bootstrap: f of `bootstrap_samples` independent samples (in
-    /// parallel chunks), their mean b, and each chain's start picked in
-    /// proportion to f. `None` for a black image.
+    /// parallel chunks; sample i has path length i mod the lengths), each
+    /// length's mean b_d, its chains in proportion to b_d (at least one),
+    /// each starting at one of its bootstrap samples picked in proportion
+    /// to f. `None` for a black image.
     fn start(&self, scene: &Scene, ctx: &PassContext, w: u32, h: u32, rays: &AtomicU64) -> Option<Chains> {
         let key = hash_u64(ctx.seed ^ 0x6d6c_7400);
         const CHUNK: u64 = 512;
-        let n_boot = self.bootstrap.max(1) as u64;
+        let lengths = self.lengths();
+        let n_len = lengths.len() as u64;
+        let n_boot = (self.bootstrap.max(1) as u64).max(n_len);
         let chunks = n_boot.div_ceil(CHUNK) as usize;
         let fs: Vec<Mutex<Vec<f32>>> = (0..chunks).map(|_| Mutex::new(Vec::new())).collect();
         (ctx.parallel)(chunks, &|c| {
@@ -183,37 +324,53 @@ impl Mlt {
             rays.fetch_add(r, Ordering::Relaxed);
             *fs[c].lock().unwrap_or_else(|e| e.into_inner()) = out;
         });
-        let mut cdf = Vec::with_capacity(n_boot as usize);
-        let mut acc = 0.0f64;
-        for f in fs.into_iter().flat_map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())) {
-            acc += f as f64;
-            cdf.push(acc);
+        let fs: Vec<f32> = fs.into_iter().flat_map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())).collect();
+        // Per length: its samples' running sums (for picking starts) and mean.
+        let mut cdfs: Vec<Vec<(f64, u64)>> = vec![Vec::new(); lengths.len()];
+        for (i, &f) in fs.iter().enumerate() {
+            let cdf = &mut cdfs[i % lengths.len()];
+            let acc = cdf.last().map_or(0.0, |&(a, _)| a) + f as f64;
+            cdf.push((acc, i as u64));
         }
-        let b = acc / n_boot as f64;
-        if !(b > 0.0) {
+        let sums: Vec<f64> = cdfs.iter().map(|c| c.last().map_or(0.0, |&(a, _)| a)).collect();
+        let bs: Vec<f64> = sums.iter().zip(&cdfs).map(|(s, c)| s / c.len().max(1) as f64).collect();
+        if !(bs.iter().sum::<f64>() > 0.0) {
             return None;
         }
-        let chains = (0..self.chains.max(1) as u64)
-            .map(|k| {
+        let mut counts = apportion(self.chains.max(1) as u64, &bs);
+        for (c, &b) in counts.iter_mut().zip(&bs) {
+            *c = if b > 0.0 { (*c).max(1) } else { 0 };
+        }
+        let mut groups = Vec::new();
+        let mut chains = Vec::new();
+        for ((cdf, &f_sum), &count) in cdfs.iter().zip(&sums).zip(&counts) {
+            let first = chains.len();
+            for _ in 0..count {
+                let k = chains.len() as u64;
                 let mut rng = Pcg32::new(hash_u64(key ^ 0xc4a1_5eed ^ hash_u64(k)), 11);
-                let pick = rng.next_f32() as f64 * acc;
-                let i = cdf.partition_point(|&c| c <= pick).min(cdf.len() - 1) as u64;
+                let total = cdf.last().map_or(0.0, |&(a, _)| a);
+                let pick = rng.next_f32() as f64 * total;
+                let j = cdf.partition_point(|&(a, _)| a <= pick).min(cdf.len() - 1);
                 let mut x = self.new_state(scene);
-                self.bootstrap_state(key, i, &mut x);
+                self.bootstrap_state(key, cdf[j].1, &mut x);
                 let mut r = 0u64;
                 self.eval(scene, &mut x, &mut r);
                 rays.fetch_add(r, Ordering::Relaxed);
-                Mutex::new((x, rng))
-            })
-            .collect();
-        Some(Chains { width: w, height: h, b, chains })
+                chains.push(Mutex::new(Chain { x, rng, large: (0.0, 0) }));
+            }
+            groups.push(Group { f_sum, f_count: cdf.len() as u64, chains: first..chains.len() });
+        }
+        let cam = &scene.camera;
+        let lanes = (0..chains.len().min(LANES)).map(|_| Mutex::new(SplatImage::new(w, h, cam.filter))).collect();
+        Some(Chains { width: w, height: h, groups, chains, lanes })
     }
 }
 
 impl Integrator for Mlt {
-    /// A pass of `spp` runs `spp x mutations_per_pixel x pixels` steps over
-    /// the chains. The first pass of a render (`first_sample` 0) bootstraps
-    /// and starts the chains; later ones continue them.
+    /// A pass of `spp` runs `spp x mutations_per_pixel x pixels` steps, shared
+    /// among the path lengths in proportion to their brightness. The first
+    /// pass of a render (`first_sample` 0) bootstraps and starts the
+    /// chains; later ones continue them.
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
         let (w, h) = (film.width, film.height);
         let cam = &scene.camera;
@@ -225,7 +382,7 @@ impl Integrator for Mlt {
             *guard = self.start(scene, ctx, w, h, &rays);
         }
         let mut stats = PassStats { samples: steps, ..Default::default() };
-        let Some(chains) = guard.as_ref() else {
+        let Some(chains) = guard.as_mut() else {
             // A black image: the steps count, nothing to deposit.
             let mut none = SplatImage::new(w, h, cam.filter);
             none.light_paths = steps;
@@ -233,64 +390,96 @@ impl Integrator for Mlt {
             stats.rays = rays.into_inner();
             return stats;
         };
-        let b = chains.b;
-        let n_chains = chains.chains.len() as u64;
-        let images: Vec<Mutex<SplatImage>> =
-            (0..n_chains).map(|_| Mutex::new(SplatImage::new(w, h, cam.filter))).collect();
-        (ctx.parallel)(n_chains as usize, &|k| {
-            let n = steps / n_chains + u64::from((k as u64) < steps % n_chains);
-            let mut chain = chains.chains[k].lock().unwrap_or_else(|e| e.into_inner());
-            let (x, rng) = &mut *chain;
-            let mut y = self.new_state(scene);
-            let mut r = 0u64;
-            let mut img = images[k].lock().unwrap_or_else(|e| e.into_inner());
-            let mut done = 0u64;
-            for step in 0..n {
-                if step % 1024 == 0 && ctx.cancel.load(Ordering::Relaxed) {
-                    break;
-                }
-                if rng.next_f32() < self.large_step {
-                    self.fresh(rng, &mut y);
-                } else {
-                    y.values.clear();
-                    y.values.extend(x.values.iter().map(|&v| {
-                        let m = v + self.sigma * normal(rng);
-                        m - m.floor()
-                    }));
-                    y.seed = x.seed;
-                }
-                self.eval(scene, &mut y, &mut r);
-                let a = if x.f > 0.0 { (y.f / x.f).min(1.0) } else { 1.0 };
-                if x.f > 0.0 && a < 1.0 {
-                    let wx = ((1.0 - a) as f64 * b / x.f as f64) as f32;
-                    for &(p, l) in x.splats.entries() {
-                        img.add(p, l * wx);
-                    }
-                }
-                if y.f > 0.0 && a > 0.0 {
-                    let wy = (a as f64 * b / y.f as f64) as f32;
-                    for &(p, l) in y.splats.entries() {
-                        img.add(p, l * wy);
-                    }
-                }
-                if rng.next_f32() < a {
-                    std::mem::swap(x, &mut y);
-                }
-                done += 1;
+        // Each chain's steps and the weight b_d N / N_d of its deposits.
+        let bs: Vec<f64> = chains.groups.iter().map(Group::b).collect();
+        let mut plan = vec![(0u64, 0.0f64); chains.chains.len()];
+        for ((g, &b), &n_g) in chains.groups.iter().zip(&bs).zip(&apportion(steps, &bs)) {
+            let c = g.chains.len() as u64;
+            for (j, k) in g.chains.clone().enumerate() {
+                let n = n_g / c + u64::from((j as u64) < n_g % c);
+                plan[k] = (n, if n_g > 0 { b * steps as f64 / n_g as f64 } else { 0.0 });
             }
-            img.light_paths = done;
-            rays.fetch_add(r, Ordering::Relaxed);
-            (ctx.progress)(done);
-        });
-        let mut taken = 0u64;
-        for img in images {
-            let img = img.into_inner().unwrap_or_else(|e| e.into_inner());
-            taken += img.light_paths;
-            film.merge_splat_image(&img);
         }
-        stats.samples = taken;
+        let n_lanes = chains.lanes.len();
+        let (all, lanes) = (&chains.chains, &chains.lanes);
+        (ctx.parallel)(n_lanes, &|lane| {
+            let mut img = lanes[lane].lock().unwrap_or_else(|e| e.into_inner());
+            img.clear();
+            let mut r = 0u64;
+            let mut y = self.new_state(scene);
+            for k in (lane..all.len()).step_by(n_lanes) {
+                let (n, b) = plan[k];
+                let mut chain = all[k].lock().unwrap_or_else(|e| e.into_inner());
+                let Chain { x, rng, large } = &mut *chain;
+                *large = (0.0, 0);
+                y.depth = x.depth;
+                let mut done = 0u64;
+                for step in 0..n {
+                    if step % 1024 == 0 && ctx.cancel.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let is_large = rng.next_f32() < self.large_step;
+                    if is_large {
+                        self.fresh(rng, &mut y);
+                    } else {
+                        y.values.clear();
+                        y.values.extend(x.values.iter().map(|&v| {
+                            let m = v + self.sigma * step_deviate(rng);
+                            m - m.floor()
+                        }));
+                        y.seed = x.seed;
+                    }
+                    self.eval(scene, &mut y, &mut r);
+                    if is_large {
+                        large.0 += y.f as f64;
+                        large.1 += 1;
+                    }
+                    let a = if x.f > 0.0 { (y.f / x.f).min(1.0) } else { 1.0 };
+                    if x.f > 0.0 && a < 1.0 {
+                        let wx = ((1.0 - a) as f64 * b / x.f as f64) as f32;
+                        for &(p, l) in x.splats.entries() {
+                            img.add(p, l * wx);
+                        }
+                    }
+                    if y.f > 0.0 && a > 0.0 {
+                        let wy = (a as f64 * b / y.f as f64) as f32;
+                        for &(p, l) in y.splats.entries() {
+                            img.add(p, l * wy);
+                        }
+                    }
+                    if rng.next_f32() < a {
+                        std::mem::swap(x, &mut y);
+                    }
+                    done += 1;
+                }
+                img.light_paths += done;
+                (ctx.progress)(done);
+            }
+            rays.fetch_add(r, Ordering::Relaxed);
+        });
+        // The large steps refine each length's brightness for the next pass.
+        for g in &mut chains.groups {
+            for k in g.chains.clone() {
+                let c = chains.chains[k].get_mut().unwrap_or_else(|e| e.into_inner());
+                g.f_sum += c.large.0;
+                g.f_count += c.large.1;
+            }
+        }
+        let lanes: Vec<&SplatImage> =
+            chains.lanes.iter_mut().map(|m| &*m.get_mut().unwrap_or_else(|e| e.into_inner())).collect();
+        let taken: u64 = lanes.iter().map(|i| i.light_paths).sum();
         stats.cancelled = taken < steps;
         stats.rays = rays.into_inner();
+        if stats.cancelled && self.multiplex {
+            // Lengths stopped at different points: their shares would not
+            // weigh as planned, so the pass adds nothing.
+            stats.samples = 0;
+            return stats;
+        }
+        for img in lanes {
+            film.merge_splat_image(img);
+        }
+        stats.samples = taken;
         stats
     }
 }
@@ -328,7 +517,19 @@ impl Plugin for MltPlugin {
                 "samples estimating the brightness and the chains' starts",
             )
             .range(1.0, 1e9),
-            param("chains", ParamKind::Int, ParamValue::Int(16), "Markov chains per pass").range(1.0, 1e5),
+            param(
+                "chains",
+                ParamKind::Int,
+                ParamValue::Int(256),
+                "Markov chains (about: each path length with light gets at least one)",
+            )
+            .range(1.0, 1e5),
+            param(
+                "multiplex",
+                ParamKind::Bool,
+                ParamValue::Bool(true),
+                "one strategy per state, chains per path length (false: whole BDPT samples)",
+            ),
         ];
         let cases = vec![
             Case::new("defaults", Default::default()),
@@ -336,13 +537,15 @@ impl Plugin for MltPlugin {
                 "mostly small steps",
                 &[("large_step_probability", ParamValue::Float(0.05)), ("sigma", ParamValue::Float(0.05))],
             ),
+            Case::with("whole samples", &[("multiplex", ParamValue::Bool(false))]),
         ];
         let entry = Entry::new(
-            "primary-sample-space Metropolis light transport (Kelemen et al. 2002) over BDPT samples",
+            "primary-sample-space Metropolis light transport (Kelemen et al. 2002) over BDPT samples, multiplexed over strategies (Hachisuka et al. 2014)",
             params,
             |p, ctx: &IntegratorContext| {
                 let max_depth = max_depth(p, ctx);
-                let mlt = Mlt::new(
+                let make = if p.bool("multiplex") { Mlt::new } else { Mlt::whole_samples };
+                let mlt = make(
                     Bdpt { max_depth, ..Default::default() },
                     p.float("mutations_per_pixel") as f32,
                     p.float("large_step_probability") as f32,
