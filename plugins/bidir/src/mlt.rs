@@ -25,8 +25,8 @@
 //! and without Russian roulette, so a step costs one connection, not
 //! BDPT's all. The target f is the contribution's luminance. Each length
 //! has its own brightness b_d (the mean f of its bootstrap samples), its
-//! own chains (in proportion to b_d) and its share of a pass's steps (in
-//! proportion to b_d too), so lengths are stratified rather than left to
+//! own chains and its share of a pass's steps (both in proportion to
+//! sqrt(b_d), [`shares`]), so lengths are stratified rather than left to
 //! the chains' starts.
 //!
 //! **Whole samples** (`multiplex: false`, Kelemen et al.'s form). A state
@@ -279,6 +279,18 @@ struct Chains {
     lanes: Vec<Mutex<SplatImage>>,
 }
 
+/// What each path length gets of the chains and of a pass's steps, from
+/// its brightness: in proportion to sqrt(b_d). In proportion to b_d would
+/// be Metropolis's own rule (time where the light is), but the directly
+/// seen lamps of a scene (length 0) or its direct light then take most of
+/// the steps while relative error is worst in the dim, longer lengths;
+/// measured with `caustic bench` at 4 and 16 s, sqrt gave veach-mis 2.1x
+/// and 2.9x lower relMSE, the Cornell box 7% and 6% lower, the caustic
+/// scene 19% and 16% higher.
+fn shares(bs: &[f64]) -> Vec<f64> {
+    bs.iter().map(|b| b.max(0.0).sqrt()).collect()
+}
+
 /// `total` split into integers in proportion to `weights` (cumulative
 /// rounding: the parts add up to `total`).
 fn apportion(total: u64, weights: &[f64]) -> Vec<u64> {
@@ -299,7 +311,7 @@ fn apportion(total: u64, weights: &[f64]) -> Vec<u64> {
 impl Mlt {
     /// The bootstrap: f of `bootstrap_samples` independent samples (in
     /// parallel chunks; sample i has path length i mod the lengths), each
-    /// length's mean b_d, its chains in proportion to b_d (at least one),
+    /// length's mean b_d, its chains in proportion to sqrt(b_d) (at least one),
     /// each starting at one of its bootstrap samples picked in proportion
     /// to f. `None` for a black image.
     fn start(&self, scene: &Scene, ctx: &PassContext, w: u32, h: u32, rays: &AtomicU64) -> Option<Chains> {
@@ -337,7 +349,7 @@ impl Mlt {
         if !(bs.iter().sum::<f64>() > 0.0) {
             return None;
         }
-        let mut counts = apportion(self.chains.max(1) as u64, &bs);
+        let mut counts = apportion(self.chains.max(1) as u64, &shares(&bs));
         for (c, &b) in counts.iter_mut().zip(&bs) {
             *c = if b > 0.0 { (*c).max(1) } else { 0 };
         }
@@ -368,7 +380,7 @@ impl Mlt {
 
 impl Integrator for Mlt {
     /// A pass of `spp` runs `spp x mutations_per_pixel x pixels` steps, shared
-    /// among the path lengths in proportion to their brightness. The first
+    /// among the path lengths in proportion to sqrt(brightness). The first
     /// pass of a render (`first_sample` 0) bootstraps and starts the
     /// chains; later ones continue them.
     fn render_pass(&self, scene: &Scene, film: &mut Film, ctx: &PassContext) -> PassStats {
@@ -393,7 +405,7 @@ impl Integrator for Mlt {
         // Each chain's steps and the weight b_d N / N_d of its deposits.
         let bs: Vec<f64> = chains.groups.iter().map(Group::b).collect();
         let mut plan = vec![(0u64, 0.0f64); chains.chains.len()];
-        for ((g, &b), &n_g) in chains.groups.iter().zip(&bs).zip(&apportion(steps, &bs)) {
+        for ((g, &b), &n_g) in chains.groups.iter().zip(&bs).zip(&apportion(steps, &shares(&bs))) {
             let c = g.chains.len() as u64;
             for (j, k) in g.chains.clone().enumerate() {
                 let n = n_g / c + u64::from((j as u64) < n_g % c);
