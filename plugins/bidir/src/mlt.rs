@@ -92,16 +92,7 @@ impl Mlt {
     /// off (a state's length is fixed).
     pub fn new(bdpt: Bdpt, mutations_per_pixel: f32, large_step: f32, sigma: f32, bootstrap: u32, chains: u32) -> Mlt {
         let bdpt = Bdpt { rr_depth: u32::MAX, ..bdpt };
-        Mlt {
-            bdpt,
-            mutations_per_pixel,
-            large_step,
-            sigma,
-            bootstrap,
-            chains,
-            multiplex: true,
-            state: Mutex::new(None),
-        }
+        Mlt::form(bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains, true)
     }
 
     /// Kelemen et al.'s form: a state is a whole BDPT sample (all its
@@ -114,11 +105,20 @@ impl Mlt {
         bootstrap: u32,
         chains: u32,
     ) -> Mlt {
-        let rr_depth = bdpt.rr_depth;
-        let mut m = Mlt::new(bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains);
-        m.bdpt.rr_depth = rr_depth;
-        m.multiplex = false;
-        m
+        Mlt::form(bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains, false)
+    }
+
+    fn form(
+        bdpt: Bdpt,
+        mutations_per_pixel: f32,
+        large_step: f32,
+        sigma: f32,
+        bootstrap: u32,
+        chains: u32,
+        multiplex: bool,
+    ) -> Mlt {
+        let state = Mutex::new(None);
+        Mlt { bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains, multiplex, state }
     }
 }
 
@@ -149,13 +149,19 @@ impl Mlt {
         d.min(MAX_DIMS) as usize
     }
 
-    /// The path lengths a chain can sample: one per length, or one for all.
-    fn lengths(&self) -> Vec<Option<u32>> {
+    /// How many groups of chains there are: one per path length, or one
+    /// for all.
+    fn n_lengths(&self) -> u64 {
         if self.multiplex {
-            (0..=self.bdpt.max_depth).map(Some).collect()
+            self.bdpt.max_depth as u64 + 1
         } else {
-            vec![None]
+            1
         }
+    }
+
+    /// The path length of bootstrap sample `i` (they take turns).
+    fn length_of(&self, i: u64) -> Option<u32> {
+        self.multiplex.then(|| (i % self.n_lengths()) as u32)
     }
 
     /// Evaluates the sample `st.values`: its contributions into
@@ -207,8 +213,7 @@ impl Mlt {
     /// The bootstrap sample `i` of the pass keyed `key` (its numbers from
     /// its own stream, so a chain can make it again).
     fn bootstrap_state(&self, key: u64, i: u64, st: &mut State) {
-        let lengths = self.lengths();
-        st.depth = lengths[(i % lengths.len() as u64) as usize];
+        st.depth = self.length_of(i);
         let mut rng = Pcg32::new(hash_u64(key ^ hash_u64(i)), 7);
         self.fresh(&mut rng, st);
     }
@@ -227,8 +232,8 @@ impl Mlt {
 
 /// A symmetric deviate of standard deviation 1: the triangular density on
 /// (-sqrt 6, sqrt 6), the difference of two 16-bit uniforms from one draw
-/// (a small step moves every number of a state, so this is per dimension:
-/// a normal's log and cosine cost more than a connection).
+/// (a small step moves every number of a state; Box-Muller normals' log
+/// and cosine took a tenth of a multiplexed step's time in a profile).
 fn step_deviate(rng: &mut Pcg32) -> f32 {
     let r = rng.next_u32();
     let d = (r & 0xffff) as f32 - (r >> 16) as f32;
@@ -317,8 +322,7 @@ impl Mlt {
     fn start(&self, scene: &Scene, ctx: &PassContext, w: u32, h: u32, rays: &AtomicU64) -> Option<Chains> {
         let key = hash_u64(ctx.seed ^ 0x6d6c_7400);
         const CHUNK: u64 = 512;
-        let lengths = self.lengths();
-        let n_len = lengths.len() as u64;
+        let n_len = self.n_lengths();
         let n_boot = (self.bootstrap.max(1) as u64).max(n_len);
         let chunks = n_boot.div_ceil(CHUNK) as usize;
         let fs: Vec<Mutex<Vec<f32>>> = (0..chunks).map(|_| Mutex::new(Vec::new())).collect();
@@ -338,9 +342,9 @@ impl Mlt {
         });
         let fs: Vec<f32> = fs.into_iter().flat_map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())).collect();
         // Per length: its samples' running sums (for picking starts) and mean.
-        let mut cdfs: Vec<Vec<(f64, u64)>> = vec![Vec::new(); lengths.len()];
+        let mut cdfs: Vec<Vec<(f64, u64)>> = vec![Vec::new(); n_len as usize];
         for (i, &f) in fs.iter().enumerate() {
-            let cdf = &mut cdfs[i % lengths.len()];
+            let cdf = &mut cdfs[i % n_len as usize];
             let acc = cdf.last().map_or(0.0, |&(a, _)| a) + f as f64;
             cdf.push((acc, i as u64));
         }
