@@ -24,9 +24,10 @@
 //! (t = 1). Subpaths are traced only as far as the strategy joins them
 //! and without Russian roulette, so a step costs one connection, not
 //! BDPT's all. The target f is the contribution's luminance. Each length
-//! has its own brightness b_d (the mean f of its bootstrap samples), its
+//! has its own brightness b_d (the mean f of its bootstrap samples, then
+//! of every large step too, refined pass by pass), its
 //! own chains and its share of a pass's steps (both in proportion to
-//! sqrt(b_d), [`shares`]), so lengths are stratified rather than left to
+//! sqrt(b_d), `shares`), so lengths are stratified rather than left to
 //! the chains' starts.
 //!
 //! **Whole samples** (`multiplex: false`, Kelemen et al.'s form). A state
@@ -35,7 +36,8 @@
 //! every light tracing splat), over one brightness b.
 //!
 //! **Steps.** A large step draws the vector afresh, a small one moves each
-//! number by a normal of `sigma`, wrapped; the proposal is accepted with
+//! number by a symmetric deviate of standard deviation `sigma`
+//! (`step_deviate`), wrapped; the proposal is accepted with
 //! min(1, f(y)/f(x)). Both states deposit, weighted by their acceptance
 //! (the expected-value form, Veach 1997 section 11.4): `(1 - a) b / f(x)`
 //! for the current one and `a b / f(y)` for the proposal, scaled by the
@@ -45,8 +47,9 @@
 //!
 //! **Passes.** The first pass of a render (sample 0) bootstraps and starts
 //! the chains seeded by (seed, chain); later passes continue them (the
-//! integrator holds them, so one render at a time uses it). Each chain
-//! sums a pass's deposits in a film-sized image, merged in chain order,
+//! integrator holds them, so one render at a time uses it). Chains sum a
+//! pass's deposits in `LANES` film-sized images kept for the render
+//! (chain k in lane k mod lanes, in chain order), merged in lane order,
 //! so an image is the same on any thread count for the same passes. A
 //! pass of `spp` takes `spp x mutations_per_pixel x pixels` steps; the
 //! film divides the deposits by the steps taken (as it divides light
