@@ -18,11 +18,17 @@
 //! - `render`: `render::render` with the default `PathIntegrator` on the
 //!   Cornell box at 64x64, 1 spp, seed 0, in samples/s (camera samples, not
 //!   rays), on the default rayon pool.
+//! - `sampler`: the draws of one path sample (the film position, then per
+//!   bounce the light choice, the light sample, the lobe, the BSDF sample
+//!   and the roulette, at their `sampler::layout` dimensions) for 5
+//!   bounces, `sobol` against `independent`, in samples/s on one thread.
 
 use caustic::geometry::Bvh;
 use caustic::integrator::PathIntegrator;
 use caustic::math::{offset_ray_origin, warp, Frame, Pcg32, Ray, Vec3};
 use caustic::render::{render, RenderSettings};
+use caustic::sampler::layout::{bounce, Slot};
+use caustic::sampler::Sampler;
 use caustic::scene::{build_scene, load_scene, obj::load_obj, read_desc, Scene};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::path::PathBuf;
@@ -236,5 +242,49 @@ fn bench_render(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_bvh_build, bench_traversal, bench_render);
+/// Bounces per sample in the `sampler` group.
+const SAMPLER_BOUNCES: u32 = 5;
+/// Samples per iteration of the `sampler` group (a 64x64 film at 1 spp).
+const SAMPLER_SAMPLES: u32 = 64 * 64;
+
+/// The draws one path sample makes, summed so nothing is optimised away.
+fn path_draws(s: &mut Sampler, pixel: [u32; 2], index: u32) -> f32 {
+    s.start_pixel_sample(pixel, index);
+    let [a, b] = s.pixel_2d();
+    let mut sum = a + b;
+    for depth in 0..SAMPLER_BOUNCES {
+        s.set_dimension(bounce(depth, Slot::LightChoice));
+        sum += s.next_1d();
+        let [x, y] = s.next_2d();
+        s.set_dimension(bounce(depth, Slot::Lobe));
+        sum += x + y + s.next_1d();
+        let [x, y] = s.next_2d();
+        s.set_dimension(bounce(depth, Slot::Roulette));
+        sum += x + y + s.next_1d();
+    }
+    sum
+}
+
+fn bench_sampler(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sampler");
+    g.sample_size(20).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));
+    g.throughput(Throughput::Elements(SAMPLER_SAMPLES as u64));
+    for (name, sampler) in [("sobol", Sampler::sobol(7, 1024)), ("independent", Sampler::independent(7))] {
+        g.bench_function(BenchmarkId::new("path_draws", name), |b| {
+            let mut s = sampler.clone();
+            let mut index = 0u32;
+            b.iter(|| {
+                index = index.wrapping_add(1);
+                let mut sum = 0.0;
+                for i in 0..SAMPLER_SAMPLES {
+                    sum += path_draws(&mut s, [i % 64, i / 64], index);
+                }
+                black_box(sum)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_bvh_build, bench_traversal, bench_render, bench_sampler);
 criterion_main!(benches);
