@@ -95,3 +95,33 @@ fn path_with_the_light_bvh_converges_to_path_with_power() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A scene that names no light sampler gets `power` for at most
+/// `POWER_AT_MOST` lights (the Cornell box's quad) and `bvh` above; a
+/// named one is kept whatever the count.
+#[test]
+fn the_default_light_sampler_follows_the_light_count() {
+    use caustic::light_sampler::POWER_AT_MOST;
+    let mut seen = [false; 2];
+    for path in shipped_scenes() {
+        let mut desc = caustic::scene::read_desc(&path).unwrap_or_else(|e| panic!("{e}"));
+        if desc.render.light_sampler.is_some() {
+            continue;
+        }
+        desc.camera.width = 16;
+        desc.camera.height = 12;
+        let scene = caustic::scene::build_scene(&desc).unwrap_or_else(|e| panic!("{e}")).0;
+        let few = scene.lights.len() <= POWER_AT_MOST;
+        let want = if few { LightSamplerKind::Power } else { LightSamplerKind::Bvh };
+        assert_eq!(scene.light_sampler.kind(), want, "{}: {} lights", path.display(), scene.lights.len());
+        seen[few as usize] = true;
+        desc.render.light_sampler = Some(caustic::scene::desc::NamedDesc {
+            kind: "bvh".into(),
+            params: Default::default(),
+            origin: Default::default(),
+        });
+        let named = caustic::scene::build_scene(&desc).unwrap_or_else(|e| panic!("{e}")).0;
+        assert_eq!(named.light_sampler.kind(), LightSamplerKind::Bvh, "{}: named bvh", path.display());
+    }
+    assert_eq!(seen, [true, true], "scenes with few lights and with many");
+}

@@ -58,7 +58,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub sampler: Option<String>,
     /// Light sampler for next-event estimation by registry name: power,
-    /// uniform or bvh [default: the scene's, else bvh].
+    /// uniform or bvh [default: the scene's, else bvh, or power for at most 2 lights].
     #[arg(long)]
     pub light_sampler: Option<String>,
     /// Path tracer sampling strategy: mis, light (light sampling only) or

@@ -298,7 +298,7 @@ pub fn settings_text(desc: &crate::SceneDesc, scene: &crate::Scene) -> String {
         scene.camera.width,
         scene.camera.height,
         named(&r.sampler, "sobol"),
-        named(&r.light_sampler, caustic_core::light_sampler::DEFAULT),
+        named(&r.light_sampler, caustic_core::light_sampler::DEFAULT_RULE),
         r.max_depth.map_or("default".to_string(), |d| d.to_string()),
     )
 }

@@ -15,15 +15,17 @@
 //!
 //! | name | parameters | choice |
 //! |---|---|---|
-//! | `bvh` (default) | none | a light BVH (Conty Estevez & Kulla 2018, pbrt-v4's `BVHLightSampler`): importance from distance, orientation and the point's normal ([`bvh`]) |
+//! | `bvh` (default above two lights) | none | a light BVH (Conty Estevez & Kulla 2018, pbrt-v4's `BVHLightSampler`): importance from distance, orientation and the point's normal ([`bvh`]) |
 //! | `power` | none | in proportion to emitted power, the same everywhere |
 //! | `uniform` | none | every light alike |
 //!
-//! `bvh` is the default because it was never measurably worse and often
-//! far better: at equal time it has 0.2x `power`'s relMSE on
-//! `scenes/many-lights.ron`, 0.53-0.80x on `veach-mis`, 0.86x on the
-//! staircase, and the same within the machine's noise on the Cornell box
-//! (docs/many-lights.md).
+//! A scene that names none gets `bvh`, except a scene of at most
+//! [`POWER_AT_MOST`] lights (a quad light), which gets `power`
+//! ([`LightSamplerKind::default_for`]). At equal time the BVH has 0.2x
+//! `power`'s relMSE on `scenes/many-lights.ron`, 0.53-0.80x on
+//! `veach-mis` and 0.86x on the staircase; on the Cornell boxes (one
+//! two-triangle light) its error per sample is `power`'s and it costs
+//! 6-7% of the samples/s (docs/many-lights.md).
 //!
 //! Built-ins dispatch through the enum, like samplers; a plugin light
 //! sampler would be one more variant (not offered yet: the registry maps
@@ -81,8 +83,27 @@ impl LightSamplerKind {
 pub const NAMES: [&str; 3] =
     [LightSamplerKind::ALL[0].name(), LightSamplerKind::ALL[1].name(), LightSamplerKind::ALL[2].name()];
 
-/// The default when a scene names none.
+/// The default when a scene names none, for scenes of more than
+/// [`POWER_AT_MOST`] lights.
 pub const DEFAULT: &str = NAMES[0];
+
+/// Scenes of at most this many lights that name no light sampler get
+/// `power`: two triangles of one quad light are where a BVH only costs.
+pub const POWER_AT_MOST: usize = 2;
+
+/// What the settings line says a scene that names no light sampler gets.
+pub const DEFAULT_RULE: &str = "bvh, or power for at most 2 lights";
+
+impl LightSamplerKind {
+    /// The light sampler of a scene of `lights` lights that names none.
+    pub fn default_for(lights: usize) -> LightSamplerKind {
+        if lights <= POWER_AT_MOST {
+            LightSamplerKind::Power
+        } else {
+            LightSamplerKind::ALL[0]
+        }
+    }
+}
 
 impl std::str::FromStr for LightSamplerKind {
     type Err = String;

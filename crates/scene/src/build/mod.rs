@@ -37,7 +37,7 @@ use caustic_core::context::BuildContext;
 use caustic_core::error::{Location, Result};
 use caustic_core::integrator::{Integrator, IntegratorContext};
 use caustic_core::light::{Light, SceneSphere};
-use caustic_core::light_sampler::{self, LightSampler, LightSamplerKind, PowerLightSampler};
+use caustic_core::light_sampler::{LightSampler, LightSamplerKind, PowerLightSampler};
 use caustic_core::math::Vec3;
 use caustic_core::registries::Registries;
 use caustic_core::registry::Params;
@@ -72,13 +72,14 @@ pub fn build_scene_with(desc: &SceneDesc, registries: &Registries) -> Result<(Sc
     SceneCache::new().build(desc, registries)
 }
 
-/// The light sampler kind a description names (`bvh` when it names
-/// none).
-pub fn light_sampler_kind(desc: &SceneDesc, registries: &Registries) -> Result<LightSamplerKind> {
-    match &desc.render.light_sampler {
-        Some(s) => registries.light_samplers.create(&s.kind, &s.params, &(), &s.origin.location()),
-        None => registries.light_samplers.create(light_sampler::DEFAULT, &Params::new(), &(), &Location::default()),
-    }
+/// The light sampler kind a description names; `None` when it names
+/// none (the scene's light count decides: [`LightSamplerKind::default_for`]).
+pub fn light_sampler_kind(desc: &SceneDesc, registries: &Registries) -> Result<Option<LightSamplerKind>> {
+    desc.render
+        .light_sampler
+        .as_ref()
+        .map(|s| registries.light_samplers.create(&s.kind, &s.params, &(), &s.origin.location()))
+        .transpose()
 }
 
 /// The sampler a description names (`sobol` when it names none); its
@@ -261,6 +262,7 @@ impl SceneCache {
         } else {
             SceneSphere { center: b.center(), radius: (0.5 * b.diagonal()).max(1e-6) }
         };
+        let light_sampler_kind = light_sampler_kind.unwrap_or_else(|| LightSamplerKind::default_for(lights.len()));
         let light_sampler = LightSampler::build(light_sampler_kind, &lights, &sphere);
         let emission_sampler = PowerLightSampler::new(&lights, &sphere);
         let cam = &desc.camera;
