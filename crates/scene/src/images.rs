@@ -110,17 +110,20 @@ pub fn load_image(path: &Path, encoding: Encoding) -> Result<ImageTexture> {
     if w == 0 || h == 0 {
         return Err(Error::image(path, "image has no pixels"));
     }
-    let texels = match img {
-        ::image::DynamicImage::ImageRgb32F(buf) => buf.pixels().map(|p| Rgb(p.0)).collect(),
-        ::image::DynamicImage::ImageRgba32F(buf) => buf.pixels().map(|p| Rgb([p.0[0], p.0[1], p.0[2]])).collect(),
+    let path = path.to_path_buf();
+    Ok(match img {
+        ::image::DynamicImage::ImageRgb32F(buf) => {
+            ImageTexture::from_texels(w, h, buf.pixels().map(|p| Rgb(p.0)).collect(), path)
+        }
+        ::image::DynamicImage::ImageRgba32F(buf) => {
+            ImageTexture::from_texels(w, h, buf.pixels().map(|p| Rgb([p.0[0], p.0[1], p.0[2]])).collect(), path)
+        }
         other => {
             let raw: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
             let lut = if encoding == Encoding::Raw { raw } else { srgb_lut() };
-            let rgb = other.to_rgb8();
-            rgb.pixels().map(|p| Rgb([lut[p.0[0] as usize], lut[p.0[1] as usize], lut[p.0[2] as usize]])).collect()
+            ImageTexture::from_codes(w, h, other.to_rgb8().pixels().map(|p| p.0).collect(), lut, path)
         }
-    };
-    Ok(ImageTexture::from_texels(w, h, texels, path.to_path_buf()))
+    })
 }
 
 /// Loads each texture file once, however many materials name it, and keeps

@@ -28,20 +28,50 @@ pub enum Encoding {
 /// A linear-RGB image. 8-bit files are sRGB-decoded when loaded; lookups
 /// are bilinear with repeat wrapping. UVs follow the OBJ convention: v = 0
 /// is the bottom row of the image.
+///
+/// 8-bit images keep their bytes and a table of the 256 values they
+/// decode to: a texel is 3 bytes instead of 12, so a lookup's four
+/// texels miss the cache less (a 1280 x 1024 texture is 3.9 MB instead of
+/// 15.7 MB), and the values are the ones a decoded copy would hold.
 #[derive(Debug)]
 pub struct ImageTexture {
     pub width: u32,
     pub height: u32,
-    texels: Vec<Rgb>,
+    texels: Texels,
     max: Rgb,
     pub path: PathBuf,
+}
+
+#[derive(Debug)]
+enum Texels {
+    Float(Vec<Rgb>),
+    /// Codes per channel and the value of each code.
+    Bytes(Vec<[u8; 3]>, Box<[f32; 256]>),
 }
 
 impl ImageTexture {
     pub fn from_texels(width: u32, height: u32, texels: Vec<Rgb>, path: PathBuf) -> ImageTexture {
         assert_eq!(texels.len(), (width * height) as usize);
         let max = texels.iter().fold(Rgb::BLACK, |m, t| Rgb::new(m.r().max(t.r()), m.g().max(t.g()), m.b().max(t.b())));
-        ImageTexture { width, height, texels, max, path }
+        ImageTexture { width, height, texels: Texels::Float(texels), max, path }
+    }
+
+    /// An 8-bit image: `codes` per texel and channel, `values[code]` the
+    /// linear value a code stands for.
+    pub fn from_codes(width: u32, height: u32, codes: Vec<[u8; 3]>, values: [f32; 256], path: PathBuf) -> ImageTexture {
+        assert_eq!(codes.len(), (width * height) as usize);
+        let top = codes.iter().fold([0u8; 3], |m, c| [m[0].max(c[0]), m[1].max(c[1]), m[2].max(c[2])]);
+        // The table need not be monotonic (any loader's): the largest value
+        // among the codes that occur.
+        let max = if values.windows(2).all(|w| w[0] <= w[1]) {
+            Rgb(top.map(|c| values[c as usize]))
+        } else {
+            codes.iter().fold(Rgb::BLACK, |m, c| {
+                let t = Rgb(c.map(|c| values[c as usize]));
+                Rgb::new(m.r().max(t.r()), m.g().max(t.g()), m.b().max(t.b()))
+            })
+        };
+        ImageTexture { width, height, texels: Texels::Bytes(codes, Box::new(values)), max, path }
     }
 
     pub fn max_value(&self) -> Rgb {
@@ -50,27 +80,36 @@ impl ImageTexture {
 
     /// Whether every texel has three equal channels.
     pub fn is_grey(&self) -> bool {
-        self.texels.iter().all(|t| t.0[0] == t.0[1] && t.0[1] == t.0[2])
+        match &self.texels {
+            Texels::Float(t) => t.iter().all(|t| t.0[0] == t.0[1] && t.0[1] == t.0[2]),
+            Texels::Bytes(c, _) => c.iter().all(|c| c[0] == c[1] && c[1] == c[2]),
+        }
     }
 
+    /// The texel at column `x`, row `y` (both in range).
     #[inline]
-    fn texel(&self, x: i64, y: i64) -> Rgb {
-        let x = x.rem_euclid(self.width as i64) as usize;
-        let y = y.rem_euclid(self.height as i64) as usize;
-        self.texels[y * self.width as usize + x]
+    fn texel(&self, x: usize, y: usize) -> Rgb {
+        let i = y * self.width as usize + x;
+        match &self.texels {
+            Texels::Float(t) => t[i],
+            Texels::Bytes(c, values) => Rgb(c[i].map(|c| values[c as usize])),
+        }
     }
 
-    /// The texel cell `uv` falls in: its lower corner and the fractions
-    /// across it (texel centres at half-integers, wrapping in u and v).
+    /// The texel cell `uv` falls in: its corners' columns and rows (the
+    /// second ones wrapped past the edge) and the fractions across it
+    /// (texel centres at half-integers, wrapping in u and v).
     #[inline]
-    fn cell(&self, uv: Vec2) -> (i64, i64, f32, f32) {
+    fn cell(&self, uv: Vec2) -> ([usize; 2], [usize; 2], f32, f32) {
         // Wrap first: huge UVs would otherwise lose all fractional bits in
         // the texel arithmetic.
         let (u, v) = (uv.x.rem_euclid(1.0), uv.y.rem_euclid(1.0));
         let x = u * self.width as f32 - 0.5;
         let y = (1.0 - v) * self.height as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
-        (x0 as i64, y0 as i64, x - x0, y - y0)
+        let (xi, yi) = (x0 as i64, y0 as i64);
+        let (w, h) = (self.width as i64, self.height as i64);
+        ([wrap(xi, w), wrap(xi + 1, w)], [wrap(yi, h), wrap(yi + 1, h)], x - x0, y - y0)
     }
 
     /// Bilinear lookup; texel centres at half-integers; wraps in u and v.
@@ -79,11 +118,11 @@ impl ImageTexture {
         if !uv.is_finite() {
             return self.texel(0, 0);
         }
-        let (xi, yi, fx, fy) = self.cell(uv);
-        let a = self.texel(xi, yi) * ((1.0 - fx) * (1.0 - fy));
-        let b = self.texel(xi + 1, yi) * (fx * (1.0 - fy));
-        let c = self.texel(xi, yi + 1) * ((1.0 - fx) * fy);
-        let d = self.texel(xi + 1, yi + 1) * (fx * fy);
+        let ([x0, x1], [y0, y1], fx, fy) = self.cell(uv);
+        let a = self.texel(x0, y0) * ((1.0 - fx) * (1.0 - fy));
+        let b = self.texel(x1, y0) * (fx * (1.0 - fy));
+        let c = self.texel(x0, y1) * ((1.0 - fx) * fy);
+        let d = self.texel(x1, y1) * (fx * fy);
         a + b + c + d
     }
 
@@ -93,12 +132,30 @@ impl ImageTexture {
         if !uv.is_finite() {
             return Vec2::ZERO;
         }
-        let (xi, yi, fx, fy) = self.cell(uv);
-        let t = |dx: i64, dy: i64| self.texel(xi + dx, yi + dy).0[0];
-        let (a, b, c, d) = (t(0, 0), t(1, 0), t(0, 1), t(1, 1));
+        let ([x0, x1], [y0, y1], fx, fy) = self.cell(uv);
+        let t = |x: usize, y: usize| self.texel(x, y).0[0];
+        let (a, b, c, d) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
         let d_fx = (b - a) * (1.0 - fy) + (d - c) * fy;
         let d_fy = (c - a) * (1.0 - fx) + (d - b) * fx;
         Vec2::new(d_fx * self.width as f32, -d_fy * self.height as f32)
+    }
+}
+
+/// Column or row `i` wrapped into `0..n`: `cell` gives `-1..=n` (one add
+/// or subtract, no division), anything else takes the remainder.
+#[inline]
+fn wrap(i: i64, n: i64) -> usize {
+    let j = if i < 0 {
+        i + n
+    } else if i >= n {
+        i - n
+    } else {
+        i
+    };
+    if (0..n).contains(&j) {
+        j as usize
+    } else {
+        i.rem_euclid(n) as usize
     }
 }
 
@@ -166,6 +223,32 @@ mod tests {
         assert!((m.r() - 0.5).abs() < 1e-6 && (m.g() - 0.5).abs() < 1e-6);
         let s = t.lookup(Vec2::new(0.0, 0.75));
         assert!((s.r() - 0.5).abs() < 1e-6 && (s.g() - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn codes_look_up_what_their_decoded_texels_do_bit_for_bit() {
+        let (w, h) = (13u32, 6u32);
+        let mut rng = crate::math::Pcg32::new(5, 1);
+        let codes: Vec<[u8; 3]> = (0..w * h).map(|_| [0; 3].map(|_| (rng.next_u32() >> 24) as u8)).collect();
+        let lut = srgb_lut();
+        let decoded = codes.iter().map(|c| Rgb(c.map(|c| lut[c as usize]))).collect();
+        let (a, b) = (
+            ImageTexture::from_codes(w, h, codes, lut, PathBuf::new()),
+            ImageTexture::from_texels(w, h, decoded, PathBuf::new()),
+        );
+        assert_eq!(a.max_value(), b.max_value());
+        assert_eq!(a.is_grey(), b.is_grey());
+        // UVs across both seams, far outside [0, 1), and not finite.
+        let special = [-1e-9, 0.0, 1.0, -3.0, 7.999_999, 1e7, f32::NAN, f32::INFINITY];
+        for i in 0..4000 {
+            let uv = if i < special.len() * special.len() {
+                Vec2::new(special[i % special.len()], special[i / special.len()])
+            } else {
+                Vec2::new(rng.next_f32() * 6.0 - 3.0, rng.next_f32() * 6.0 - 3.0)
+            };
+            assert_eq!(a.lookup(uv).0.map(f32::to_bits), b.lookup(uv).0.map(f32::to_bits), "{uv}");
+            assert_eq!(a.gradient(uv), b.gradient(uv), "{uv}");
+        }
     }
 
     #[test]
