@@ -79,3 +79,52 @@ fn russian_roulette_is_unbiased() {
     // And the test has power: the two means agree to well under 1%.
     assert!(((ma - mb) / mb).abs() < 0.01, "{ma} vs {mb}");
 }
+
+/// The path tracer one camera ray at a time: `li` only, so the pass traces
+/// no packets.
+struct OneRayAtATime(PathIntegrator);
+
+impl caustic::integrator::Integrator for OneRayAtATime {
+    fn render_pass(
+        &self,
+        scene: &caustic::scene::Scene,
+        film: &mut caustic::film::Film,
+        ctx: &caustic::integrator::PassContext,
+    ) -> caustic::integrator::PassStats {
+        caustic::integrator::render_pixel_pass(self, scene, film, ctx)
+    }
+}
+
+impl caustic::integrator::PixelIntegrator for OneRayAtATime {
+    fn li(
+        &self,
+        scene: &caustic::scene::Scene,
+        ray: caustic::math::Ray,
+        sampler: &mut caustic::sampler::Sampler,
+        rays: &mut u64,
+    ) -> Rgb {
+        self.0.li(scene, ray, sampler, rays)
+    }
+}
+
+/// Camera rays traced in packets (`PixelIntegrator::FIRST_HIT`) give the
+/// image that tracing them one at a time gives, on a tile
+/// width that does not divide into packets, with both samplers and a lens.
+#[test]
+fn camera_ray_packets_change_nothing() {
+    use caustic::integrator::PixelIntegrator;
+    const { assert!(<PathIntegrator as PixelIntegrator>::FIRST_HIT) };
+    for (path, size) in [("datasets/cornell-box/cornell-box.xml", (45, 30)), ("scenes/showcase.ron", (37, 21))] {
+        let mut scene = load(&repo(path), Some(size));
+        for sampler in [caustic::sampler::Sampler::sobol(0, 1024), caustic::sampler::Sampler::independent(0)] {
+            scene.sampler = sampler;
+            for aperture in [0.0, 0.05] {
+                scene.camera.aperture = aperture;
+                let packets = render_with(&scene, &PathIntegrator::default(), 3, 5);
+                let single = render_with(&scene, &OneRayAtATime(PathIntegrator::default()), 3, 5);
+                assert_eq!(packets.image.pixels, single.image.pixels, "{path}, aperture {aperture}");
+                assert!(packets.image.pixels.iter().any(|p| !p.is_black()), "{path}: a black image");
+            }
+        }
+    }
+}

@@ -9,7 +9,7 @@
 
 use crate::bxdf::{BxdfModel, Material};
 use crate::camera::Camera;
-use crate::geometry::{barycentric_point, Bvh};
+use crate::geometry::{barycentric_point, Bvh, Hit};
 use crate::light::{AreaLight, Light, SceneSphere};
 use crate::light_sampler::{LightSampler, PowerLightSampler};
 use crate::math::{Frame, Ray, Vec2, Vec3};
@@ -158,6 +158,30 @@ impl Scene {
                 h
             }
         };
+        Some(self.surface_hit(h))
+    }
+
+    /// [`Scene::intersect`] of each ray into `out`, the same answers bit
+    /// for bit; coherent rays (a row of camera rays) are traced as packets.
+    pub fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<SurfaceHit>]) {
+        assert_eq!(rays.len(), out.len());
+        const N: usize = 8;
+        if rays.len() > N || rays.iter().any(|r| self.far_start(r).is_some()) {
+            for (r, o) in rays.iter().zip(out) {
+                *o = self.intersect(r);
+            }
+            return;
+        }
+        let mut hits = [None; N];
+        self.bvh.intersect_many(rays, &mut hits[..rays.len()]);
+        for (h, o) in hits.into_iter().zip(out) {
+            *o = h.map(|h| self.surface_hit(h));
+        }
+    }
+
+    /// The surface at a BVH hit.
+    #[inline]
+    fn surface_hit(&self, h: Hit) -> SurfaceHit {
         let prim = self.prims[h.prim as usize];
         let v = self.bvh.triangle(h.prim);
         let b0 = 1.0 - h.b1 - h.b2;
@@ -182,7 +206,7 @@ impl Scene {
         } else {
             Vec2::ZERO
         };
-        Some(SurfaceHit {
+        SurfaceHit {
             p,
             p_err,
             t: h.t,
@@ -193,7 +217,7 @@ impl Scene {
             material: prim.material,
             light: prim.light,
             interface: prim.interface,
-        })
+        }
     }
 
     /// The BxDF at `hit` and the frame it shades in, seen from `wo`

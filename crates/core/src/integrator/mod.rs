@@ -54,9 +54,9 @@ pub struct IntegratorContext {
 }
 
 use crate::film::{Film, Splats, Tile};
-use crate::math::{Ray, Rgb};
+use crate::math::{Ray, Rgb, Vec3};
 use crate::sampler::{layout, Sampler};
-use crate::scene::Scene;
+use crate::scene::{Scene, SurfaceHit};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
@@ -153,6 +153,16 @@ pub trait PixelIntegrator: Send + Sync {
         let _ = splats;
         self.li(scene, ray, sampler, rays)
     }
+    /// Whether `li_from` uses the camera ray's closest hit it is given:
+    /// the pass then traces camera rays in packets along tile rows
+    /// (`Scene::intersect_packet`). Not with `SPLATS`.
+    const FIRST_HIT: bool = false;
+    /// `li` of a camera ray already traced: `hit` is `scene.intersect(&ray)`
+    /// (`rays` counts it here, as `li` would). The default traces it again.
+    fn li_from(&self, scene: &Scene, ray: Ray, hit: Option<SurfaceHit>, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
+        let _ = hit;
+        self.li(scene, ray, sampler, rays)
+    }
 }
 
 /// The camera ray of sample `s` of `pixel`: the sampler started there,
@@ -174,6 +184,8 @@ pub fn camera_ray(scene: &Scene, sampler: &mut Sampler, pixel: [u32; 2], s: u32)
 }
 
 const TILE: u32 = 16;
+/// Camera rays traced together by integrators with `FIRST_HIT`.
+const PACKET: usize = 8;
 
 /// Renders a pass of a per-pixel integrator over tiles in parallel. Each
 /// sample's values depend only on (seed, pixel, sample index, dimension)
@@ -209,19 +221,48 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
         let (tile, splats, done) = &mut *slot;
         let (mut r, mut bad) = (0u64, 0u64);
         let mut sampler: Sampler = scene.sampler.with_seed(ctx.seed);
-        for y in tile.y0..tile.y0 + tile.h {
-            for x in tile.x0..tile.x0 + tile.w {
-                for s in ctx.first_sample..ctx.first_sample + ctx.spp {
-                    let ray = camera_ray(scene, &mut sampler, [x, y], s);
-                    let l = if I::SPLATS {
-                        integrator.li_splat(scene, ray, &mut sampler, &mut r, splats)
-                    } else {
-                        integrator.li(scene, ray, &mut sampler, &mut r)
-                    };
-                    if l.is_finite() {
-                        tile.add_sample(x, y, l);
-                    } else {
-                        bad += 1;
+        let (x_start, y0, w, h) = (tile.x0, tile.y0, tile.w, tile.h);
+        let mut add = |x: u32, y: u32, l: Rgb| {
+            if l.is_finite() {
+                tile.add_sample(x, y, l);
+            } else {
+                bad += 1;
+            }
+        };
+        if I::FIRST_HIT && !I::SPLATS {
+            // Camera rays of up to PACKET neighbours in a row at one sample
+            // index are traced together; each pixel keeps its own sampler,
+            // so every value, and the image, is what one pixel at a time
+            // gives.
+            let mut samplers: [Sampler; PACKET] = std::array::from_fn(|_| sampler.clone());
+            let mut cam_rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET];
+            let mut hits = [None; PACKET];
+            for y in y0..y0 + h {
+                for x0 in (x_start..x_start + w).step_by(PACKET) {
+                    let n = (x_start + w - x0).min(PACKET as u32) as usize;
+                    for s in ctx.first_sample..ctx.first_sample + ctx.spp {
+                        for k in 0..n {
+                            cam_rays[k] = camera_ray(scene, &mut samplers[k], [x0 + k as u32, y], s);
+                        }
+                        scene.intersect_packet(&cam_rays[..n], &mut hits[..n]);
+                        for k in 0..n {
+                            let l = integrator.li_from(scene, cam_rays[k], hits[k], &mut samplers[k], &mut r);
+                            add(x0 + k as u32, y, l);
+                        }
+                    }
+                }
+            }
+        } else {
+            for y in y0..y0 + h {
+                for x in x_start..x_start + w {
+                    for s in ctx.first_sample..ctx.first_sample + ctx.spp {
+                        let ray = camera_ray(scene, &mut sampler, [x, y], s);
+                        let l = if I::SPLATS {
+                            integrator.li_splat(scene, ray, &mut sampler, &mut r, splats)
+                        } else {
+                            integrator.li(scene, ray, &mut sampler, &mut r)
+                        };
+                        add(x, y, l);
                     }
                 }
             }

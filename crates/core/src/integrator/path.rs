@@ -157,7 +157,13 @@ pub struct FirstBounce {
 
 impl PixelIntegrator for PathIntegrator {
     fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
-        self.li_observed(scene, ray, sampler, rays, None)
+        self.walk(scene, ray, None, sampler, rays, None)
+    }
+
+    const FIRST_HIT: bool = true;
+
+    fn li_from(&self, scene: &Scene, ray: Ray, hit: Option<SurfaceHit>, sampler: &mut Sampler, rays: &mut u64) -> Rgb {
+        self.walk(scene, ray, Some(hit), sampler, rays, None)
     }
 }
 
@@ -168,7 +174,22 @@ impl PathIntegrator {
     pub fn li_observed(
         &self,
         scene: &Scene,
+        ray: Ray,
+        sampler: &mut Sampler,
+        rays: &mut u64,
+        first: Option<&mut FirstBounce>,
+    ) -> Rgb {
+        self.walk(scene, ray, None, sampler, rays, first)
+    }
+
+    /// The path from `ray`; `traced` is its closest hit where the caller
+    /// traced it already.
+    #[inline]
+    fn walk(
+        &self,
+        scene: &Scene,
         mut ray: Ray,
+        mut traced: Option<Option<SurfaceHit>>,
         sampler: &mut Sampler,
         rays: &mut u64,
         mut first: Option<&mut FirstBounce>,
@@ -185,7 +206,7 @@ impl PathIntegrator {
         let mut eta_scale = 1.0f32;
         loop {
             *rays += 1;
-            let hit = scene.intersect(&ray);
+            let hit = traced.take().unwrap_or_else(|| scene.intersect(&ray));
             if let Some(f) = first.as_deref_mut() {
                 match depth {
                     0 => f.hit = hit,
