@@ -107,4 +107,7 @@ fn interrupt_writes_what_was_rendered_and_says_how_much() {
     let meta = exr::meta::MetaData::read_from_file(&out, false).unwrap();
     let comment = meta.headers[0].own_attributes.comments.as_ref().unwrap().to_string();
     assert!(comment.contains("(interrupted) of 100000 requested"), "{comment}");
+    // And what sampled it: the default sampler, and power for the box's
+    // two-triangle light.
+    assert!(comment.ends_with("integrator path, sampler sobol, light sampler power"), "{comment}");
 }

@@ -122,3 +122,28 @@ fn one_depth_control_and_choices_as_a_dropdown() {
     assert_eq!(h.state().params.get("strategy"), Some(&caustic::registry::ParamValue::String("bsdf".into())));
     step_until(&mut h, "a restart with strategy=bsdf", |a| a.snapshot().is_some_and(|s| s.generation > generation));
 }
+
+#[test]
+fn the_sampler_and_light_sampler_dropdowns_restart_with_the_choice() {
+    let mut h = harness(Some(cornell()));
+    step_until(&mut h, "the first render", |a| a.snapshot().is_some_and(|s| s.done));
+    let first = h.state().snapshot().unwrap().clone();
+    assert_eq!(first.sampling, "sampler sobol, light sampler power");
+    h.get_by_role_and_label(Role::ComboBox, "sampler").click();
+    h.step();
+    h.get_by_label("independent").click();
+    h.step();
+    step_until(&mut h, "a render with the independent sampler", |a| {
+        a.snapshot().is_some_and(|s| s.generation > first.generation && s.done)
+    });
+    let s = h.state().snapshot().unwrap().clone();
+    assert_eq!(s.sampling, "sampler independent, light sampler power");
+    assert_ne!(s.pixels, first.pixels, "the sampler changes the values");
+    h.get_by_role_and_label(Role::ComboBox, "light sampler").click();
+    h.step();
+    h.get_by_label("bvh").click();
+    h.step();
+    step_until(&mut h, "a render with the light BVH", |a| {
+        a.snapshot().is_some_and(|s| s.sampling == "sampler independent, light sampler bvh" && s.done)
+    });
+}

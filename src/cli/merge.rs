@@ -39,6 +39,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
         interrupted: m.spp.0 < m.target_spp,
         seed: m.seed,
         integrator: &record,
+        sampling: "",
     };
     write_outputs(&png, &exr, &img, a.exposure, &rec)?;
     let spp = if m.spp.0 == m.spp.1 {

@@ -14,7 +14,7 @@ mod view;
 mod watch;
 
 use anyhow::{bail, Context, Result};
-use caustic::image_io::{write_exr, write_png, RgbImage};
+use caustic::image_io::{write_exr, write_png, RenderRecord, RgbImage};
 use caustic::registries::Registries;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -242,28 +242,9 @@ pub(crate) fn on_ctrl_c() -> Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
-/// What an output EXR records in its `comments` attribute.
-pub(crate) struct RenderRecord<'a> {
-    pub spp: u32,
-    pub target_spp: u32,
-    pub interrupted: bool,
-    pub seed: u64,
-    /// The integrator's name and parameters as written.
-    pub integrator: &'a str,
-}
-
 /// Writes the linear EXR (with the record) and the tone-mapped PNG.
 pub(crate) fn write_outputs(png: &Path, exr: &Path, img: &RgbImage, exposure: f32, rec: &RenderRecord) -> Result<()> {
-    let comment = format!(
-        "caustic {}: {} spp{} of {} requested, seed {}, integrator {}",
-        env!("CARGO_PKG_VERSION"),
-        rec.spp,
-        if rec.interrupted { " (interrupted)" } else { "" },
-        rec.target_spp,
-        rec.seed,
-        rec.integrator
-    );
-    write_exr(exr, img, &comment)?;
+    write_exr(exr, img, &rec.comment())?;
     write_png(png, img, exposure)?;
     Ok(())
 }

@@ -334,6 +334,7 @@ pub fn run(a: RenderArgs) -> Result<i32> {
         interrupted: out.cancelled,
         seed: scene.seed,
         integrator: &integrator_name,
+        sampling: &scene.sampling(),
     };
     write_outputs(&png, &exr, &img, a.exposure, &rec)?;
     let secs = out.elapsed.as_secs_f64().max(1e-9);

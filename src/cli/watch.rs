@@ -30,6 +30,7 @@ pub fn run(a: &RenderArgs, overrides: Overrides) -> Result<i32> {
             interrupted: !snap.done,
             seed: snap.seed,
             integrator: &snap.integrator,
+            sampling: &snap.sampling,
         };
         write_outputs(&png, &exr, &img, a.exposure, &rec)
     };

@@ -7,7 +7,7 @@
 //! The UI is `ViewerApp::draw`, a function of `&mut Ui`, so the tests drive
 //! it headless with egui_kittest; `run` puts it in an eframe window.
 
-use crate::image_io::{linear_to_srgb, write_exr, write_png, RgbImage};
+use crate::image_io::{linear_to_srgb, write_exr, write_png, RenderRecord, RgbImage};
 use crate::integrator::MAX_DEPTH_PARAM;
 use crate::live::{Command, Event, Session, SessionOptions, Snapshot};
 use crate::math::Rgb;
@@ -270,14 +270,15 @@ impl ViewerApp {
         path.set_extension(if exr { "exr" } else { "png" });
         let img = RgbImage { width: s.width, height: s.height, pixels: s.pixels.to_vec() };
         let r = if exr {
-            let comment = format!(
-                "caustic {}: {} spp, seed {}, integrator {}",
-                env!("CARGO_PKG_VERSION"),
-                s.spp,
-                s.seed,
-                s.integrator
-            );
-            write_exr(&path, &img, &comment)
+            let rec = RenderRecord {
+                spp: s.spp,
+                target_spp: s.target_spp,
+                interrupted: !s.done,
+                seed: s.seed,
+                integrator: &s.integrator,
+                sampling: &s.sampling,
+            };
+            write_exr(&path, &img, &rec.comment())
         } else {
             write_png(&path, &img, self.exposure)
         };
@@ -351,6 +352,10 @@ impl ViewerApp {
             let l = ui.label("max depth");
             changed |= ui.add(egui::DragValue::new(&mut self.max_depth).range(0..=1000)).labelled_by(l.id).changed();
         });
+        let samplers: Vec<String> = self.registries.samplers.names().map(str::to_string).collect();
+        let light_samplers: Vec<String> = self.registries.light_samplers.names().map(str::to_string).collect();
+        changed |= override_combo(ui, "sampler", &samplers, &mut self.overrides.sampler);
+        changed |= override_combo(ui, "light sampler", &light_samplers, &mut self.overrides.light_sampler);
         if changed {
             self.apply();
         }
@@ -463,6 +468,19 @@ impl ViewerApp {
             Some((x as u32 * scale, y as u32 * scale, c))
         });
     }
+}
+
+/// A dropdown of registry `names` that overrides the scene's choice, or
+/// (`scene's`) leaves it; true when it changed.
+fn override_combo(ui: &mut egui::Ui, label: &str, names: &[String], choice: &mut Option<String>) -> bool {
+    let before = choice.clone();
+    egui::ComboBox::from_label(label).selected_text(choice.as_deref().unwrap_or("scene's")).show_ui(ui, |ui| {
+        ui.selectable_value(choice, None, "scene's");
+        for n in names {
+            ui.selectable_value(choice, Some(n.clone()), n);
+        }
+    });
+    *choice != before
 }
 
 /// A widget for one parameter from its spec; true when it changed.

@@ -144,6 +144,12 @@ impl Scene {
         self.bvh.triangles()
     }
 
+    /// The sampler and light sampler it renders with, for records
+    /// (`sampler sobol, light sampler bvh`).
+    pub fn sampling(&self) -> String {
+        format!("sampler {}, light sampler {}", self.sampler.name(), self.light_sampler.name())
+    }
+
     pub fn has_lights(&self) -> bool {
         !self.emission_sampler.is_empty()
     }

@@ -38,6 +38,36 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
     r
 }
 
+/// What an output EXR records in its `comments` attribute.
+pub struct RenderRecord<'a> {
+    pub spp: u32,
+    pub target_spp: u32,
+    pub interrupted: bool,
+    pub seed: u64,
+    /// The integrator's name and parameters as written.
+    pub integrator: &'a str,
+    /// The sampler and light sampler ([`caustic_core::scene::Scene::sampling`]); empty where
+    /// `integrator` says it already (a merge's settings line).
+    pub sampling: &'a str,
+}
+
+impl RenderRecord<'_> {
+    /// The EXR's `comments` text.
+    pub fn comment(&self) -> String {
+        format!(
+            "caustic {}: {} spp{} of {} requested, seed {}, integrator {}{}{}",
+            env!("CARGO_PKG_VERSION"),
+            self.spp,
+            if self.interrupted { " (interrupted)" } else { "" },
+            self.target_spp,
+            self.seed,
+            self.integrator,
+            if self.sampling.is_empty() { "" } else { ", " },
+            self.sampling
+        )
+    }
+}
+
 /// Linear float EXR. `comment` goes into the header's `comments` attribute
 /// (spp reached, renderer).
 pub fn write_exr(path: &Path, img: &RgbImage, comment: &str) -> Result<()> {

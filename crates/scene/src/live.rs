@@ -102,6 +102,8 @@ pub struct Snapshot {
     pub done: bool,
     /// Integrator name and the scene's path, for titles and file comments.
     pub integrator: String,
+    /// The sampler and light sampler ([`Scene::sampling`]), for file comments.
+    pub sampling: String,
     pub seed: u64,
 }
 
@@ -491,6 +493,7 @@ impl RenderThread {
                     nonfinite,
                     done,
                     integrator: job.integrator_name.clone(),
+                    sampling: job.scene.sampling(),
                     seed: scene.seed,
                 });
             };
