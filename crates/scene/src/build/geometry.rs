@@ -233,7 +233,7 @@ struct Geometry {
 
 impl Geometry {
     fn push(&mut self, v: [Vec3; 3], n: Option<[Vec3; 3]>, uv: Option<[Vec2; 3]>, slot: u32) {
-        let normals = n.map_or(NONE, |n| {
+        let normals = n.filter(|n| !is_flat(&v, n)).map_or(NONE, |n| {
             self.normals.push(n);
             (self.normals.len() - 1) as u32
         });
@@ -246,6 +246,14 @@ impl Geometry {
         self.prim_normals.push(normals);
         self.prim_uvs.push(uvs);
     }
+}
+
+/// Vertex normals that all equal the winding's normal (to 1e-6) shade as
+/// none at all, so that a hit skips their interpolation (a quad's, a
+/// wall's in an OBJ).
+fn is_flat(v: &[Vec3; 3], n: &[Vec3; 3]) -> bool {
+    let ng = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+    ng != Vec3::ZERO && n.iter().all(|n| (n.normalize_or_zero() - ng).length_squared() <= 1e-12)
 }
 
 fn drop_degenerate(geo: &mut Geometry) {
@@ -323,5 +331,24 @@ mod render_space_tests {
         let wide = Aabb { min: Vec3::splat(1.0), max: Vec3::splat(5.0) };
         assert_eq!(render_origin(&wide), Vec3::ZERO, "a span over 4x cannot be shifted exactly");
         assert_eq!(render_origin(&Aabb::EMPTY), Vec3::ZERO);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normals_equal_to_the_winding_s_are_dropped_and_no_others() {
+        let v = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let mut g = Geometry::default();
+        g.push(v, Some([Vec3::Z; 3]), None, 0);
+        g.push(v, Some([Vec3::new(0.0, 0.0, 2.0); 3]), None, 0);
+        // Flipped (it turns the surface's inside out), and one corner off by 1e-3.
+        g.push(v, Some([-Vec3::Z; 3]), None, 0);
+        g.push(v, Some([Vec3::Z, Vec3::Z, Vec3::new(1e-3, 0.0, 1.0)]), None, 0);
+        g.push(v, None, None, 0);
+        assert_eq!(g.prim_normals, [NONE, NONE, 0, 1, NONE]);
+        assert_eq!(g.normals.len(), 2);
     }
 }
