@@ -156,38 +156,39 @@ impl Scene {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
-        let h = match self.far_start(ray) {
-            None => self.bvh.intersect(ray)?,
+        self.trace(ray).map(|h| self.surface_at(h))
+    }
+
+    /// The closest hit's triangle, distance and barycentrics (what
+    /// [`Scene::surface_at`] makes a surface of).
+    #[inline]
+    pub fn trace(&self, ray: &Ray) -> Option<Hit> {
+        match self.far_start(ray) {
+            None => self.bvh.intersect(ray),
             Some((near, t0)) => {
                 let mut h = self.bvh.intersect(&near)?;
                 h.t += t0;
-                h
+                Some(h)
             }
-        };
-        Some(self.surface_hit(h))
+        }
     }
 
-    /// [`Scene::intersect`] of each ray into `out`, the same answers bit
-    /// for bit; coherent rays (a row of camera rays) are traced as packets.
-    pub fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<SurfaceHit>]) {
+    /// [`Scene::trace`] of each ray into `out`, the same answers bit for
+    /// bit; coherent rays (a row of camera rays) are traced as packets.
+    pub fn trace_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
         assert_eq!(rays.len(), out.len());
-        const N: usize = 8;
-        if rays.len() > N || rays.iter().any(|r| self.far_start(r).is_some()) {
+        if rays.iter().any(|r| self.far_start(r).is_some()) {
             for (r, o) in rays.iter().zip(out) {
-                *o = self.intersect(r);
+                *o = self.trace(r);
             }
-            return;
-        }
-        let mut hits = [None; N];
-        self.bvh.intersect_many(rays, &mut hits[..rays.len()]);
-        for (h, o) in hits.into_iter().zip(out) {
-            *o = h.map(|h| self.surface_hit(h));
+        } else {
+            self.bvh.intersect_many(rays, out);
         }
     }
 
-    /// The surface at a BVH hit.
+    /// The surface at a hit of [`Scene::trace`].
     #[inline]
-    fn surface_hit(&self, h: Hit) -> SurfaceHit {
+    pub fn surface_at(&self, h: Hit) -> SurfaceHit {
         let prim = self.prims[h.prim as usize];
         let v = self.bvh.triangle(h.prim);
         let b0 = 1.0 - h.b1 - h.b2;

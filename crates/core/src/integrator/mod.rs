@@ -155,7 +155,7 @@ pub trait PixelIntegrator: Send + Sync {
     }
     /// Whether `li_from` uses the camera ray's closest hit it is given:
     /// the pass then traces camera rays in packets along tile rows
-    /// (`Scene::intersect_packet`). Not with `SPLATS`.
+    /// (`Scene::trace_packet`). Not with `SPLATS`.
     const FIRST_HIT: bool = false;
     /// `li` of a camera ray already traced: `hit` is `scene.intersect(&ray)`
     /// (`rays` counts it here, as `li` would). The default traces it again.
@@ -244,9 +244,10 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
                         for k in 0..n {
                             cam_rays[k] = camera_ray(scene, &mut samplers[k], [x0 + k as u32, y], s);
                         }
-                        scene.intersect_packet(&cam_rays[..n], &mut hits[..n]);
+                        scene.trace_packet(&cam_rays[..n], &mut hits[..n]);
                         for k in 0..n {
-                            let l = integrator.li_from(scene, cam_rays[k], hits[k], &mut samplers[k], &mut r);
+                            let hit = hits[k].map(|h| scene.surface_at(h));
+                            let l = integrator.li_from(scene, cam_rays[k], hit, &mut samplers[k], &mut r);
                             add(x0 + k as u32, y, l);
                         }
                     }
