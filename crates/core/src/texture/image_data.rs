@@ -52,7 +52,7 @@ enum Texels {
 impl ImageTexture {
     pub fn from_texels(width: u32, height: u32, texels: Vec<Rgb>, path: PathBuf) -> ImageTexture {
         assert_eq!(texels.len(), (width * height) as usize);
-        let max = texels.iter().fold(Rgb::BLACK, |m, t| Rgb::new(m.r().max(t.r()), m.g().max(t.g()), m.b().max(t.b())));
+        let max = largest(texels.iter().copied());
         ImageTexture { width, height, texels: Texels::Float(texels), max, path }
     }
 
@@ -60,17 +60,7 @@ impl ImageTexture {
     /// linear value a code stands for.
     pub fn from_codes(width: u32, height: u32, codes: Vec<[u8; 3]>, values: [f32; 256], path: PathBuf) -> ImageTexture {
         assert_eq!(codes.len(), (width * height) as usize);
-        let top = codes.iter().fold([0u8; 3], |m, c| [m[0].max(c[0]), m[1].max(c[1]), m[2].max(c[2])]);
-        // The table need not be monotonic (any loader's): the largest value
-        // among the codes that occur.
-        let max = if values.windows(2).all(|w| w[0] <= w[1]) {
-            Rgb(top.map(|c| values[c as usize]))
-        } else {
-            codes.iter().fold(Rgb::BLACK, |m, c| {
-                let t = Rgb(c.map(|c| values[c as usize]));
-                Rgb::new(m.r().max(t.r()), m.g().max(t.g()), m.b().max(t.b()))
-            })
-        };
+        let max = largest(codes.iter().map(|c| Rgb(c.map(|c| values[c as usize]))));
         ImageTexture { width, height, texels: Texels::Bytes(codes, Box::new(values)), max, path }
     }
 
@@ -139,6 +129,11 @@ impl ImageTexture {
         let d_fy = (c - a) * (1.0 - fx) + (d - b) * fx;
         Vec2::new(d_fx * self.width as f32, -d_fy * self.height as f32)
     }
+}
+
+/// The largest value per channel.
+fn largest(texels: impl Iterator<Item = Rgb>) -> Rgb {
+    texels.fold(Rgb::BLACK, |m, t| Rgb::new(m.r().max(t.r()), m.g().max(t.g()), m.b().max(t.b())))
 }
 
 /// Column or row `i` wrapped into `0..n`: `cell` gives `-1..=n` (one add
@@ -223,6 +218,15 @@ mod tests {
         assert!((m.r() - 0.5).abs() < 1e-6 && (m.g() - 0.5).abs() < 1e-6);
         let s = t.lookup(Vec2::new(0.0, 0.75));
         assert!((s.r() - 0.5).abs() < 1e-6 && (s.g() - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn wrapping_is_the_remainder() {
+        for n in [1i64, 2, 7, 1280] {
+            for i in -3 * n - 2..3 * n + 2 {
+                assert_eq!(wrap(i, n), i.rem_euclid(n) as usize, "{i} mod {n}");
+            }
+        }
     }
 
     #[test]
