@@ -111,3 +111,15 @@ fn interrupt_writes_what_was_rendered_and_says_how_much() {
     // two-triangle light.
     assert!(comment.ends_with("integrator path, sampler sobol, light sampler power"), "{comment}");
 }
+
+/// The help's defaults are written by hand; they must say what the code does.
+#[test]
+fn render_help_states_the_default_sampler_and_light_sampler_rule() {
+    let out = Command::new(env!("CARGO_BIN_EXE_caustic")).args(["render", "--help"]).output().unwrap();
+    assert!(out.status.success());
+    // clap re-wraps the doc comment, so compare with whitespace collapsed.
+    let help = String::from_utf8_lossy(&out.stdout).split_whitespace().collect::<Vec<_>>().join(" ");
+    let rule = caustic::light_sampler::LightSamplerKind::default_rule();
+    assert!(help.contains(&format!("else {rule}]")), "help does not say '{rule}':\n{help}");
+    assert!(help.contains(&format!("else {}]", caustic::sampler::DEFAULT)), "{help}");
+}

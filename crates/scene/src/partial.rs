@@ -297,8 +297,8 @@ pub fn settings_text(desc: &crate::SceneDesc, scene: &crate::Scene) -> String {
         scene.seed,
         scene.camera.width,
         scene.camera.height,
-        named(&r.sampler, "sobol"),
-        named(&r.light_sampler, caustic_core::light_sampler::DEFAULT_RULE),
+        named(&r.sampler, caustic_core::sampler::DEFAULT),
+        named(&r.light_sampler, &caustic_core::light_sampler::LightSamplerKind::default_rule()),
         r.max_depth.map_or("default".to_string(), |d| d.to_string()),
     )
 }

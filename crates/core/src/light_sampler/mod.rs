@@ -83,18 +83,21 @@ impl LightSamplerKind {
 pub const NAMES: [&str; 3] =
     [LightSamplerKind::ALL[0].name(), LightSamplerKind::ALL[1].name(), LightSamplerKind::ALL[2].name()];
 
-/// The default when a scene names none, for scenes of more than
-/// [`POWER_AT_MOST`] lights.
-pub const DEFAULT: &str = NAMES[0];
-
 /// Scenes of at most this many lights that name no light sampler get
 /// `power`: two triangles of one quad light are where a BVH only costs.
 pub const POWER_AT_MOST: usize = 2;
 
-/// What the settings line says a scene that names no light sampler gets.
-pub const DEFAULT_RULE: &str = "bvh, or power for at most 2 lights";
-
 impl LightSamplerKind {
+    /// What a scene that names no light sampler gets, as the settings
+    /// line says it: [`LightSamplerKind::default_for`] in words.
+    pub fn default_rule() -> String {
+        format!(
+            "{}, or {} for at most {POWER_AT_MOST} lights",
+            LightSamplerKind::ALL[0].name(),
+            LightSamplerKind::Power.name()
+        )
+    }
+
     /// The light sampler of a scene of `lights` lights that names none.
     pub fn default_for(lights: usize) -> LightSamplerKind {
         if lights <= POWER_AT_MOST {
