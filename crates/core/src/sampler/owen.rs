@@ -39,6 +39,15 @@ pub fn owen_scramble_reversed(v_reversed: u32, seed: u32) -> u32 {
     laine_karras(v_reversed, seed).reverse_bits()
 }
 
+/// [`owen_scramble_reversed`] of two values with their own seeds, the
+/// same results: both bit reversals are one 64-bit reversal (x86 has no
+/// bit-reverse instruction, so each costs a dozen).
+#[inline]
+pub fn owen_scramble_reversed_pair([x, y]: [u32; 2], [seed_x, seed_y]: [u32; 2]) -> [u32; 2] {
+    let both = (((laine_karras(y, seed_y) as u64) << 32) | laine_karras(x, seed_x) as u64).reverse_bits();
+    [(both >> 32) as u32, both as u32]
+}
+
 /// A seeded T-function permutation: bit `i` of the result depends on bits
 /// `0..=i` of `x` only.
 #[inline]
@@ -64,6 +73,16 @@ mod tests {
     /// The bits after the first `j + 1`.
     fn below(j: u32) -> u32 {
         u32::MAX.checked_shr(j + 1).unwrap_or(0)
+    }
+
+    #[test]
+    fn the_pair_scrambles_each_value_as_alone() {
+        let mut r = Pcg32::new(8, 3);
+        for _ in 0..100_000 {
+            let (v, s) = ([r.next_u32(), r.next_u32()], [r.next_u32(), r.next_u32()]);
+            let alone = [owen_scramble_reversed(v[0], s[0]), owen_scramble_reversed(v[1], s[1])];
+            assert_eq!(owen_scramble_reversed_pair(v, s), alone);
+        }
     }
 
     #[test]

@@ -25,7 +25,7 @@
 //! `k` at once, so it needs no `spp` (pbrt's padded Sobol' permutes within
 //! `0..spp` instead).
 
-use super::owen::owen_scramble_reversed;
+use super::owen::{owen_scramble_reversed, owen_scramble_reversed_pair};
 use super::{pixel_key, to_unit};
 use crate::math::hash_u64;
 
@@ -85,8 +85,8 @@ impl SobolSampler {
             let r = hash_u64(h ^ self.index as u64);
             return [to_unit((r >> 32) as u32), to_unit(r as u32)];
         }
-        let [x, y] = sobol_2d_reversed(self.shuffled_index(h));
-        [to_unit(owen_scramble_reversed(x, (h >> 32) as u32)), to_unit(owen_scramble_reversed(y, hash_u64(h) as u32))]
+        let xy = sobol_2d_reversed(self.shuffled_index(h));
+        owen_scramble_reversed_pair(xy, [(h >> 32) as u32, hash_u64(h) as u32]).map(to_unit)
     }
 
     /// The randomisation of one dimension of this pixel: low half shuffles
