@@ -98,3 +98,23 @@ fn a_light_lying_in_the_ceiling_plane_wins_over_the_ceiling() {
     }
     assert_eq!(seen, total, "{} of {total} rays toward the light hit the ceiling", total - seen);
 }
+
+#[test]
+fn a_light_clear_of_every_surface_stays_where_the_file_puts_it() {
+    // cornell-box-cg21: the lamp hangs 2 cm below the ceiling. Moving it
+    // (as a light in the ceiling's plane is moved) shifted its edge in the
+    // image and biased the pixels along it against Mitsuba's reference.
+    let Some(dir) = shared("datasets/cornell-box-cg21") else { return };
+    let scene = load(&dir.join("cornell-box.xml"), Some((16, 16)));
+    let mut lamps = 0;
+    for light in &scene.lights {
+        let caustic::light::Light::Area(a) = light else { continue };
+        for (k, p) in a.v.iter().enumerate() {
+            assert_eq!(p.y, 1.98, "vertex {k} of the lamp: {p}");
+            let prim = a.prim.expect("an emitting triangle");
+            assert_eq!(scene.bvh.triangle(prim)[k], *p, "the BVH's copy of vertex {k}");
+        }
+        lamps += 1;
+    }
+    assert_eq!(lamps, 2, "the lamp is one quad");
+}

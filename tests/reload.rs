@@ -42,6 +42,10 @@ v -1 2 -1
 v 1 2 -1
 v 1 2 1
 v -1 2 1
+v 0.2 2 -0.2
+v 0.4 2 -0.2
+v 0.4 2 -0.4
+v 0.2 2 -0.4
 vt 0 0
 vt 1 0
 vt 1 1
@@ -52,10 +56,12 @@ usemtl Lamp
 f 5 6 7 8
 usemtl Ceiling
 f 9 10 11 12
+usemtl Patch
+f 16 15 14 13
 ";
 
 const ROOM_MTL: &str =
-    "newmtl Floor\nKd 0.7 0.7 0.7\nmap_Kd floor.png\nnewmtl Lamp\nKd 0 0 0\nnewmtl Ceiling\nKd 0.6 0.6 0.6\n";
+    "newmtl Floor\nKd 0.7 0.7 0.7\nmap_Kd floor.png\nnewmtl Lamp\nKd 0 0 0\nnewmtl Ceiling\nKd 0.6 0.6 0.6\nnewmtl Patch\nKd 0.6 0.6 0.6\n";
 
 fn block_obj(height: f32) -> String {
     format!("v -0.2 0 -0.2\nv 0.2 0 -0.2\nv 0.2 {height} 0\nv -0.2 {height} 0\nf 1 2 3 4\n")
@@ -179,9 +185,9 @@ fn each_edit_rebuilds_only_what_it_changed() {
     assert_eq!(c, only_scene(BuildCounters::default()), "radiance edit: {c}");
     assert_same_as_fresh(&r, &f.scene());
 
-    // Another triangle set emits: its triangles move off their surface,
-    // and the BVH is refitted, not rebuilt.
-    f.write_scene(&SceneParams { eye_z: 2.5, paint: 0.9, radiance: 20.0, lamp: "Ceiling" });
+    // Another triangle set emits, a patch in the ceiling's plane: its
+    // triangles move off the ceiling, and the BVH is refitted, not rebuilt.
+    f.write_scene(&SceneParams { eye_z: 2.5, paint: 0.9, radiance: 20.0, lamp: "Patch" });
     let c = reload(&mut r);
     assert_eq!(c, only_scene(BuildCounters { bvh_refits: 1, ..Default::default() }), "light material edit: {c}");
     assert_same_as_fresh(&r, &f.scene());

@@ -1,6 +1,8 @@
-//! The BVH stage: the tree over the geometry with the area lights' moves,
-//! reused when both are unchanged and refitted when only the moves changed
-//! (a light appeared or went away on reload).
+//! The BVH stage: the tree over the raw geometry (which the lights stage
+//! probes for lights lying in another surface), and the tree with the area
+//! lights' moves. The raw tree is reused while the geometry is unchanged;
+//! the moved one is the raw tree itself when nothing moved, and a refit of
+//! it otherwise (a light appeared or went away on reload).
 
 use super::counters::BuildCounters;
 use super::geometry::RawGeometry;
@@ -9,8 +11,7 @@ use caustic_core::math::Vec3;
 use std::sync::Arc;
 
 /// The tree over the raw geometry with area lights moved off their
-/// surface; it holds the moved triangles (the raw ones stay in
-/// `RawGeometry` for a refit or rebuild).
+/// surface (the raw triangles stay in `RawGeometry` for a refit).
 pub(crate) struct CachedBvh {
     pub geometry_id: u64,
     /// The triangles moved from the raw geometry, with where to.
@@ -20,34 +21,45 @@ pub(crate) struct CachedBvh {
 
 #[derive(Default)]
 pub(crate) struct BvhStage {
+    raw: Option<(u64, Arc<Bvh>)>,
     last: Option<CachedBvh>,
 }
 
 impl BvhStage {
-    /// The BVH over the geometry with the lights' moves: reused when both
-    /// are unchanged, refitted when only the moves changed. The moved soup
-    /// lives only for the build: afterwards the BVH holds the only copy.
+    /// The tree over the geometry as read, reused while it is unchanged.
+    pub fn raw(&mut self, geo: &RawGeometry, counters: &mut BuildCounters) -> Arc<Bvh> {
+        match &self.raw {
+            Some((id, bvh)) if *id == geo.id => bvh.clone(),
+            _ => {
+                counters.bvh_builds += 1;
+                let bvh = Arc::new(Bvh::build(&geo.tris));
+                self.raw = Some((geo.id, bvh.clone()));
+                bvh
+            }
+        }
+    }
+
+    /// The tree with the lights' moves: reused when they are unchanged,
+    /// the raw tree when there are none, else the raw tree refitted (a
+    /// scene with moved lights keeps both; the moved soup lives only for
+    /// the refit).
     pub fn run(&mut self, geo: &RawGeometry, moved: Vec<(u32, [Vec3; 3])>, counters: &mut BuildCounters) -> Arc<Bvh> {
         if let Some(c) = &self.last {
             if c.geometry_id == geo.id && c.moved == moved {
                 return c.bvh.clone();
             }
         }
-        let mut tris = geo.tris.clone();
-        for (i, v) in &moved {
-            tris[*i as usize] = *v;
-        }
-        let bvh = match &self.last {
-            Some(c) if c.geometry_id == geo.id => {
-                counters.bvh_refits += 1;
-                c.bvh.refit(&tris)
+        let raw = self.raw(geo, counters);
+        let bvh = if moved.is_empty() {
+            raw
+        } else {
+            let mut tris = geo.tris.clone();
+            for (i, v) in &moved {
+                tris[*i as usize] = *v;
             }
-            _ => {
-                counters.bvh_builds += 1;
-                Bvh::build(&tris)
-            }
+            counters.bvh_refits += 1;
+            Arc::new(raw.refit(&tris))
         };
-        let bvh = Arc::new(bvh);
         self.last = Some(CachedBvh { geometry_id: geo.id, moved, bvh: bvh.clone() });
         bvh
     }

@@ -1,16 +1,17 @@
 //! Lights: area lights from the triangles whose materials emit (a light
 //! description naming the material, or MTL `Ke`), and the lights the scene
 //! names from the registry. Rebuilt on every build: they are cheap, and the
-//! BVH depends on which triangles emit (one-sided lights move off their
-//! surface).
+//! BVH depends on which triangles emit (one-sided lights lying in another
+//! surface move off it).
 
 use super::geometry::RawGeometry;
 use super::materials::BuiltMaterials;
 use crate::desc::{LightDesc, NamedDesc, SceneDesc};
 use caustic_core::context::BuildContext;
 use caustic_core::error::{suggest, Error, ErrorKind, Result};
+use caustic_core::geometry::Bvh;
 use caustic_core::light::{AreaLight, Light, LightModel};
-use caustic_core::math::{Rgb, Vec3};
+use caustic_core::math::{Ray, Rgb, Vec3};
 use caustic_core::registries::Registries;
 use caustic_core::scene::{Prim, NONE};
 use std::collections::HashMap;
@@ -20,13 +21,15 @@ use std::collections::HashMap;
 const MAX_RADIANCE: f32 = 1e20;
 
 /// Area lights for the materials the description's area lights name (and
-/// MTL `Ke`), with the triangles one-sided lights move off their surface;
+/// MTL `Ke`), with the triangles one-sided lights move off the surface
+/// they lie in (`raw` is the tree over `geo`, which finds those surfaces);
 /// returns them with the named (registry) lights still to make.
 #[allow(clippy::type_complexity)]
 pub(crate) fn area_lights<'d>(
     desc: &'d SceneDesc,
     mats: &BuiltMaterials,
     geo: &RawGeometry,
+    raw: &Bvh,
     prims: &mut [Prim],
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<Light>, Vec<(u32, [Vec3; 3])>, Vec<&'d NamedDesc>)> {
@@ -61,10 +64,13 @@ pub(crate) fn area_lights<'d>(
     let mut lights = Vec::new();
     let mut moved = Vec::new();
     let mut used = vec![false; mats.list.len()];
-    // One-sided lights move off the surface they may lie in by a hair
-    // (1e-5 of the scene's size), toward the side they light: a light quad
+    // A one-sided light lying in another surface moves off it by a hair
+    // (1e-5 of the scene's size), toward the side it lights: a light quad
     // in the ceiling's plane (cornell-box-walls) must be what rays see, not
-    // the ceiling, or BSDF-sampled paths miss it at random.
+    // the ceiling, or BSDF-sampled paths miss it at random. Lights clear of
+    // every surface stay where the scene put them: moving cornell-box-cg21's
+    // lamp, 2 cm below its ceiling, shifted its edge by 0.004 pixels, a bias
+    // that was 15% of a 256-spp render's relMSE against Mitsuba's reference.
     let nudge = 1e-5 * geo.extent.diagonal();
     for (i, prim) in prims.iter_mut().enumerate() {
         let Some(&(radiance, two_sided)) = emitting.get(&prim.material) else { continue };
@@ -82,7 +88,8 @@ pub(crate) fn area_lights<'d>(
                 n = -n;
             }
         }
-        if !two_sided {
+        let step = nudge.max(8.0 * ulp(v.iter().map(|p| p.abs().max_element()).fold(0.0, f32::max)));
+        if !two_sided && lies_in_another_surface(raw, i as u32, &v, n, step) {
             v = v.map(|p| p + n * nudge.max(8.0 * ulp(p.abs().max_element())));
             moved.push((i as u32, v));
         }
@@ -95,6 +102,17 @@ pub(crate) fn area_lights<'d>(
         warnings.push(format!("light material '{}' is defined but no triangle uses it", mats.names[*id as usize]));
     }
     Ok((lights, moved, named))
+}
+
+/// Whether a surface other than triangle `i` (vertices `v`, unit normal
+/// `n`) passes within `reach` of its plane inside it: probed along the
+/// normal through its centroid and halfway from there to each vertex.
+fn lies_in_another_surface(raw: &Bvh, i: u32, v: &[Vec3; 3], n: Vec3, reach: f32) -> bool {
+    let c = (v[0] + v[1] + v[2]) / 3.0;
+    std::iter::once(c).chain(v.iter().map(|&p| (c + p) * 0.5)).any(|p| {
+        let probe = Ray { o: p + n * reach, d: -n, t_max: 2.0 * reach };
+        raw.occluded_except(&probe, i)
+    })
 }
 
 /// Spacing of f32 values around `x` (x >= 0).
@@ -122,4 +140,38 @@ pub(crate) fn named_lights(
         lights.push(l);
     }
     Ok(infinite)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit square in the plane y = `y` (two triangles, normal -y: the
+    /// way a ceiling lamp faces).
+    fn square(y: f32, half: f32) -> [[Vec3; 3]; 2] {
+        let p = |x: f32, z: f32| Vec3::new(x * half, y, z * half);
+        [[p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0)], [p(-1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0)]]
+    }
+
+    #[test]
+    fn only_lights_lying_in_another_surface_are_found() {
+        // A ceiling at y = 2, a lamp 2 cm below it, and a patch in its plane.
+        let [c0, c1] = square(2.0, 1.0);
+        let [l0, l1] = square(1.98, 0.2);
+        let [p0, p1] = square(2.0, 0.1).map(|t| t.map(|v| v + Vec3::new(0.5, 0.0, 0.5)));
+        let tris = [c0, c1, l0, l1, p0, p1];
+        let bvh = Bvh::build(&tris);
+        let down = -Vec3::Y;
+        let reach = 1e-5 * 3.0;
+        for (i, want) in [(2, false), (3, false), (4, true), (5, true)] {
+            assert_eq!(lies_in_another_surface(&bvh, i, &tris[i as usize], down, reach), want, "triangle {i}");
+        }
+        // The lamp a hair under the ceiling's plane still lies in it; the
+        // two halves of one quad do not count each other.
+        let [h0, _] = square(2.0 - 1e-5, 0.2);
+        let bvh = Bvh::build(&[c0, c1, h0]);
+        assert!(lies_in_another_surface(&bvh, 2, &h0, down, reach));
+        let bvh = Bvh::build(&[l0, l1]);
+        assert!(!lies_in_another_surface(&bvh, 0, &l0, down, reach));
+    }
 }

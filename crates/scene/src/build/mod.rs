@@ -235,7 +235,10 @@ impl SceneCache {
                 Prim { material, light: NONE, normals: geo.prim_normals[i], uvs, interface }
             })
             .collect();
-        let (mut lights, moved, named) = lights::area_lights(desc, &mats, &geo, &mut prims, &mut light_warnings)?;
+        let raw_bvh = self.bvh.raw(&geo, &mut self.counters);
+        let (mut lights, moved, named) =
+            lights::area_lights(desc, &mats, &geo, &raw_bvh, &mut prims, &mut light_warnings)?;
+        drop(raw_bvh);
         let emissive_triangles = lights.len();
         let ctx = BuildContext::new(mats.textures.clone());
         let first_named = lights.len();
