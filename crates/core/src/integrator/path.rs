@@ -254,9 +254,13 @@ impl PathIntegrator {
             // Each draw has a fixed dimension per bounce, whether or not
             // this path made the draws before it (sampler::layout).
             if sample_lights && !flags.specular_only && (depth > 0 || self.direct_at_first_hit) {
-                sampler.set_dimension(bounce(depth, Slot::LightChoice));
-                if let Some((li, pmf)) = scene.light_sampler.sample(hit.p, ns, sampler.next_1d()) {
-                    let u = sampler.next_2d();
+                // The light sample's first number also chooses the light
+                // (LightSampler::choose), so the points stay stratified
+                // over all the lights' area together.
+                sampler.set_dimension(bounce(depth, Slot::Light));
+                let [uc, uv] = sampler.next_2d();
+                if let Some((li, pmf, ur)) = scene.light_sampler.choose(hit.p, ns, uc) {
+                    let u = [ur, uv];
                     let light = &scene.lights[li];
                     if let Some(ls) = light.sample_li(hit.p, u, &scene.sphere) {
                         let cos_gi = ng.dot(ls.wi);

@@ -400,9 +400,11 @@ impl VolPathIntegrator {
             Vertex::Surface { hit, .. } => hit.p,
             Vertex::Medium { p, .. } => *p,
         };
-        sampler.set_dimension(bounce(depth, Slot::LightChoice));
-        let Some((li, pmf)) = scene.light_sampler.sample(p, n, sampler.next_1d()) else { return Rgb::BLACK };
-        let u = sampler.next_2d();
+        // As `path`: the light sample's first number also chooses the light.
+        sampler.set_dimension(bounce(depth, Slot::Light));
+        let [uc, uv] = sampler.next_2d();
+        let Some((li, pmf, ur)) = scene.light_sampler.choose(p, n, uc) else { return Rgb::BLACK };
+        let u = [ur, uv];
         let light = &scene.lights[li];
         let Some(ls) = light.sample_li(p, u, &scene.sphere) else { return Rgb::BLACK };
         let (f_hat, scatter_pdf, origin, medium) = match v {

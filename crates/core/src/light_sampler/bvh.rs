@@ -434,16 +434,24 @@ impl BvhLightSampler {
 
     #[inline]
     pub fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
+        self.choose(p, n, u).map(|(light, pmf, _)| (light, pmf))
+    }
+
+    /// [`Self::sample`] with `u` remapped ([`super::LightSampler::choose`]).
+    #[inline]
+    pub fn choose(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32, f32)> {
         if self.is_empty() {
             return None;
         }
         let (one, tree) = self.shares();
         let mut u = u as f64;
         let p_inf = 1.0 - tree as f64;
+        let rest = |u: f64| (u as f32).min(crate::math::ONE_MINUS_EPSILON);
         if u < p_inf {
             let k = self.infinite.len();
-            let i = ((u / p_inf * k as f64) as usize).min(k - 1);
-            return Some((self.infinite[i] as usize, one));
+            let scaled = u / p_inf * k as f64;
+            let i = (scaled as usize).min(k - 1);
+            return Some((self.infinite[i] as usize, one, rest((scaled - i as f64).clamp(0.0, ONE_MINUS_EPSILON))));
         }
         if self.nodes.is_empty() {
             return None;
@@ -460,7 +468,7 @@ impl BvhLightSampler {
             pmf *= pk;
             let child = node.child[lane];
             if child & LEAF != 0 {
-                return Some(((child & !LEAF) as usize, pmf as f32));
+                return Some(((child & !LEAF) as usize, pmf as f32, rest(u)));
             }
             i = child as usize;
         }

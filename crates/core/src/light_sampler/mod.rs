@@ -43,7 +43,7 @@ pub use power::PowerLightSampler;
 
 use crate::error::Result;
 use crate::light::{Light, SceneSphere};
-use crate::math::Vec3;
+use crate::math::{Vec3, ONE_MINUS_EPSILON};
 use crate::registry::{builtin, Registry};
 
 /// What a registry entry makes: the kind, built for a scene's lights by
@@ -175,10 +175,21 @@ impl LightSampler {
     /// be chosen there.
     #[inline]
     pub fn sample(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32)> {
+        self.choose(p, n, u).map(|(light, pmf, _)| (light, pmf))
+    }
+
+    /// [`LightSampler::sample`], with `u` stretched back to [0, 1) over
+    /// the chosen light's share of it: given the choice, uniform and
+    /// independent of it, so the same number can go on to pick the point
+    /// on the light ("sample reuse", as Mitsuba 3 picks an emitter). With
+    /// a stratified `u`, the points then stay stratified over the lights
+    /// together instead of being a random subset per light.
+    #[inline]
+    pub fn choose(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32, f32)> {
         match self {
-            LightSampler::Power(s) => s.sample(u),
-            LightSampler::Uniform(s) => s.sample(u),
-            LightSampler::Bvh(s) => s.sample(p, n, u),
+            LightSampler::Power(s) => s.choose(u),
+            LightSampler::Uniform(s) => s.choose(u),
+            LightSampler::Bvh(s) => s.choose(p, n, u),
         }
     }
 
@@ -222,13 +233,21 @@ impl UniformLightSampler {
         self.count == 0
     }
 
+    /// Index and probability of the chosen light.
     #[inline]
     pub fn sample(&self, u: f32) -> Option<(usize, f32)> {
+        self.choose(u).map(|(i, p, _)| (i, p))
+    }
+
+    /// Index, probability and the remapped `u` ([`LightSampler::choose`]).
+    #[inline]
+    pub fn choose(&self, u: f32) -> Option<(usize, f32, f32)> {
         if self.count == 0 {
             return None;
         }
-        let i = ((u * self.count as f32) as usize).min(self.count - 1);
-        Some((i, 1.0 / self.count as f32))
+        let scaled = u * self.count as f32;
+        let i = (scaled as usize).min(self.count - 1);
+        Some((i, 1.0 / self.count as f32, (scaled - i as f32).clamp(0.0, ONE_MINUS_EPSILON)))
     }
 
     #[inline]

@@ -2,6 +2,7 @@
 //! (a CDF searched by bisection).
 
 use crate::light::{Light, LightModel, SceneSphere};
+use crate::math::ONE_MINUS_EPSILON;
 
 #[derive(Clone, Debug, Default)]
 pub struct PowerLightSampler {
@@ -34,17 +35,24 @@ impl PowerLightSampler {
     /// Index and probability of the chosen light.
     #[inline]
     pub fn sample(&self, u: f32) -> Option<(usize, f32)> {
+        self.choose(u).map(|(i, p, _)| (i, p))
+    }
+
+    /// Index and probability of the chosen light, and `u` remapped over
+    /// its CDF step ([`super::LightSampler::choose`]).
+    #[inline]
+    pub fn choose(&self, u: f32) -> Option<(usize, f32, f32)> {
         if self.cdf.is_empty() {
             return None;
         }
         let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
         // Skip zero-power entries that a u exactly on a CDF step could pick.
         let p = self.pmf[i];
-        if p > 0.0 {
-            Some((i, p))
-        } else {
-            None
+        if !(p > 0.0) {
+            return None;
         }
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        Some((i, p, ((u - lo) / (self.cdf[i] - lo)).clamp(0.0, ONE_MINUS_EPSILON)))
     }
 
     #[inline]

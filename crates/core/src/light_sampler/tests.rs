@@ -108,6 +108,43 @@ fn sample_many_answers_as_sample_does_bit_for_bit() {
     }
 }
 
+/// `choose` is `sample` plus the number stretched over the chosen light's
+/// share: evenly spaced numbers come out evenly spaced over [0, 1) for
+/// each light (so a stratified number stays stratified on every light).
+#[test]
+fn choose_stretches_the_number_over_the_chosen_light_s_share() {
+    let lights = mixed_lights(60, 8);
+    let count = 1 << 16;
+    for kind in KINDS {
+        let s = LightSampler::build(kind, &lights, &SPHERE);
+        for (p, n) in points(6, 9) {
+            let mut per_light = vec![Vec::new(); lights.len()];
+            for k in 0..count {
+                let u = (k as f32 + 0.5) / count as f32;
+                let chosen = s.choose(p, n, u);
+                let sampled = s.sample(p, n, u);
+                assert_eq!(chosen.map(|(i, pmf, _)| (i, pmf.to_bits())), sampled.map(|(i, pmf)| (i, pmf.to_bits())));
+                if let Some((i, _, rest)) = chosen {
+                    assert!((0.0..1.0).contains(&rest), "{kind:?}: {rest} out of [0, 1)");
+                    per_light[i].push(rest);
+                }
+            }
+            for (i, rest) in per_light.iter().enumerate().filter(|(_, r)| r.len() >= 64) {
+                let c = rest.len() as f32;
+                // One interval of u per light: in order, and evenly spread.
+                assert!(rest.windows(2).all(|w| w[0] <= w[1]), "{kind:?} light {i}: not monotonic");
+                for (j, &r) in rest.iter().enumerate() {
+                    let even = (j as f32 + 0.5) / c;
+                    assert!(
+                        (r - even).abs() <= 2.0 / c + 1e-4,
+                        "{kind:?} light {i}: number {j} of {c} at {r}, not {even}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn sampling_frequencies_match_the_pmf() {
     let lights = mixed_lights(60, 3);

@@ -52,7 +52,7 @@ impl Distribution1D {
         let i = (self.cdf.partition_point(|&c| c <= u).max(1) - 1).min(n - 1);
         let width = self.cdf[i + 1] - self.cdf[i];
         let t = if width > 0.0 { ((u - self.cdf[i]) / width).clamp(0.0, 1.0) } else { 0.5 };
-        let x = ((i as f32 + t) / n as f32).min(1.0 - f32::EPSILON / 2.0);
+        let x = ((i as f32 + t) / n as f32).min(super::ONE_MINUS_EPSILON);
         (x, self.pdf_cell(i), i)
     }
 

@@ -25,6 +25,8 @@ pub const PI: f32 = std::f32::consts::PI;
 pub const INV_PI: f32 = std::f32::consts::FRAC_1_PI;
 pub const INV_2PI: f32 = 0.5 * std::f32::consts::FRAC_1_PI;
 pub const INV_4PI: f32 = 0.25 * std::f32::consts::FRAC_1_PI;
+/// The largest f32 below 1: where a number meant to be in [0, 1) is clamped.
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// A ray `o + t d`, valid for `t` in `(0, t_max)`. `d` need not be unit length
 /// for intersection, but every ray the integrators make has a unit `d`.

@@ -10,8 +10,8 @@
 //! |---|---|---|
 //! | 0, 1 | film position in the pixel, [`Sampler::pixel_2d`](super::Sampler::pixel_2d) | always |
 //! | 2, 3 | lens position | thin-lens cameras only (kept free otherwise) |
-//! | `b + 0` | light choice (1D) | bounce with light sampling |
-//! | `b + 1, b + 2` | point on the light (2D) | same |
+//! | `b + 0` | light choice (1D) | BDPT's layout only: `path` and `volpath` choose with the next draw |
+//! | `b + 1, b + 2` | point on the light (2D); the first number also chooses the light ([`LightSampler::choose`](crate::light_sampler::LightSampler::choose)) | bounce with light sampling |
 //! | `b + 3` | BSDF lobe (1D) | bounce that samples the BSDF |
 //! | `b + 4, b + 5` | BSDF direction (2D) | same |
 //! | `b + 6` | Russian roulette (1D) | after the BSDF sample, once `depth >= rr_depth` |
