@@ -123,3 +123,20 @@ fn render_help_states_the_default_sampler_and_light_sampler_rule() {
     assert!(help.contains(&format!("else {rule}]")), "help does not say '{rule}':\n{help}");
     assert!(help.contains(&format!("else {}]", caustic::sampler::DEFAULT)), "{help}");
 }
+
+/// A reader that goes away (`caustic plugins | head -1`) ends the process
+/// as it ends any Unix filter, not with a panic.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_caustic"))
+        .arg("plugins")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
