@@ -19,8 +19,9 @@
 //!   Cornell box at 64x64, 1 spp, seed 0, in samples/s (camera samples, not
 //!   rays), on the default rayon pool.
 //! - `sampler`: the draws of one path sample (the film position, then per
-//!   bounce the light choice, the light sample, the lobe, the BSDF sample
-//!   and the roulette, at their `sampler::layout` dimensions) for 5
+//!   bounce the light sample, whose first number also chooses the light,
+//!   the lobe, the BSDF sample and the roulette, at their
+//!   `sampler::layout` dimensions, as `path` makes them) for 5
 //!   bounces, `sobol` against `independent`, in samples/s on one thread.
 
 use caustic::geometry::Bvh;
@@ -253,8 +254,7 @@ fn path_draws(s: &mut Sampler, pixel: [u32; 2], index: u32) -> f32 {
     let [a, b] = s.pixel_2d();
     let mut sum = a + b;
     for depth in 0..SAMPLER_BOUNCES {
-        s.set_dimension(bounce(depth, Slot::LightChoice));
-        sum += s.next_1d();
+        s.set_dimension(bounce(depth, Slot::Light));
         let [x, y] = s.next_2d();
         s.set_dimension(bounce(depth, Slot::Lobe));
         sum += x + y + s.next_1d();

@@ -138,8 +138,8 @@ impl Scene {
         &self.bvh
     }
 
-    /// Every triangle's vertices (light triangles as moved off their
-    /// surface), by primitive index; read from the BVH.
+    /// Every triangle's vertices (light triangles as moved off a surface
+    /// they lie in), by primitive index; read from the BVH.
     pub fn triangles(&self) -> impl ExactSizeIterator<Item = [Vec3; 3]> + '_ {
         self.bvh.triangles()
     }

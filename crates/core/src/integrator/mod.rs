@@ -165,6 +165,41 @@ pub trait PixelIntegrator: Send + Sync {
     }
 }
 
+/// Below this probability a chosen light's stretched number
+/// ([`choose_light`]) would keep fewer than 12 of its 24 bits, and its
+/// points would fall on a few fixed lines; such a light's point takes a
+/// number of its own.
+pub const REUSE_MIN_PMF: f32 = 1.0 / 4096.0;
+
+/// The light for next-event estimation at the vertex after `depth`
+/// scattering events at `p` (shading normal `n`), its probability, and the
+/// 2D number for the point on it. The light sample's first number chooses
+/// and is stretched back for the point ([`LightSampler::choose`]), so the
+/// points stay stratified over all lights together; a light chosen with
+/// probability below [`REUSE_MIN_PMF`] takes the light-choice dimension's
+/// number instead, which is independent of the choice (`sampler::layout`).
+///
+/// [`LightSampler::choose`]: crate::light_sampler::LightSampler::choose
+#[inline]
+pub fn choose_light(
+    scene: &Scene,
+    sampler: &mut Sampler,
+    depth: u32,
+    p: Vec3,
+    n: Vec3,
+) -> Option<(usize, f32, [f32; 2])> {
+    sampler.set_dimension(layout::bounce(depth, layout::Slot::Light));
+    let [uc, uv] = sampler.next_2d();
+    let (light, pmf, stretched) = scene.light_sampler.choose(p, n, uc)?;
+    let u0 = if pmf >= REUSE_MIN_PMF {
+        stretched
+    } else {
+        sampler.set_dimension(layout::bounce(depth, layout::Slot::LightChoice));
+        sampler.next_1d()
+    };
+    Some((light, pmf, [u0, uv]))
+}
+
 /// The camera ray of sample `s` of `pixel`: the sampler started there,
 /// the film position jittered through the pixel filter and the lens point
 /// drawn (dimensions 0..4, `sampler::layout`). Every per-pixel integrator's

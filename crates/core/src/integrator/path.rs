@@ -254,13 +254,7 @@ impl PathIntegrator {
             // Each draw has a fixed dimension per bounce, whether or not
             // this path made the draws before it (sampler::layout).
             if sample_lights && !flags.specular_only && (depth > 0 || self.direct_at_first_hit) {
-                // The light sample's first number also chooses the light
-                // (LightSampler::choose), so the points stay stratified
-                // over all the lights' area together.
-                sampler.set_dimension(bounce(depth, Slot::Light));
-                let [uc, uv] = sampler.next_2d();
-                if let Some((li, pmf, ur)) = scene.light_sampler.choose(hit.p, ns, uc) {
-                    let u = [ur, uv];
+                if let Some((li, pmf, u)) = super::choose_light(scene, sampler, depth, hit.p, ns) {
                     let light = &scene.lights[li];
                     if let Some(ls) = light.sample_li(hit.p, u, &scene.sphere) {
                         let cos_gi = ng.dot(ls.wi);

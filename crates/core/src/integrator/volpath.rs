@@ -400,11 +400,7 @@ impl VolPathIntegrator {
             Vertex::Surface { hit, .. } => hit.p,
             Vertex::Medium { p, .. } => *p,
         };
-        // As `path`: the light sample's first number also chooses the light.
-        sampler.set_dimension(bounce(depth, Slot::Light));
-        let [uc, uv] = sampler.next_2d();
-        let Some((li, pmf, ur)) = scene.light_sampler.choose(p, n, uc) else { return Rgb::BLACK };
-        let u = [ur, uv];
+        let Some((li, pmf, u)) = super::choose_light(scene, sampler, depth, p, n) else { return Rgb::BLACK };
         let light = &scene.lights[li];
         let Some(ls) = light.sample_li(p, u, &scene.sphere) else { return Rgb::BLACK };
         let (f_hat, scatter_pdf, origin, medium) = match v {

@@ -10,8 +10,8 @@
 //! |---|---|---|
 //! | 0, 1 | film position in the pixel, [`Sampler::pixel_2d`](super::Sampler::pixel_2d) | always |
 //! | 2, 3 | lens position | thin-lens cameras only (kept free otherwise) |
-//! | `b + 0` | light choice (1D) | BDPT's layout only: `path` and `volpath` choose with the next draw |
-//! | `b + 1, b + 2` | point on the light (2D); the first number also chooses the light ([`LightSampler::choose`](crate::light_sampler::LightSampler::choose)) | bounce with light sampling |
+//! | `b + 0` | light choice (1D): BDPT's; in `path` and `volpath`, the point's first number for a light chosen with probability below [`REUSE_MIN_PMF`](crate::integrator::REUSE_MIN_PMF) | bounce with light sampling |
+//! | `b + 1, b + 2` | point on the light (2D); in `path` and `volpath` the first number also chooses the light ([`choose_light`](crate::integrator::choose_light)) | same |
 //! | `b + 3` | BSDF lobe (1D) | bounce that samples the BSDF |
 //! | `b + 4, b + 5` | BSDF direction (2D) | same |
 //! | `b + 6` | Russian roulette (1D) | after the BSDF sample, once `depth >= rr_depth` |

@@ -71,14 +71,12 @@ pub(crate) fn area_lights<'d>(
     // every surface stay where the scene put them: moving cornell-box-cg21's
     // lamp, 2 cm below its ceiling, shifted its edge by 0.004 pixels, a bias
     // that was 15% of a 256-spp render's relMSE against Mitsuba's reference.
+    // A light material moves as a whole when any of its triangles lies in a
+    // surface, so a quad half over a surface does not split in two.
     let nudge = 1e-5 * geo.extent.diagonal();
-    for (i, prim) in prims.iter_mut().enumerate() {
-        let Some(&(radiance, two_sided)) = emitting.get(&prim.material) else { continue };
-        used[prim.material as usize] = true;
-        if radiance.is_black() {
-            continue;
-        }
-        let mut v = geo.tris[i];
+    let emits = |i: usize, prim: &Prim| -> Option<(Rgb, bool, Vec3)> {
+        let &(radiance, two_sided) = emitting.get(&prim.material)?;
+        let v = &geo.tris[i];
         // Emit on the side the vertex normals face (the winding's where
         // there are none).
         let mut n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
@@ -88,8 +86,28 @@ pub(crate) fn area_lights<'d>(
                 n = -n;
             }
         }
+        Some((radiance, two_sided, n))
+    };
+    let mut in_a_surface = std::collections::HashSet::new();
+    for (i, prim) in prims.iter().enumerate() {
+        let Some((radiance, two_sided, n)) = emits(i, prim) else { continue };
+        if two_sided || radiance.is_black() || in_a_surface.contains(&prim.material) {
+            continue;
+        }
+        let v = &geo.tris[i];
         let step = nudge.max(8.0 * ulp(v.iter().map(|p| p.abs().max_element()).fold(0.0, f32::max)));
-        if !two_sided && lies_in_another_surface(raw, i as u32, &v, n, step) {
+        if lies_in_another_surface(raw, i as u32, v, n, step) {
+            in_a_surface.insert(prim.material);
+        }
+    }
+    for (i, prim) in prims.iter_mut().enumerate() {
+        let Some((radiance, two_sided, n)) = emits(i, prim) else { continue };
+        used[prim.material as usize] = true;
+        if radiance.is_black() {
+            continue;
+        }
+        let mut v = geo.tris[i];
+        if !two_sided && in_a_surface.contains(&prim.material) {
             v = v.map(|p| p + n * nudge.max(8.0 * ulp(p.abs().max_element())));
             moved.push((i as u32, v));
         }
@@ -106,10 +124,15 @@ pub(crate) fn area_lights<'d>(
 
 /// Whether a surface other than triangle `i` (vertices `v`, unit normal
 /// `n`) passes within `reach` of its plane inside it: probed along the
-/// normal through its centroid and halfway from there to each vertex.
+/// normal through its centroid and through the points halfway and 90% of
+/// the way from there to each vertex and each edge's midpoint (13 probes:
+/// a surface under any part of the triangle bigger than a tenth of it is
+/// found).
 fn lies_in_another_surface(raw: &Bvh, i: u32, v: &[Vec3; 3], n: Vec3, reach: f32) -> bool {
     let c = (v[0] + v[1] + v[2]) / 3.0;
-    std::iter::once(c).chain(v.iter().map(|&p| (c + p) * 0.5)).any(|p| {
+    let towards = [v[0], v[1], v[2], (v[0] + v[1]) * 0.5, (v[1] + v[2]) * 0.5, (v[2] + v[0]) * 0.5];
+    let probes = towards.into_iter().flat_map(|q| [c + (q - c) * 0.5, c + (q - c) * 0.9]);
+    std::iter::once(c).chain(probes).any(|p| {
         let probe = Ray { o: p + n * reach, d: -n, t_max: 2.0 * reach };
         raw.occluded_except(&probe, i)
     })
@@ -173,5 +196,10 @@ mod tests {
         assert!(lies_in_another_surface(&bvh, 2, &h0, down, reach));
         let bvh = Bvh::build(&[l0, l1]);
         assert!(!lies_in_another_surface(&bvh, 0, &l0, down, reach));
+        // A surface under a corner of the light only (away from its centre
+        // and the halfway points) is found too.
+        let [k0, k1] = square(2.0, 0.1).map(|t| t.map(|v| v + Vec3::new(0.85, 0.0, -0.85)));
+        let bvh = Bvh::build(&[c0, k0, k1]);
+        assert!(lies_in_another_surface(&bvh, 0, &c0, down, reach));
     }
 }
