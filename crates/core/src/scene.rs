@@ -7,7 +7,7 @@
 //! triangle is read back from there ([`Bvh::triangle`]), in the order the
 //! triangles were built in, which is the order of `prims`.
 
-use crate::bxdf::{BxdfModel, Material};
+use crate::bxdf::{BxdfFlags, BxdfModel, Material};
 use crate::camera::Camera;
 use crate::geometry::{barycentric_point, Bvh, Hit};
 use crate::light::{AreaLight, Light, SceneSphere};
@@ -230,19 +230,28 @@ impl Scene {
     /// The BxDF at `hit` and the frame it shades in, seen from `wo`
     /// (pointing back along the arriving ray): the material's
     /// [`FrameRule`] applied ([`crate::shading`]).
-    #[inline]
+    #[inline(always)]
     pub fn shade(&self, hit: &SurfaceHit, wo: Vec3) -> Shading<'_> {
-        let bxdf = self.materials[hit.material as usize].bxdf(hit.uv);
-        let flags = bxdf.flags();
+        // The BxDF (160 bytes, `principled`'s size) is made in its place in
+        // the result, and callers bind it by `ref`: made first and moved
+        // in, or moved out, it was a memcpy call on every hit (1.3% of
+        // the path tracer's time on cornell-box-cg21).
+        let mut s = Shading {
+            bxdf: self.materials[hit.material as usize].bxdf(hit.uv),
+            flags: BxdfFlags::default(),
+            ng: hit.ng,
+            frame: Frame { x: Vec3::X, y: Vec3::Y, z: Vec3::Z },
+        };
+        s.flags = s.bxdf.flags();
         let rule = &self.frame_rules[hit.material as usize];
-        let (ng, frame) = if rule.is_plain() {
-            let (ng, ns) = hit.oriented_normals(wo, flags.transmission);
+        (s.ng, s.frame) = if rule.is_plain() {
+            let (ng, ns) = hit.oriented_normals(wo, s.flags.transmission);
             (ng, Frame::from_z(ns))
         } else {
             let derivatives = self.uv_derivatives(hit.prim);
-            rule.frame(hit.ng, hit.ns, hit.uv, derivatives, wo, flags.transmission)
+            rule.frame(hit.ng, hit.ns, hit.uv, derivatives, wo, s.flags.transmission)
         };
-        Shading { bxdf, flags, ng, frame }
+        s
     }
 
     /// ∂p/∂u and ∂p/∂v of triangle `prim` from its UVs, `None` without

@@ -85,6 +85,10 @@ macro_rules! builtin_bxdfs {
             fn flags(&self) -> BxdfFlags {
                 match self { $(Bxdf::$variant(b) => b.flags(),)+ Bxdf::Plugin(b) => b.flags() }
             }
+            #[inline]
+            fn chooses_lobe(&self) -> bool {
+                match self { $(Bxdf::$variant(b) => b.chooses_lobe(),)+ Bxdf::Plugin(b) => b.chooses_lobe() }
+            }
         }
 
         impl Material {

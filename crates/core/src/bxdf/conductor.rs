@@ -47,6 +47,12 @@ impl BxdfModel for ConductorBxdf {
         Some(BsdfSample { wi, f, pdf: 1.0, delta: true, eta: 1.0 })
     }
 
+    // One lobe: `uc` is not read, so the integrators skip that draw
+    // (the conformance suite's `consistency` check holds it to that).
+    fn chooses_lobe(&self) -> bool {
+        false
+    }
+
     fn pdf(&self, _: Vec3, _: Vec3, _: TransportMode) -> f32 {
         0.0
     }

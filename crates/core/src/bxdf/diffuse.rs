@@ -54,6 +54,10 @@ impl BxdfModel for DiffuseBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: true, transmission: false, specular_only: false }
     }
+
+    fn chooses_lobe(&self) -> bool {
+        false
+    }
 }
 
 impl BuiltinMaterial for DiffuseMaterial {

@@ -43,6 +43,10 @@ impl BxdfModel for MirrorBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: true, transmission: false, specular_only: true }
     }
+
+    fn chooses_lobe(&self) -> bool {
+        false
+    }
 }
 
 impl BuiltinMaterial for MirrorMaterial {

@@ -113,6 +113,13 @@ pub trait BxdfModel {
     fn sample_f(&self, wo: Vec3, uc: f32, u: [f32; 2], mode: TransportMode) -> Option<BsdfSample>;
     fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32;
     fn flags(&self) -> BxdfFlags;
+    /// Whether `sample_f` reads `uc`. A BxDF of one lobe says `false`, and
+    /// the integrators then skip that draw (a Sobol' draw costs as much as
+    /// a BSDF sample of a Lambert surface); the conformance suite checks
+    /// that such a BxDF's samples do not depend on `uc`.
+    fn chooses_lobe(&self) -> bool {
+        true
+    }
 }
 
 #[inline]

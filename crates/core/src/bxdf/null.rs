@@ -41,6 +41,10 @@ impl BxdfModel for NullBxdf {
     fn flags(&self) -> BxdfFlags {
         BxdfFlags { reflection: false, transmission: true, specular_only: true }
     }
+
+    fn chooses_lobe(&self) -> bool {
+        false
+    }
 }
 
 impl BuiltinMaterial for NullMaterial {

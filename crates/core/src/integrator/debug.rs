@@ -7,10 +7,9 @@
 //! | `depth` | distance to the first hit along the ray, in scene units (0 where the ray escapes) |
 
 use super::{render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
-use crate::bxdf::{BxdfModel, TransportMode};
+use crate::bxdf::TransportMode;
 use crate::film::Film;
 use crate::math::{Ray, Rgb};
-use crate::sampler::layout::{bounce, Slot};
 use crate::sampler::Sampler;
 use crate::registry::{CheckedParams, Conformance, ParamSpec};
 use crate::scene::Scene;
@@ -55,9 +54,7 @@ impl PixelIntegrator for DebugIntegrator {
             DebugView::Albedo => {
                 let Shading { bxdf, frame, .. } = scene.shade(&hit, -ray.d);
                 let wo = frame.to_local(-ray.d);
-                sampler.set_dimension(bounce(0, Slot::Lobe));
-                let uc = sampler.next_1d();
-                match bxdf.sample_f(wo, uc, sampler.next_2d(), TransportMode::Radiance) {
+                match super::sample_bsdf(&bxdf, wo, sampler, 0, TransportMode::Radiance) {
                     Some(s) => s.f * (s.wi.z.abs() / s.pdf),
                     None => Rgb::BLACK,
                 }

@@ -53,6 +53,7 @@ pub struct IntegratorContext {
     pub max_depth: Option<u32>,
 }
 
+use crate::bxdf::{BsdfSample, Bxdf, BxdfModel, TransportMode};
 use crate::film::{Film, Splats, Tile};
 use crate::math::{Ray, Rgb, Vec3};
 use crate::sampler::{layout, Sampler};
@@ -198,6 +199,30 @@ pub fn choose_light(
         sampler.next_1d()
     };
     Some((light, pmf, [u0, uv]))
+}
+
+/// A BSDF sample at the vertex after `depth` scattering events, drawn at
+/// the bounce's lobe and direction dimensions (`sampler::layout`). A BxDF
+/// of one lobe ([`BxdfModel::chooses_lobe`]) gets no lobe number: the draw
+/// would be thrown away. With `sobol` skipping it changes no other draw
+/// (each has its dimension); `independent` draws in sequence, so the later
+/// numbers of the path shift, which leaves their distribution alone.
+#[inline]
+pub fn sample_bsdf(
+    bxdf: &Bxdf<'_>,
+    wo: Vec3,
+    sampler: &mut Sampler,
+    depth: u32,
+    mode: TransportMode,
+) -> Option<BsdfSample> {
+    let uc = if bxdf.chooses_lobe() {
+        sampler.set_dimension(layout::bounce(depth, layout::Slot::Lobe));
+        sampler.next_1d()
+    } else {
+        0.5
+    };
+    sampler.set_dimension(layout::bounce(depth, layout::Slot::Bsdf));
+    bxdf.sample_f(wo, uc, sampler.next_2d(), mode)
 }
 
 /// The camera ray of sample `s` of `pixel`: the sampler started there,

@@ -246,7 +246,8 @@ impl PathIntegrator {
                 break;
             }
 
-            let Shading { bxdf, flags, ng, frame } = scene.shade(&hit, wo_w);
+            // `ref`: the BxDF stays where `shade` made it (Scene::shade).
+            let Shading { ref bxdf, flags, ng, frame } = scene.shade(&hit, wo_w);
             let ns = frame.z;
             let wo = frame.to_local(wo_w);
             let cos_go = ng.dot(wo_w);
@@ -281,10 +282,7 @@ impl PathIntegrator {
                 }
             }
 
-            sampler.set_dimension(bounce(depth, Slot::Lobe));
-            let uc = sampler.next_1d();
-            let u = sampler.next_2d();
-            let Some(bs) = bxdf.sample_f(wo, uc, u, mode) else { break };
+            let Some(bs) = super::sample_bsdf(bxdf, wo, sampler, depth, mode) else { break };
             let wi_w = frame.to_world(bs.wi);
             let cos_gi = ng.dot(wi_w);
             // Reject samples whose side disagrees between shading and

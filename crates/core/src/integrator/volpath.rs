@@ -217,18 +217,16 @@ impl PixelIntegrator for VolPathIntegrator {
                 break;
             }
             let wo_w = -ray.d;
-            let Shading { bxdf, flags, ng, frame } = scene.shade(&hit, wo_w);
+            // `ref`: the BxDF stays where `shade` made it (Scene::shade).
+            let Shading { ref bxdf, flags, ng, frame } = scene.shade(&hit, wo_w);
             let ns = frame.z;
             let wo = frame.to_local(wo_w);
             let cos_go = ng.dot(wo_w);
             if !flags.specular_only {
-                let v = Vertex::Surface { bxdf: &bxdf, frame, ng, cos_go, wo, hit: &hit };
+                let v = Vertex::Surface { bxdf, frame, ng, cos_go, wo, hit: &hit };
                 l += self.sample_light(scene, &v, ns, medium, &st, depth, &mut rng, sampler, rays);
             }
-            sampler.set_dimension(bounce(depth, Slot::Lobe));
-            let uc = sampler.next_1d();
-            let u = sampler.next_2d();
-            let Some(bs) = bxdf.sample_f(wo, uc, u, TransportMode::Radiance) else { break };
+            let Some(bs) = super::sample_bsdf(bxdf, wo, sampler, depth, TransportMode::Radiance) else { break };
             let wi_w = frame.to_world(bs.wi);
             let cos_gi = ng.dot(wi_w);
             if (bs.wi.z * wo.z > 0.0) != (cos_gi * cos_go > 0.0) || cos_gi == 0.0 {

@@ -12,7 +12,7 @@
 //! | 2, 3 | lens position | thin-lens cameras only (kept free otherwise) |
 //! | `b + 0` | light choice (1D): BDPT's; in `path` and `volpath`, the point's first number for a light chosen with probability below [`REUSE_MIN_PMF`](crate::integrator::REUSE_MIN_PMF) | bounce with light sampling |
 //! | `b + 1, b + 2` | point on the light (2D); in `path` and `volpath` the first number also chooses the light ([`choose_light`](crate::integrator::choose_light)) | same |
-//! | `b + 3` | BSDF lobe (1D) | bounce that samples the BSDF |
+//! | `b + 3` | BSDF lobe (1D) | bounce that samples a BxDF of more than one lobe ([`BxdfModel::chooses_lobe`](crate::bxdf::BxdfModel::chooses_lobe)) |
 //! | `b + 4, b + 5` | BSDF direction (2D) | same |
 //! | `b + 6` | Russian roulette (1D) | after the BSDF sample, once `depth >= rr_depth` |
 //!

@@ -9,7 +9,7 @@
 //! | `furnace` | white furnace: `E[f cos / pdf] <= 1` (importance mode), and `= 1` for BxDFs flagged lossless |
 //! | `reciprocity` | `f(wo, wi) = f(wi, wo)` for reflection pairs |
 //! | `finite` | finite, non-negative outputs and well-formed samples on awkward inputs |
-//! | `consistency` | a sample's `f` and `pdf` equal `f(wo, wi)` and `pdf(wo, wi)` (MIS needs this) |
+//! | `consistency` | a sample's `f` and `pdf` equal `f(wo, wi)` and `pdf(wo, wi)` (MIS needs this); a BxDF that declares one lobe (`chooses_lobe` false) samples the same whatever `uc` |
 //!
 //! Two ways in:
 //! - the unit tests (`tests.rs`) run every check over every case every
@@ -561,8 +561,16 @@ const CONSISTENCY_TOLERANCE: f32 = 1e-2;
 fn check_sample_consistency(bxdf: &impl BxdfModel, wo: Vec3, rng: &mut Pcg32) -> Outcome {
     let mut worst = 0.0f32;
     for _ in 0..PAIRS {
-        let uc = rng.next_f32();
-        let Some(s) = bxdf.sample_f(wo, uc, rng.next_2d(), MODE) else { continue };
+        let (uc, u) = (rng.next_f32(), rng.next_2d());
+        let sample = bxdf.sample_f(wo, uc, u, MODE);
+        if !bxdf.chooses_lobe() {
+            // It declared one lobe: the integrators pass it no lobe number.
+            let other = bxdf.sample_f(wo, rng.next_f32(), u, MODE);
+            if format!("{sample:?}") != format!("{other:?}") {
+                return Err(format!("chooses_lobe() is false, but uc changes the sample: {sample:?} / {other:?}"));
+            }
+        }
+        let Some(s) = sample else { continue };
         if s.delta {
             continue;
         }
