@@ -20,7 +20,7 @@ pub struct BenchArgs {
     /// Time ladder in seconds, comma-separated (instead of --spp).
     #[arg(long, conflicts_with = "spp")]
     pub time: Option<String>,
-    /// Reference EXR (one scene); rendered once and cached when absent.
+    /// Reference EXR (one scene; the file must exist) [default: rendered at --reference-spp and cached in the output folder].
     #[arg(long)]
     pub reference: Option<PathBuf>,
     /// Samples per pixel of a rendered reference.
