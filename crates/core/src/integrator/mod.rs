@@ -23,6 +23,13 @@ builtin_integrators! {
 /// viewer and `--max-depth` set that one control for every integrator.
 pub const MAX_DEPTH_PARAM: &str = "max_depth";
 
+/// Scattering events before Russian roulette may end a path: the default
+/// `rr_depth` of `path` and `volpath`, Mitsuba's. Chosen by time x relMSE
+/// on the course datasets at their depth of 5 (docs/performance.md): 0.77-
+/// 0.88x that of starting at the third event on three of them, 1.04x on
+/// `veach-mis`.
+pub const RR_DEPTH: u32 = 5;
+
 /// The spec of [`MAX_DEPTH_PARAM`], the same for every integrator.
 pub fn max_depth_param() -> crate::registry::ParamSpec {
     use crate::registry::{param, ParamKind, ParamValue};

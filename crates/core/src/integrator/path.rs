@@ -6,7 +6,7 @@
 //! |---|---|---|
 //! | `max_depth` | -1 | scattering events: 0 shows emitters seen directly, 1 adds direct light; -1 takes the scene's render setting (else 5); caustic's N is Mitsuba's `max_depth` N + 1 |
 //! | `strategy` | `mis` | `mis`, `light` (light sampling only) or `bsdf` (BSDF sampling only) |
-//! | `rr_depth` | 3 | scattering events before Russian roulette may end a path |
+//! | `rr_depth` | 5 | scattering events before Russian roulette may end a path ([`RR_DEPTH`](super::RR_DEPTH)) |
 //!
 //! Emitters are handled through [`LightModel`] alone (area lights where a
 //! ray hits an emitting triangle, lights at infinity where it escapes), so
@@ -62,7 +62,7 @@ pub struct PathIntegrator {
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        PathIntegrator { max_depth: 5, strategy: Strategy::Mis, rr_depth: 3, direct_at_first_hit: true }
+        PathIntegrator { max_depth: 5, strategy: Strategy::Mis, rr_depth: super::RR_DEPTH, direct_at_first_hit: true }
     }
 }
 
@@ -85,7 +85,7 @@ impl BuiltinIntegrator for PathIntegrator {
             max_depth_param(),
             param("strategy", ParamKind::String, ParamValue::String("mis".into()), "mis, light (light sampling only) or bsdf (BSDF sampling only)")
                 .choices(&STRATEGIES),
-            param("rr_depth", ParamKind::Int, ParamValue::Int(3), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
+            param("rr_depth", ParamKind::Int, ParamValue::Int(super::RR_DEPTH as i64), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
         ]
     }
 

@@ -4,7 +4,7 @@
 //! | parameter | default | meaning |
 //! |---|---|---|
 //! | `max_depth` | -1 | scattering events, at surfaces and in media alike (the same meaning as `path`'s); -1 takes the scene's render setting (else 5) |
-//! | `rr_depth` | 3 | scattering events before Russian roulette may end a path |
+//! | `rr_depth` | 5 | scattering events before Russian roulette may end a path ([`RR_DEPTH`](super::RR_DEPTH)) |
 //!
 //! **Free flight.** In a medium the ray's next collision is drawn by delta
 //! tracking over the medium's majorant ([`Medium::sample_t_maj`]); at a
@@ -69,7 +69,7 @@ pub struct VolPathIntegrator {
 
 impl Default for VolPathIntegrator {
     fn default() -> Self {
-        VolPathIntegrator { max_depth: 5, rr_depth: 3 }
+        VolPathIntegrator { max_depth: 5, rr_depth: super::RR_DEPTH }
     }
 }
 
@@ -95,7 +95,7 @@ impl BuiltinIntegrator for VolPathIntegrator {
     fn params() -> Vec<ParamSpec> {
         vec![
             max_depth_param(),
-            param("rr_depth", ParamKind::Int, ParamValue::Int(3), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
+            param("rr_depth", ParamKind::Int, ParamValue::Int(super::RR_DEPTH as i64), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
         ]
     }
 
