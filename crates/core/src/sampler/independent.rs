@@ -3,10 +3,10 @@
 //!
 //! The values are exactly those caustic drew before it had samplers: stream
 //! `Pcg32::new(pixel_key(seed, pixel), index)`, drawn in order. Jumps
-//! between dimensions ([`super::Sampler::set_dimension`]) are ignored, so a
-//! path tracer that calls them still reproduces the old images bit for bit;
-//! the values are independent, so which position a draw takes changes
-//! nothing about the estimate. Here "dimension" means the count of values
+//! between dimensions ([`super::Sampler::set_dimension`]) are ignored: the
+//! values are independent, so which position a draw takes changes nothing
+//! about the estimate (a draw skipped, as a one-lobe BxDF's lobe number
+//! is, shifts the later ones). Here "dimension" means the count of values
 //! drawn so far in this sample.
 
 use super::pixel_key;
