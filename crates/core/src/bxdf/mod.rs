@@ -114,9 +114,9 @@ pub trait BxdfModel {
     fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32;
     fn flags(&self) -> BxdfFlags;
     /// Whether `sample_f` reads `uc`. A BxDF of one lobe says `false`, and
-    /// the integrators then skip that draw (a Sobol' draw costs as much as
-    /// a BSDF sample of a Lambert surface); the conformance suite checks
-    /// that such a BxDF's samples do not depend on `uc`.
+    /// the integrators then skip that draw; the conformance suite checks
+    /// that such a BxDF's samples do not depend on `uc`. Plugin BxDFs
+    /// always get the number (`PluginMaterial` has no such declaration).
     fn chooses_lobe(&self) -> bool {
         true
     }
