@@ -126,8 +126,8 @@ pub(crate) fn area_lights<'d>(
 /// `n`) passes within `reach` of its plane inside it: probed along the
 /// normal through its centroid and through the points halfway and 90% of
 /// the way from there to each vertex and each edge's midpoint (13 probes:
-/// a surface under any part of the triangle bigger than a tenth of it is
-/// found).
+/// a surface under the centre, near a corner or under an edge's middle is
+/// found; one under only a thin sliver elsewhere can be missed).
 fn lies_in_another_surface(raw: &Bvh, i: u32, v: &[Vec3; 3], n: Vec3, reach: f32) -> bool {
     let c = (v[0] + v[1] + v[2]) / 3.0;
     let towards = [v[0], v[1], v[2], (v[0] + v[1]) * 0.5, (v[1] + v[2]) * 0.5, (v[2] + v[0]) * 0.5];
