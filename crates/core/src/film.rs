@@ -19,13 +19,19 @@
 //! `sum / count + splat * (width * height) / light_paths`: a splat's
 //! estimate is per light path, and a pass of `spp` samples per pixel that
 //! traces one light path per sample adds `width * height * spp` paths.
-//! Splats are collected per tile ([`Splats`]) and merged in tile order
-//! with the tile, so the image is the same bit for bit on any thread
-//! count, and a cancelled pass counts only the light paths of the tiles
-//! it finished.
+//! Splats are collected per tile ([`Splats`]) and merged after the pass,
+//! bands of rows in parallel; the sums are integers, whose order does not
+//! matter, so the image is the same bit for bit on any thread count, and
+//! a cancelled pass counts only the light paths of the tiles it finished.
 
 use crate::camera::PixelFilter;
 use crate::math::Rgb;
+use std::ops::Range;
+use std::sync::Mutex;
+
+/// Bands of film rows [`Film::merge_splat_lists`] adds to in parallel
+/// (each band's task reads every splat and adds the rows it holds).
+pub const SPLAT_BANDS: u32 = 8;
 
 /// A sum of sample values in units of [`QUANTUM`].
 pub type Fixed = i128;
@@ -136,10 +142,6 @@ impl Splats {
     pub fn is_empty(&self) -> bool {
         self.list.is_empty() && self.light_paths == 0
     }
-
-    fn spread(&self, raster: [f32; 2], f: impl FnMut(usize, f32)) {
-        spread(self.filter, self.width, self.height, raster, f)
-    }
 }
 
 /// Splats summed in place, for a source of far more of them than a list
@@ -175,7 +177,9 @@ impl SplatImage {
             self.sum = vec![[0; 3]; (self.width * self.height) as usize];
         }
         let sum = &mut self.sum;
-        spread(self.filter, self.width, self.height, raster, |i, wgt| add_weighted(&mut sum[i], l, wgt));
+        spread(self.filter, self.width, self.height, raster, 0..self.height, |i, wgt| {
+            add_weighted(&mut sum[i], l, wgt)
+        });
     }
 }
 
@@ -192,16 +196,25 @@ fn add_weighted(d: &mut Fixed3, l: Rgb, wgt: f32) {
     add_rgb(d, Rgb(l.0.map(|v| v * wgt)));
 }
 
-/// Each pixel `filter` gives a sample at `raster` weight in, with that weight.
-fn spread(filter: PixelFilter, width: u32, height: u32, raster: [f32; 2], mut f: impl FnMut(usize, f32)) {
-    let (w, h) = (width as i64, height as i64);
+/// Each pixel of film rows `rows` that `filter` gives a sample at `raster`
+/// weight in, with that weight.
+fn spread(
+    filter: PixelFilter,
+    width: u32,
+    height: u32,
+    raster: [f32; 2],
+    rows: Range<u32>,
+    mut f: impl FnMut(usize, f32),
+) {
+    let w = width as i64;
+    let (row0, row1) = (rows.start as i64, rows.end.min(height) as i64);
     let r = filter.radius();
     // Pixel (px, py) sees a sample at offset raster - (px, py) from its corner.
     let x0 = (raster[0] - 0.5 - r).floor() as i64;
     let x1 = (raster[0] - 0.5 + r).floor() as i64 + 1;
     let y0 = (raster[1] - 0.5 - r).floor() as i64;
     let y1 = (raster[1] - 0.5 + r).floor() as i64 + 1;
-    for py in y0.max(0)..=y1.min(h - 1) {
+    for py in y0.max(row0)..=y1.min(row1 - 1) {
         for px in x0.max(0)..=x1.min(w - 1) {
             let wgt = filter.density(raster[0] - px as f32, raster[1] - py as f32);
             if wgt > 0.0 {
@@ -243,17 +256,39 @@ impl Film {
         Film { width, height, sum: vec![[0; 3]; n], count: vec![0; n], splat: Vec::new(), light_paths: 0 }
     }
 
-    /// Adds a tile's splats (in the order they were made).
-    pub fn merge_splats(&mut self, s: &Splats) {
-        if s.is_empty() {
+    /// Adds many tiles' splats, [`SPLAT_BANDS`] bands of film rows in
+    /// parallel (`parallel(n, f)` calls `f(0..n)`, as
+    /// [`PassContext::parallel`](crate::integrator::PassContext) does): the
+    /// same sums as adding each splat in turn, since the sums are integers
+    /// and their order does not matter. Done in turn on one thread while
+    /// the others waited, the merge after a BDPT pass on cornell-box-cg21
+    /// was 2.8% of the render's CPU time.
+    pub fn merge_splat_lists(&mut self, lists: &[&Splats], parallel: impl FnOnce(usize, &(dyn Fn(usize) + Sync))) {
+        if lists.iter().all(|s| s.is_empty()) {
             return;
         }
+        self.light_paths += lists.iter().map(|s| s.light_paths).sum::<u64>();
         self.splats_allocated();
-        let splat = &mut self.splat;
-        for (raster, l) in &s.list {
-            s.spread(*raster, |i, wgt| add_weighted(&mut splat[i], *l, wgt));
+        if lists.iter().all(|s| s.list.is_empty()) {
+            return;
         }
-        self.light_paths += s.light_paths;
+        let width = self.width as usize;
+        let band_rows = self.height.div_ceil(SPLAT_BANDS).max(1);
+        let bands: Vec<Mutex<&mut [Fixed3]>> =
+            self.splat.chunks_mut(width * band_rows as usize).map(Mutex::new).collect();
+        parallel(bands.len(), &|b| {
+            let mut band = bands[b].lock().unwrap_or_else(|e| e.into_inner());
+            let row0 = b as u32 * band_rows;
+            let rows = row0..row0 + (band.len() / width) as u32;
+            let first = row0 as usize * width;
+            for s in lists {
+                for (raster, l) in &s.list {
+                    spread(s.filter, s.width, s.height, *raster, rows.clone(), |i, wgt| {
+                        add_weighted(&mut band[i - first], *l, wgt)
+                    });
+                }
+            }
+        });
     }
 
     /// Adds a chain's summed splats.
@@ -387,5 +422,42 @@ impl Film {
         self.count.iter_mut().for_each(|c| *c = 0);
         self.splat = Vec::new();
         self.light_paths = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Splats merged in parallel bands, the tasks run in any order, sum to
+    /// what adding them one by one over the whole film gives, bit for bit;
+    /// a film whose height is not a multiple of the band count and splats
+    /// on the bands' edges included.
+    #[test]
+    fn banded_splat_merge_equals_adding_in_turn() {
+        for filter in [PixelFilter::Gaussian { stddev: 0.5 }, PixelFilter::Tent { radius: 1.5 }, PixelFilter::Box] {
+            let (w, h) = (37, 29);
+            let mut lists = [Splats::new(w, h, filter), Splats::new(w, h, filter), Splats::new(w, h, filter)];
+            let mut whole = SplatImage::new(w, h, filter);
+            let mut state = 12345u64;
+            let mut next = || {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (state >> 40) as f32 / (1u64 << 24) as f32
+            };
+            for k in 0..600 {
+                let y = if k % 5 == 0 { (k % 8) as f32 * 4.0 } else { next() * h as f32 };
+                let raster = [next() * w as f32, y];
+                let l = Rgb::new(next(), next() * 3.0, next() * 1e-3);
+                lists[k % 3].add(raster, l);
+                whole.add(raster, l);
+            }
+            for (i, s) in lists.iter_mut().enumerate() {
+                s.light_paths = 10 + i as u64;
+            }
+            let mut film = Film::new(w, h);
+            film.merge_splat_lists(&lists.iter().collect::<Vec<_>>(), |n, f| (0..n).rev().for_each(f));
+            assert_eq!(film.splat_sums(), &whole.sum[..], "{filter:?}");
+            assert_eq!(film.light_paths(), 33);
+        }
     }
 }

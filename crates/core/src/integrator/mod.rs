@@ -258,7 +258,8 @@ const PACKET: usize = 8;
 /// sample's values depend only on (seed, pixel, sample index, dimension)
 /// (`sampler`), so the image is the same bit for bit whatever the thread
 /// count, and samples N..M equal those of a longer render. Splats are
-/// collected per tile and merged with it, in tile order.
+/// collected per tile and summed after the pass
+/// ([`Film::merge_splat_lists`], integers: in any order).
 ///
 /// A panic in a tile is caught here, in the copy of the core the
 /// integrator was compiled with (a plugin's panic cannot cross the host's
@@ -353,15 +354,17 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
         std::panic::resume_unwind(p);
     }
     let mut stats = PassStats { rays: rays.into_inner(), nonfinite: nonfinite.into_inner(), ..Default::default() };
+    let mut finished = Vec::with_capacity(slots.len());
     for slot in slots {
         match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
             (t, splats, true) => {
                 film.merge(&t);
-                film.merge_splats(&splats);
                 stats.samples += (t.w * t.h * ctx.spp) as u64;
+                finished.push(splats);
             }
             _ => stats.cancelled = true,
         }
     }
+    film.merge_splat_lists(&finished.iter().collect::<Vec<_>>(), ctx.parallel);
     stats
 }
