@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! cargo bench --bench rays [-- [MESH.obj ...] [--sphere N] [--rays N] [--reps N]
-//!                              [--threads N] [--configs] [--wide-only] [--set 0|1|2]]
+//!                              [--threads N] [--configs] [--wide-only] [--set 0|1|2] [--dump DIR]]
 //! ```
 //!
 //! | option | default | meaning |
@@ -17,6 +17,7 @@
 //! | `--threads` | 2 | rayon pool tracing 1024-ray chunks |
 //! | `--configs` | off | also W4 / M8 widths and the SSE2 and portable kernels |
 //! | `--wide-only`, `--set` | off, all | profiling aids: only the wide tree, only one set |
+//! | `--dump DIR` | off | also write each mesh and its three ray sets to `DIR` as raw f32 (`scripts/embree_rays.py` traces them with Embree through Mitsuba 3) |
 //!
 //! Rates are printed three ways: per wall second (median), per CPU second
 //! times the thread count (what the pool would do with its cores to
@@ -27,7 +28,7 @@ use caustic::bench::raybench::{brute_closest, mesh, sets};
 use caustic::geometry::{Aabb, BinaryBvh, Bvh, Isa, WideBvhN};
 use caustic::math::{Ray, Vec3};
 use rayon::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 const NAMES: [&str; 3] = ["primary", "incoherent closest", "incoherent any-hit"];
@@ -40,6 +41,7 @@ struct Args {
     configs: bool,
     wide_only: bool,
     sets: [bool; 3],
+    dump: Option<PathBuf>,
 }
 
 enum Source {
@@ -56,6 +58,7 @@ fn parse() -> Result<Args, String> {
         configs: false,
         wide_only: false,
         sets: [true; 3],
+        dump: None,
     };
     let mut it = std::env::args().skip(1);
     let num = |v: Option<String>, name: &str| -> Result<usize, String> {
@@ -71,6 +74,7 @@ fn parse() -> Result<Args, String> {
             "--threads" => a.threads = num(it.next(), "--threads")?.max(1),
             "--configs" => a.configs = true,
             "--wide-only" => a.wide_only = true,
+            "--dump" => a.dump = Some(it.next().ok_or("--dump needs a directory")?.into()),
             "--set" => {
                 let i = num(it.next(), "--set")?;
                 a.sets = [i == 0, i == 1, i == 2];
@@ -304,6 +308,15 @@ fn run(label: &str, tris: &[[Vec3; 3]], a: &Args) {
     let incoherent = sets::incoherent(tris, a.rays, 7);
     let any_hit = sets::any_hit(&incoherent, bounds, 11);
     let rays = [sets::primary(bounds), incoherent, any_hit];
+    if let Some(dir) = &a.dump {
+        match dump(dir, label, tris, &rays) {
+            Ok(stem) => println!("wrote {stem}.tris.f32 and {stem}.{{0,1,2}}.rays.f32"),
+            Err(e) => {
+                eprintln!("rays: --dump {}: {e}", dir.display());
+                std::process::exit(1);
+            }
+        }
+    }
     println!();
     println!(
         "mesh: {label}: {} triangles; rays: {} primary, {} incoherent; {} threads, median of {}; load average {}",
@@ -342,6 +355,35 @@ fn run(label: &str, tris: &[[Vec3; 3]], a: &Args) {
         bad[0].0, bad[0].1, bad[1].0, bad[1].1, bad[2].0, bad[2].1
     );
     println!("load average at end: {}", load_avg());
+}
+
+/// Writes `tris` (9 f32 each) and each ray set (7 f32 each: origin,
+/// direction, t_max; an infinite t_max as f32::MAX) as little-endian raw
+/// f32 under `dir`, named after the mesh; returns the files' common stem.
+fn dump(dir: &Path, label: &str, tris: &[[Vec3; 3]], rays: &[Vec<Ray>; 3]) -> std::io::Result<String> {
+    std::fs::create_dir_all(dir)?;
+    let name: String = Path::new(label)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .collect::<Vec<_>>()
+        .join("_");
+    let stem = dir.join(name);
+    let write = |path: PathBuf, floats: &mut dyn Iterator<Item = f32>| {
+        let bytes: Vec<u8> = floats.flat_map(f32::to_le_bytes).collect();
+        std::fs::write(path, bytes)
+    };
+    write(stem.with_extension("tris.f32"), &mut tris.iter().flatten().flat_map(|v| v.to_array()))?;
+    for (i, set) in rays.iter().enumerate() {
+        let mut floats = set.iter().flat_map(|r| {
+            let (o, d) = (r.o.to_array(), r.d.to_array());
+            [o[0], o[1], o[2], d[0], d[1], d[2], r.t_max.min(f32::MAX)]
+        });
+        write(stem.with_extension(format!("{i}.rays.f32")), &mut floats)?;
+    }
+    Ok(stem.display().to_string())
 }
 
 fn main() {
