@@ -201,6 +201,10 @@ pub struct CameraSample {
     /// area density converted; for a pinhole, whose lens is a point, the
     /// same conversion of a unit "area", as pbrt does).
     pub pdf: f32,
+    /// The camera's own density, per unit solid angle, of the ray from
+    /// `p` along `-wi` ([`Camera::pdf_we`]'s second value, which this
+    /// saves recomputing: the raster position again).
+    pub pdf_dir: f32,
     pub raster: [f32; 2],
 }
 
@@ -271,8 +275,14 @@ impl Camera {
         if self.raster(o, w).is_none() {
             return (0.0, 0.0);
         }
-        let cos = w.dot(self.forward);
-        (1.0 / self.lens_area(), 1.0 / (self.image_plane_area() * cos * cos * cos))
+        (1.0 / self.lens_area(), self.pdf_dir(w.dot(self.forward)))
+    }
+
+    /// The solid-angle density of a camera ray on the film at cosine `cos`
+    /// to the view direction.
+    #[inline]
+    fn pdf_dir(&self, cos: f32) -> f32 {
+        1.0 / (self.image_plane_area() * cos * cos * cos)
     }
 
     /// Samples a point on the lens seen from `p_ref` (`u` picks it; a
@@ -293,7 +303,8 @@ impl Camera {
         let (we, raster) = self.we(p, -wi)?;
         let cos_lens = self.forward.dot(-wi);
         let pdf = dist * dist / (cos_lens * self.lens_area());
-        pdf.is_finite().then_some(CameraSample { p, wi, dist, we, pdf, raster })
+        let pdf_dir = self.pdf_dir(cos_lens);
+        pdf.is_finite().then_some(CameraSample { p, wi, dist, we, pdf, pdf_dir, raster })
     }
 }
 
@@ -348,6 +359,7 @@ mod tests {
             let target = c.generate_ray(10.5, 20.5).at(3.0);
             let s = c.sample_wi(target, [0.5, 0.5]).unwrap();
             assert!((s.raster[0] - 10.5).abs() < 1e-2 && (s.raster[1] - 20.5).abs() < 1e-2, "{:?}", s.raster);
+            assert_eq!(s.pdf_dir, c.pdf_we(s.p, -s.wi).1);
             assert!(c.raster(c.eye, -c.forward()).is_none());
         }
     }

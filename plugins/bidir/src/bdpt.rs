@@ -464,8 +464,7 @@ impl Bdpt {
             return;
         }
         // The camera's pdf of making this vertex, per unit area there.
-        let (_, pdf_dir) = cam.pdf_we(cs.p, -cs.wi);
-        let camera_pdf_a = pdf_dir * v.surf.cos_g(cs.wi) / (cs.dist * cs.dist);
+        let camera_pdf_a = cs.pdf_dir * v.surf.cos_g(cs.wi) / (cs.dist * cs.dist);
         let others = self.mis.to_camera(&v.mis, camera_pdf_a, e.rev);
         let l = v.beta * e.f * (v.surf.cos_s(cs.wi) * cs.we / cs.pdf) * self.weight(others);
         if l.is_black() {
