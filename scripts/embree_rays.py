@@ -12,9 +12,9 @@ prints, as the bench does, build Mtris/s and Mrays/s for the primary set
 (`ray_intersect_preliminary`, coherent), the incoherent set (the same, not
 coherent) and the any-hit set (`ray_test`): medians of `--reps` timed runs
 after one warm-up run that compiles the kernel, per wall second and per
-CPU second times the thread count (the bench's steadier second table). The hit counts beside
-them should be close to the bench's (`hits wide ...`): the two tracers
-disagree only on rays grazing an edge.
+CPU second times the thread count (the bench's steadier second table).
+The hit counts beside them should be close to the bench's (`hits wide
+...`): the two tracers disagree only on rays grazing an edge.
 """
 
 import argparse

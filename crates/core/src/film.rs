@@ -263,7 +263,7 @@ impl Film {
     /// and their order does not matter. Done in turn on one thread while
     /// the others waited, the merge after a BDPT pass on cornell-box-cg21
     /// was 2.8% of the render's CPU time.
-    pub fn merge_splat_lists(&mut self, lists: &[&Splats], parallel: impl FnOnce(usize, &(dyn Fn(usize) + Sync))) {
+    pub fn merge_splat_lists(&mut self, lists: &[Splats], parallel: impl FnOnce(usize, &(dyn Fn(usize) + Sync))) {
         if lists.iter().all(|s| s.is_empty()) {
             return;
         }
@@ -455,7 +455,7 @@ mod tests {
                 s.light_paths = 10 + i as u64;
             }
             let mut film = Film::new(w, h);
-            film.merge_splat_lists(&lists.iter().collect::<Vec<_>>(), |n, f| (0..n).rev().for_each(f));
+            film.merge_splat_lists(&lists, |n, f| (0..n).rev().for_each(f));
             assert_eq!(film.splat_sums(), &whole.sum[..], "{filter:?}");
             assert_eq!(film.light_paths(), 33);
         }

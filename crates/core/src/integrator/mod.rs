@@ -365,6 +365,6 @@ pub fn render_pixel_pass<I: PixelIntegrator>(
             _ => stats.cancelled = true,
         }
     }
-    film.merge_splat_lists(&finished.iter().collect::<Vec<_>>(), ctx.parallel);
+    film.merge_splat_lists(&finished, ctx.parallel);
     stats
 }
