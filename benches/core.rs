@@ -23,9 +23,17 @@
 //!   the lobe, the BSDF sample and the roulette, at their
 //!   `sampler::layout` dimensions, as `path` makes them) for 5
 //!   bounces, `sobol` against `independent`, in samples/s on one thread.
+//! - `light_sampler`: next-event estimation's choice of a light at the
+//!   first hits of a grid of camera rays, taken in random order, one
+//!   thread, in choices/s:
+//!   `choose` with `bvh` (its AVX2 entry points where the CPU has them, and
+//!   the baseline x86-64 ones), `pmf` with `bvh` for the light chosen, and
+//!   `choose` with `power` (a binary search: the baseline), on
+//!   `scenes/many-lights.ron` (6,048 emissive triangles) and `veach-mis`.
 
 use caustic::geometry::Bvh;
 use caustic::integrator::PathIntegrator;
+use caustic::light_sampler::{LightSampler, LightSamplerKind};
 use caustic::math::{offset_ray_origin, warp, Frame, Pcg32, Ray, Vec3};
 use caustic::render::{render, RenderSettings};
 use caustic::sampler::layout::{bounce, Slot};
@@ -286,5 +294,79 @@ fn bench_sampler(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_bvh_build, bench_traversal, bench_render, bench_sampler);
+/// Shading points per iteration of the `light_sampler` group.
+const LIGHT_POINTS: usize = 4096;
+
+fn bench_light_sampler(c: &mut Criterion) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut scenes = vec![("many-lights", root.join("scenes/many-lights.ron"))];
+    if let Some(veach) = datasets().and_then(|d| require(d.join("veach-mis/veach-mis.xml"))) {
+        scenes.push(("veach-mis", veach));
+    }
+    let mut g = c.benchmark_group("light_sampler");
+    g.sample_size(20).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));
+    g.throughput(Throughput::Elements(LIGHT_POINTS as u64));
+    for (name, path) in scenes {
+        let scene = match load_scene(&path) {
+            Ok((s, _)) => s,
+            Err(e) => {
+                eprintln!("notice: cannot load {}: {e}; skipping its light samplers", path.display());
+                continue;
+            }
+        };
+        let cam = &scene.camera;
+        let side = (LIGHT_POINTS as f32).sqrt() as u32;
+        let mut points = Vec::with_capacity(LIGHT_POINTS);
+        let mut rng = Pcg32::new(0x11647, 3);
+        for k in 0.. {
+            if points.len() == LIGHT_POINTS || k == 16 * LIGHT_POINTS {
+                break;
+            }
+            let (i, j) = (k as u32 % side, k as u32 / side % side);
+            let r = cam.generate_ray(
+                (i as f32 + rng.next_f32()) / side as f32 * cam.width as f32,
+                (j as f32 + rng.next_f32()) / side as f32 * cam.height as f32,
+            );
+            if let Some(h) = scene.intersect(&r) {
+                points.push((h.p, facing(h.ns, r.d), rng.next_f32()));
+            }
+        }
+        if points.is_empty() {
+            eprintln!("notice: no camera ray hits {name}; skipping its light samplers");
+            continue;
+        }
+        // In random order: a path tracer's shading points follow one
+        // another across the scene, not along the film.
+        for i in (1..points.len()).rev() {
+            points.swap(i, rng.next_u32() as usize % (i + 1));
+        }
+        let choose = |s: &LightSampler| {
+            let mut sum = 0.0;
+            for &(p, n, u) in &points {
+                if let Some((light, pmf, _)) = s.choose(p, n, u) {
+                    sum += pmf + light as f32;
+                }
+            }
+            sum
+        };
+        let bvh = LightSampler::build(LightSamplerKind::Bvh, &scene.lights, &scene.sphere);
+        let LightSampler::Bvh(tree) = &bvh else { unreachable!() };
+        let baseline = LightSampler::Bvh(tree.clone().without_avx());
+        let power = LightSampler::build(LightSamplerKind::Power, &scene.lights, &scene.sphere);
+        eprintln!("light_sampler: {name}: {} points, {}", points.len(), bvh.describe());
+        g.bench_function(BenchmarkId::new(format!("{name}/choose"), "bvh"), |b| b.iter(|| black_box(choose(&bvh))));
+        g.bench_function(BenchmarkId::new(format!("{name}/choose"), "bvh-baseline-x86-64"), |b| {
+            b.iter(|| black_box(choose(&baseline)))
+        });
+        let chosen: Vec<(Vec3, Vec3, usize)> =
+            points.iter().filter_map(|&(p, n, u)| bvh.sample(p, n, u).map(|(l, _)| (p, n, l))).collect();
+        g.bench_function(BenchmarkId::new(format!("{name}/pmf"), "bvh"), |b| {
+            b.iter(|| black_box(chosen.iter().map(|&(p, n, l)| bvh.pmf(p, n, l)).sum::<f32>()))
+        });
+        g.bench_function(BenchmarkId::new(format!("{name}/choose"), "power"), |b| b.iter(|| black_box(choose(&power))));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_bvh_build, bench_traversal, bench_render, bench_sampler, bench_light_sampler);
 criterion_main!(benches);

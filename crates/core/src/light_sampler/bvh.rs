@@ -36,13 +36,15 @@
 //!   remapped random number) is in f64, so that deep trees keep their
 //!   precision and the sampled and recomputed pmfs agree bit for bit.
 //! - Below depth 32 the build splits by SAH-like cost; deeper, at the
-//!   median, which bounds the depth by 32 + log2(lights) for the 64-bit
-//!   trail.
+//!   median, which bounds the depth by 32 + log2(lights): within the
+//!   63 levels a light's trail holds (a wide level is at least one binary
+//!   one).
 
-use crate::geometry::Aabb;
+use crate::geometry::{Aabb, Isa};
 use crate::light::{Light, LightModel, SceneSphere};
 use crate::math::{Vec3, INV_4PI, PI};
 use glam::Vec4;
+use std::ops::{Add, Div, Mul, Sub};
 
 /// Bounds of a light's (or a node's) position, emission directions and
 /// output.
@@ -179,64 +181,189 @@ impl LightBounds {
     }
 }
 
-/// Four children's bounds side by side (structure of arrays, so that one
-/// SIMD evaluation of the importance serves all four), with the sines and
-/// centres precomputed. Unused lanes have `phi` 0 and importance 0.
+/// Lanes of a node: children tested together.
+const W: usize = 8;
+/// Trail bits per level (W = 2^LANE_BITS).
+const LANE_BITS: u32 = 3;
+/// Levels a word of [`Trail`] holds.
+const PER_WORD: u32 = 64 / LANE_BITS;
+/// Levels a trail holds.
+const TRAIL_LEVELS: u32 = 3 * PER_WORD;
+
+type Lanes = [f32; W];
+
+/// Eight children's bounds side by side (structure of arrays, so that one
+/// SIMD evaluation of the importance serves all eight: one AVX vector, or
+/// two SSE ones), with the sines and centres precomputed. Unused lanes
+/// have `phi` 0 and importance 0.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
 struct Node {
-    cx: Vec4,
-    cy: Vec4,
-    cz: Vec4,
+    cx: Lanes,
+    cy: Lanes,
+    cz: Lanes,
     /// Radius of each bounding sphere, and its square.
-    r: Vec4,
-    r2: Vec4,
+    r: Lanes,
+    r2: Lanes,
     /// The importance inside the bounding sphere: phi / r².
-    inside: Vec4,
-    wx: Vec4,
-    wy: Vec4,
-    wz: Vec4,
-    phi: Vec4,
-    cos_o: Vec4,
-    sin_o: Vec4,
-    cos_e: Vec4,
+    inside: Lanes,
+    wx: Lanes,
+    wy: Lanes,
+    wz: Lanes,
+    phi: Lanes,
+    cos_o: Lanes,
+    sin_o: Lanes,
+    cos_e: Lanes,
     /// 1 where two-sided, else 0.
-    two_sided: Vec4,
+    two_sided: Lanes,
     /// A lane's light (`LEAF` set) or node.
-    child: [u32; 4],
+    child: [u32; W],
 }
 
 /// In `Node::child`: the lane is a light.
 const LEAF: u32 = 1 << 31;
 
 const EMPTY_NODE: Node = Node {
-    cx: Vec4::ZERO,
-    cy: Vec4::ZERO,
-    cz: Vec4::ZERO,
-    r: Vec4::ZERO,
-    r2: Vec4::ZERO,
-    inside: Vec4::ZERO,
-    wx: Vec4::ZERO,
-    wy: Vec4::ZERO,
-    wz: Vec4::ONE,
-    phi: Vec4::ZERO,
-    cos_o: Vec4::ONE,
-    sin_o: Vec4::ZERO,
-    cos_e: Vec4::ONE,
-    two_sided: Vec4::ZERO,
-    child: [LEAF; 4],
+    cx: [0.0; W],
+    cy: [0.0; W],
+    cz: [0.0; W],
+    r: [0.0; W],
+    r2: [0.0; W],
+    inside: [0.0; W],
+    wx: [0.0; W],
+    wy: [0.0; W],
+    wz: [1.0; W],
+    phi: [0.0; W],
+    cos_o: [1.0; W],
+    sin_o: [0.0; W],
+    cos_e: [1.0; W],
+    two_sided: [0.0; W],
+    child: [LEAF; W],
 };
 
-/// Lane-wise square root (SSE on x86-64, where it is baseline).
-#[inline]
-fn sqrt4(v: Vec4) -> Vec4 {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: SSE is part of the x86-64 baseline, so every x86-64 CPU has it.
-    unsafe {
-        Vec4::from(std::arch::x86_64::_mm_sqrt_ps(v.into()))
+/// What [`Node::importance`] computes with: one lane (`f32`, in a loop
+/// over the lanes that LLVM vectorizes where AVX is enabled) or four
+/// (`Vec4`: SSE on x86-64, NEON on aarch64). Every operation is the same
+/// IEEE operation per lane in both, so both give the same bits.
+trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
+    /// Lanes per value.
+    const N: usize;
+    fn load(a: &Lanes, at: usize) -> Self;
+    fn store(self, out: &mut Lanes, at: usize);
+    fn splat(x: f32) -> Self;
+    fn sqrt(self) -> Self;
+    fn abs(self) -> Self;
+    /// The value where above 0, else 0 (NaN to 0).
+    fn pos(self) -> Self;
+    /// The value where below `f32::MAX`, else `f32::MAX`.
+    fn cap(self) -> Self;
+    /// `x` where `a > b`, else `y`.
+    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self;
+    /// `x` where `a <= b`, else `y`.
+    fn if_le(a: Self, b: Self, x: Self, y: Self) -> Self;
+}
+
+impl Lane for f32 {
+    const N: usize = 1;
+    #[inline(always)]
+    fn load(a: &Lanes, at: usize) -> f32 {
+        a[at]
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        Vec4::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt(), v.w.sqrt())
+    #[inline(always)]
+    fn store(self, out: &mut Lanes, at: usize) {
+        out[at] = self;
+    }
+    #[inline(always)]
+    fn splat(x: f32) -> f32 {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f32 {
+        f32::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> f32 {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn pos(self) -> f32 {
+        if self > 0.0 {
+            self
+        } else {
+            0.0
+        }
+    }
+    #[inline(always)]
+    fn cap(self) -> f32 {
+        if self < f32::MAX {
+            self
+        } else {
+            f32::MAX
+        }
+    }
+    #[inline(always)]
+    fn if_gt(a: f32, b: f32, x: f32, y: f32) -> f32 {
+        if a > b {
+            x
+        } else {
+            y
+        }
+    }
+    #[inline(always)]
+    fn if_le(a: f32, b: f32, x: f32, y: f32) -> f32 {
+        if a <= b {
+            x
+        } else {
+            y
+        }
+    }
+}
+
+impl Lane for Vec4 {
+    const N: usize = 4;
+    #[inline(always)]
+    fn load(a: &Lanes, at: usize) -> Vec4 {
+        Vec4::from_slice(&a[at..at + 4])
+    }
+    #[inline(always)]
+    fn store(self, out: &mut Lanes, at: usize) {
+        self.write_to_slice(&mut out[at..at + 4]);
+    }
+    #[inline(always)]
+    fn splat(x: f32) -> Vec4 {
+        Vec4::splat(x)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Vec4 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of the x86-64 baseline.
+        unsafe {
+            Vec4::from(std::arch::x86_64::_mm_sqrt_ps(self.into()))
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            Vec4::new(self.x.sqrt(), self.y.sqrt(), self.z.sqrt(), self.w.sqrt())
+        }
+    }
+    #[inline(always)]
+    fn abs(self) -> Vec4 {
+        Vec4::abs(self)
+    }
+    #[inline(always)]
+    fn pos(self) -> Vec4 {
+        Vec4::select(self.cmpgt(Vec4::ZERO), self, Vec4::ZERO)
+    }
+    #[inline(always)]
+    fn cap(self) -> Vec4 {
+        Vec4::select(self.cmplt(Vec4::splat(f32::MAX)), self, Vec4::splat(f32::MAX))
+    }
+    #[inline(always)]
+    fn if_gt(a: Vec4, b: Vec4, x: Vec4, y: Vec4) -> Vec4 {
+        Vec4::select(a.cmpgt(b), x, y)
+    }
+    #[inline(always)]
+    fn if_le(a: Vec4, b: Vec4, x: Vec4, y: Vec4) -> Vec4 {
+        Vec4::select(a.cmple(b), x, y)
     }
 }
 
@@ -259,55 +386,106 @@ impl Node {
     /// How much of each lane's light can reach `p` (normal `n`, zero for
     /// none), up to a common factor; 0 when none can (module doc). θ − φ
     /// clamped at 0 is formed from cosines and sines, as pbrt does.
-    #[inline]
-    fn importance(&self, p: Vec3, n: Vec3) -> Vec4 {
-        let (zero, one) = (Vec4::ZERO, Vec4::ONE);
-        let (dx, dy, dz) = (Vec4::splat(p.x) - self.cx, Vec4::splat(p.y) - self.cy, Vec4::splat(p.z) - self.cz);
-        let d2 = dx * dx + dy * dy + dz * dz;
-        let inv_d = sqrt4(d2).recip();
-        let inv_d2 = inv_d * inv_d;
-        let cos_w = (self.wx * dx + self.wy * dy + self.wz * dz) * inv_d;
-        let cos_w = Vec4::select(self.two_sided.cmpgt(zero), cos_w.abs(), cos_w);
-        let sin_w = sqrt4((one - cos_w * cos_w).max(zero));
-        // The cone from p that holds the bounding sphere.
-        let sin_b = self.r * inv_d;
-        let cos_b = sqrt4((one - sin_b * sin_b).max(zero));
-        // θx = θw − θo, then θ' = θx − θb.
-        let within = cos_w.cmpgt(self.cos_o);
-        let cos_x = Vec4::select(within, one, cos_w * self.cos_o + sin_w * self.sin_o);
-        let sin_x = Vec4::select(within, zero, sin_w * self.cos_o - cos_w * self.sin_o);
-        let cos_p = Vec4::select(cos_x.cmpgt(cos_b), one, cos_x * cos_b + sin_x * sin_b);
-        let mut outside = self.phi * cos_p * inv_d2;
-        if n != Vec3::ZERO {
-            let cos_i = ((dx * n.x + dy * n.y + dz * n.z) * inv_d).abs();
-            let sin_i = sqrt4((one - cos_i * cos_i).max(zero));
-            outside *= Vec4::select(cos_i.cmpgt(cos_b), one, cos_i * cos_b + sin_i * sin_b);
+    ///
+    /// The operations have no branches, and each lane gets the same ones in
+    /// the same order whatever `V` is, so the same bits: the AVX entry
+    /// points use `f32` lanes, which LLVM makes one AVX vector of, and the
+    /// others `Vec4` (on baseline x86-64 LLVM leaves the `f32` loop scalar).
+    #[inline(always)]
+    fn importance<V: Lane>(&self, p: Vec3, n: Vec3) -> Lanes {
+        let has_n = n != Vec3::ZERO;
+        let (zero, one) = (V::splat(0.0), V::splat(1.0));
+        let mut out = [0.0; W];
+        for at in (0..W).step_by(V::N) {
+            let l = |a: &Lanes| V::load(a, at);
+            let (dx, dy, dz) = (V::splat(p.x) - l(&self.cx), V::splat(p.y) - l(&self.cy), V::splat(p.z) - l(&self.cz));
+            let d2 = dx * dx + dy * dy + dz * dz;
+            // Sines from d² and the projections rather than from the
+            // cosines, so that no square root waits for another.
+            let wd = l(&self.wx) * dx + l(&self.wy) * dy + l(&self.wz) * dz;
+            let nd = dx * V::splat(n.x) + dy * V::splat(n.y) + dz * V::splat(n.z);
+            let inv_d2 = one / d2;
+            let inv_d = d2.sqrt() * inv_d2;
+            let cos_w = wd * inv_d;
+            let cos_w = V::if_gt(l(&self.two_sided), zero, cos_w.abs(), cos_w);
+            let sin_w = (d2 - wd * wd).pos().sqrt() * inv_d;
+            // The cone from p that holds the bounding sphere.
+            let sin_b = l(&self.r) * inv_d;
+            let cos_b = (one - l(&self.r2) * inv_d2).pos().sqrt();
+            // θx = θw − θo, then θ' = θx − θb.
+            let (cos_o, sin_o) = (l(&self.cos_o), l(&self.sin_o));
+            let cos_x = V::if_gt(cos_w, cos_o, one, cos_w * cos_o + sin_w * sin_o);
+            let sin_x = V::if_gt(cos_w, cos_o, zero, sin_w * cos_o - cos_w * sin_o);
+            let cos_p = V::if_gt(cos_x, cos_b, one, cos_x * cos_b + sin_x * sin_b);
+            // θ'ᵢ likewise against the normal (a factor of 1 without one).
+            let cos_i = (nd * inv_d).abs();
+            let sin_i = (d2 - nd * nd).pos().sqrt() * inv_d;
+            let facing = if has_n { V::if_gt(cos_i, cos_b, one, cos_i * cos_b + sin_i * sin_b) } else { one };
+            let outside = (l(&self.phi) * inv_d2) * (cos_p * facing);
+            let outside = V::if_le(cos_p, l(&self.cos_e), zero, outside);
+            // Inside the bounding sphere every direction is possible.
+            let v = V::if_le(d2, l(&self.r2), l(&self.inside), outside);
+            // NaN (a NaN point) and negative zero to 0, infinity to the largest float.
+            v.pos().cap().store(&mut out, at);
         }
-        let outside = Vec4::select(cos_p.cmple(self.cos_e), zero, outside);
-        // Inside the bounding sphere every direction is possible.
-        let v = Vec4::select(d2.cmple(self.r2), self.inside, outside);
-        // NaN (a NaN point) and negative zero to 0, infinity to the largest float.
-        Vec4::select(v.cmpgt(zero), v.min(Vec4::splat(f32::MAX)), zero)
+        out
     }
 
-    /// The probability of descending into each lane from this node;
-    /// `None` at the root when no lane can reach the point. Below the root,
-    /// a node whose bounds could reach the point may have children none of
-    /// which can (the union's bounds are looser): the choice falls back to
-    /// their power there, so that the descent never stops halfway and the
-    /// pmf sums to 1.
-    #[inline]
-    fn choice(&self, p: Vec3, n: Vec3, root: bool) -> Option<([f64; 4], f64)> {
-        let imp = self.importance(p, n).to_array().map(f64::from);
-        let sum: f64 = imp.iter().sum();
+    /// The probability weights of descending into each lane from this
+    /// node, and their sum; `None` at the root when no lane can reach the
+    /// point. Below the root, a node whose bounds could reach the point may
+    /// have children none of which can (the union's bounds are looser): the
+    /// choice falls back to their power there, so that the descent never
+    /// stops halfway and the pmf sums to 1.
+    #[inline(always)]
+    fn choice<V: Lane>(&self, p: Vec3, n: Vec3, root: bool) -> Option<([f64; W], f64)> {
+        let imp = self.importance::<V>(p, n).map(f64::from);
+        let sum = sum8(&imp);
         if sum > 0.0 {
             return Some((imp, sum));
         }
         if root {
             return None;
         }
-        let phi = self.phi.to_array().map(f64::from);
-        Some((phi, phi.iter().sum()))
+        let phi = self.phi.map(f64::from);
+        Some((phi, sum8(&phi)))
+    }
+}
+
+/// The running sums of the lanes' weights, formed in a tree of additions
+/// (log2 W deep rather than W - 1); the last is their sum.
+#[inline(always)]
+fn prefix(w: &[f64; W]) -> [f64; W] {
+    let mut ends = [0.0; W];
+    let (s01, s23) = (w[0] + w[1], w[2] + w[3]);
+    let s03 = s01 + s23;
+    ends[..4].copy_from_slice(&[w[0], s01, s01 + w[2], s03]);
+    if W == 8 {
+        let (s45, s67) = (w[4] + w[5], w[6] + w[7]);
+        ends[4..].copy_from_slice(&[s03 + w[4], s03 + s45, s03 + (s45 + w[6]), s03 + (s45 + s67)]);
+    }
+    ends
+}
+
+#[inline(always)]
+fn sum8(w: &[f64; W]) -> f64 {
+    prefix(w)[W - 1]
+}
+
+/// The lanes taken from the root to a light, `LANE_BITS` per level.
+#[derive(Clone, Copy, Debug, Default)]
+struct Trail([u64; 3]);
+
+impl Trail {
+    fn with(mut self, depth: u32, lane: usize) -> Trail {
+        debug_assert!(depth < TRAIL_LEVELS, "a trail holds {TRAIL_LEVELS} levels");
+        self.0[(depth / PER_WORD) as usize] |= (lane as u64) << (LANE_BITS * (depth % PER_WORD));
+        self
+    }
+
+    #[inline]
+    fn lane(&self, depth: u32) -> usize {
+        ((self.0[(depth / PER_WORD) as usize] >> (LANE_BITS * (depth % PER_WORD))) & (W as u64 - 1)) as usize
     }
 }
 
@@ -318,9 +496,8 @@ enum Place {
     Absent,
     /// Chosen beside the tree.
     Infinite,
-    /// In the tree: bits 2k and 2k + 1 of the trail are the lane taken at
-    /// depth k.
-    Tree(u128),
+    /// In the tree, by the lanes taken at each level.
+    Tree(Trail),
 }
 
 #[derive(Clone, Debug, Default)]
@@ -329,15 +506,18 @@ pub struct BvhLightSampler {
     nodes: Vec<Node>,
     infinite: Vec<u32>,
     places: Vec<Place>,
+    /// The descent runs in the `avx2` entry points (the CPU has AVX2).
+    pub(crate) avx: bool,
 }
 
 const BUCKETS: usize = 12;
 /// Below it the build splits by cost; from it, at the median.
 const COST_DEPTH: u32 = 32;
 const ONE_MINUS_EPSILON: f64 = 1.0 - f64::EPSILON / 2.0;
+/// `sample_many` sorts this many numbers on the stack; more in a `Vec`.
+const MANY_ON_STACK: usize = 32;
 
-/// The binary tree the build makes, before it is collapsed to four-wide
-/// nodes.
+/// The binary tree the build makes, before it is collapsed to wide nodes.
 struct Binary {
     lb: LightBounds,
     /// A leaf's light, or an interior node's children.
@@ -349,9 +529,26 @@ enum BinaryKind {
     Inner(usize, usize),
 }
 
+/// The descent's entry points, each compiled twice: for baseline x86-64
+/// and with AVX2 enabled (the same operations, so the same bits: see
+/// [`Node::importance`]), chosen by `BvhLightSampler::avx`.
+macro_rules! dispatch {
+    ($self:ident . $base:ident / $avx:ident ( $($arg:expr),* )) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            if $self.avx {
+                // SAFETY: `avx` is only set where the CPU has AVX2.
+                return unsafe { $self.$avx($($arg),*) };
+            }
+        }
+        $self.$base($($arg),*)
+    }};
+}
+
 impl BvhLightSampler {
     pub fn new(lights: &[Light], sphere: &SceneSphere) -> BvhLightSampler {
-        let mut s = BvhLightSampler { places: vec![Place::Absent; lights.len()], ..Default::default() };
+        let avx = matches!(crate::geometry::Isa::detect(), Isa::Avx512 | Isa::Avx2);
+        let mut s = BvhLightSampler { places: vec![Place::Absent; lights.len()], avx, ..Default::default() };
         let mut leaves = Vec::new();
         for (i, l) in lights.iter().enumerate() {
             if let Some(lb) = LightBounds::of(l, sphere) {
@@ -365,17 +562,24 @@ impl BvhLightSampler {
             let mut binary = Vec::with_capacity(2 * leaves.len() - 1);
             let root = build_binary(&mut binary, &mut leaves, 0);
             // A single light makes a root with one lane.
-            s.collapse(&binary, vec![root], 0, 0);
+            s.collapse(&binary, vec![root], Trail::default(), 0);
         }
         s
     }
 
-    /// Makes the four-wide node over `lanes` (binary nodes) and everything
+    /// The same sampler with the descent in its baseline x86-64 entry
+    /// points whatever the CPU has: the same answers bit for bit (a test
+    /// checks), for comparing the two.
+    pub fn without_avx(mut self) -> BvhLightSampler {
+        self.avx = false;
+        self
+    }
+
+    /// Makes the wide node over `lanes` (binary nodes) and everything
     /// below, at the end of `nodes`; returns its index. Interior lanes are
-    /// opened, the largest first, until there are four.
-    fn collapse(&mut self, binary: &[Binary], mut lanes: Vec<usize>, trail: u128, depth: u32) -> u32 {
-        debug_assert!(depth < 64, "the trail holds 64 levels");
-        while lanes.len() < 4 {
+    /// opened, the largest first, until there are `W`.
+    fn collapse(&mut self, binary: &[Binary], mut lanes: Vec<usize>, trail: Trail, depth: u32) -> u32 {
+        while lanes.len() < W {
             let open = lanes
                 .iter()
                 .enumerate()
@@ -390,7 +594,7 @@ impl BvhLightSampler {
         let at = self.nodes.len();
         self.nodes.push(EMPTY_NODE);
         for (lane, &b) in lanes.iter().enumerate() {
-            let t = trail | (lane as u128) << (2 * depth);
+            let t = trail.with(depth, lane);
             let child = match binary[b].kind {
                 BinaryKind::Leaf(light) => {
                     self.places[light as usize] = Place::Tree(t);
@@ -407,7 +611,7 @@ impl BvhLightSampler {
         self.nodes.is_empty() && self.infinite.is_empty()
     }
 
-    /// Four-wide nodes in the tree.
+    /// Wide nodes in the tree.
     pub fn len(&self) -> usize {
         self.nodes.len()
     }
@@ -440,6 +644,21 @@ impl BvhLightSampler {
     /// [`Self::sample`] with `u` remapped ([`super::LightSampler::choose`]).
     #[inline]
     pub fn choose(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32, f32)> {
+        dispatch!(self.choose_base / choose_avx(p, n, u))
+    }
+
+    fn choose_base(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32, f32)> {
+        self.choose_in::<Vec4>(p, n, u)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn choose_avx(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32, f32)> {
+        self.choose_in::<f32>(p, n, u)
+    }
+
+    #[inline(always)]
+    fn choose_in<V: Lane>(&self, p: Vec3, n: Vec3, u: f32) -> Option<(usize, f32, f32)> {
         if self.is_empty() {
             return None;
         }
@@ -461,7 +680,7 @@ impl BvhLightSampler {
         let mut i = 0;
         loop {
             let node = &self.nodes[i];
-            let (weights, sum) = node.choice(p, n, i == 0)?;
+            let (weights, sum) = node.choice::<V>(p, n, i == 0)?;
             let lane;
             (lane, u) = pick(&weights, sum, u);
             let pk = weights[lane] / sum;
@@ -487,7 +706,15 @@ impl BvhLightSampler {
         }
         let (one, tree) = self.shares();
         let p_inf = 1.0 - tree as f64;
-        let mut work: Vec<(f64, u32)> = Vec::with_capacity(us.len());
+        let mut stack = [(0.0, 0); MANY_ON_STACK];
+        let mut heap = Vec::new();
+        let work: &mut [(f64, u32)] = if us.len() <= MANY_ON_STACK {
+            &mut stack
+        } else {
+            heap.resize(us.len(), (0.0, 0));
+            &mut heap
+        };
+        let mut len = 0;
         for (j, &u) in us.iter().enumerate() {
             let u = u as f64;
             if u < p_inf {
@@ -495,22 +722,62 @@ impl BvhLightSampler {
                 let i = ((u / p_inf * k as f64) as usize).min(k - 1);
                 out[j] = Some((self.infinite[i] as usize, one));
             } else if !self.nodes.is_empty() {
-                work.push((((u - p_inf) / tree as f64).min(ONE_MINUS_EPSILON), j as u32));
+                work[len] = (((u - p_inf) / tree as f64).min(ONE_MINUS_EPSILON), j as u32);
+                len += 1;
             }
         }
+        let work = &mut work[..len];
         work.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        self.descend(0, tree as f64, p, n, &mut work, out);
+        if !work.is_empty() {
+            dispatch!(self.descend_base / descend_avx(0, tree as f64, p, n, work, out))
+        }
+    }
+
+    fn descend_base(
+        &self,
+        i: usize,
+        pmf: f64,
+        p: Vec3,
+        n: Vec3,
+        work: &mut [(f64, u32)],
+        out: &mut [Option<(usize, f32)>],
+    ) {
+        self.descend_in::<false>(i, pmf, p, n, work, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn descend_avx(
+        &self,
+        i: usize,
+        pmf: f64,
+        p: Vec3,
+        n: Vec3,
+        work: &mut [(f64, u32)],
+        out: &mut [Option<(usize, f32)>],
+    ) {
+        self.descend_in::<true>(i, pmf, p, n, work, out)
     }
 
     /// The numbers of `work` (sorted) below node `i`, reached with
-    /// probability `pmf`.
-    fn descend(&self, i: usize, pmf: f64, p: Vec3, n: Vec3, work: &mut [(f64, u32)], out: &mut [Option<(usize, f32)>]) {
+    /// probability `pmf`; recursing through the AVX entry point or not.
+    #[inline(always)]
+    fn descend_in<const AVX: bool>(
+        &self,
+        i: usize,
+        pmf: f64,
+        p: Vec3,
+        n: Vec3,
+        work: &mut [(f64, u32)],
+        out: &mut [Option<(usize, f32)>],
+    ) {
         let node = &self.nodes[i];
-        let Some((weights, sum)) = node.choice(p, n, i == 0) else { return };
+        let choice = if AVX { node.choice::<f32>(p, n, i == 0) } else { node.choice::<Vec4>(p, n, i == 0) };
+        let Some((weights, sum)) = choice else { return };
         // The lane is non-decreasing along sorted numbers and the rescaled
         // numbers stay sorted within a lane, so each lane's numbers are one
         // run that goes down together.
-        let mut counts = [0usize; 4];
+        let mut counts = [0usize; W];
         for w in work.iter_mut() {
             let lane;
             (lane, w.0) = pick(&weights, sum, w.0);
@@ -530,25 +797,48 @@ impl BvhLightSampler {
                     out[j as usize] = Some(((child & !LEAF) as usize, pmf as f32));
                 }
             } else {
-                self.descend(child as usize, pmf, p, n, run, out);
+                #[cfg(target_arch = "x86_64")]
+                if AVX {
+                    // SAFETY: `AVX` is only true below `descend_avx`, which
+                    // runs where the CPU has AVX2.
+                    unsafe { self.descend_avx(child as usize, pmf, p, n, run, out) };
+                    continue;
+                }
+                self.descend_base(child as usize, pmf, p, n, run, out);
             }
         }
     }
 
     #[inline]
     pub fn pmf(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
-        let mut trail = match self.places.get(light) {
+        dispatch!(self.pmf_base / pmf_avx(p, n, light))
+    }
+
+    fn pmf_base(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+        self.pmf_in::<Vec4>(p, n, light)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pmf_avx(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+        self.pmf_in::<f32>(p, n, light)
+    }
+
+    #[inline(always)]
+    fn pmf_in<V: Lane>(&self, p: Vec3, n: Vec3, light: usize) -> f32 {
+        let trail = match self.places.get(light) {
             None | Some(Place::Absent) => return 0.0,
             Some(Place::Infinite) => return self.shares().0,
             Some(Place::Tree(t)) => *t,
         };
         let mut pmf = self.shares().1 as f64;
         let mut i = 0;
+        let mut depth = 0;
         loop {
             let node = &self.nodes[i];
-            let Some((weights, sum)) = node.choice(p, n, i == 0) else { return 0.0 };
-            let lane = (trail & 3) as usize;
-            trail >>= 2;
+            let Some((weights, sum)) = node.choice::<V>(p, n, i == 0) else { return 0.0 };
+            let lane = trail.lane(depth);
+            depth += 1;
             let pk = weights[lane] / sum;
             if !(pk > 0.0) {
                 return 0.0;
@@ -566,8 +856,12 @@ impl BvhLightSampler {
 /// The lane a number in [0, 1) falls in by `weights` (summing to `sum`),
 /// and the number rescaled to [0, 1) within it; the last lane that can be
 /// chosen should rounding leave the number past the end.
-#[inline]
-fn pick(weights: &[f64; 4], sum: f64, u: f64) -> (usize, f64) {
+///
+/// A scan with a branch per lane, on purpose: the descent is one chain of
+/// dependent loads and arithmetic, and a predicted branch lets the next
+/// node's work start before this node's importance is known.
+#[inline(always)]
+fn pick(weights: &[f64; W], sum: f64, u: f64) -> (usize, f64) {
     let target = u * sum;
     let (mut lane, mut start, mut acc) = (0, 0.0, 0.0);
     for (k, &w) in weights.iter().enumerate() {

@@ -94,8 +94,12 @@ fn sample_many_answers_as_sample_does_bit_for_bit() {
             // Random numbers, repeats, and the ends of [0, 1).
             let mut us: Vec<f32> = (0..37).map(|_| rng.next_f32()).collect();
             us.extend([0.0, 0.0, us[3], 1.0 - f32::EPSILON / 2.0]);
+            // More numbers than `sample_many` sorts on the stack, then fewer.
             let mut out = vec![None; us.len()];
             s.sample_many(p, n, &us, &mut out);
+            let mut few = [None; 5];
+            s.sample_many(p, n, &us[..5], &mut few);
+            assert_eq!(few, out[..5], "{kind:?} at {p}, {n}");
             for (&u, got) in us.iter().zip(&out) {
                 let want = s.sample(p, n, u);
                 assert_eq!(
@@ -106,6 +110,37 @@ fn sample_many_answers_as_sample_does_bit_for_bit() {
             }
         }
     }
+}
+
+/// The BVH's descent gives the same bits in its AVX2 entry points and its
+/// baseline ones (the same IEEE operations per lane, in one AVX vector or
+/// two SSE ones). Where the CPU has no AVX2 both are the baseline.
+#[test]
+fn bvh_descent_is_the_same_with_and_without_avx() {
+    let lights = mixed_lights(500, 12);
+    let avx = BvhLightSampler::new(&lights, &SPHERE);
+    let base = avx.clone().without_avx();
+    let mut rng = Pcg32::new(21, 5);
+    let mut checked = 0;
+    for (p, n) in points(300, 13) {
+        let us: Vec<f32> = (0..8).map(|_| rng.next_f32()).collect();
+        for &u in &us {
+            let (a, b) = (avx.choose(p, n, u), base.choose(p, n, u));
+            assert_eq!(
+                a.map(|(i, q, r)| (i, q.to_bits(), r.to_bits())),
+                b.map(|(i, q, r)| (i, q.to_bits(), r.to_bits()))
+            );
+            checked += a.is_some() as usize;
+        }
+        for light in 0..lights.len() {
+            assert_eq!(avx.pmf(p, n, light).to_bits(), base.pmf(p, n, light).to_bits(), "light {light} at {p}, {n}");
+        }
+        let (mut a, mut b) = ([None; 8], [None; 8]);
+        avx.sample_many(p, n, &us, &mut a);
+        base.sample_many(p, n, &us, &mut b);
+        assert_eq!(a, b);
+    }
+    assert!(checked > 2000, "{checked} choices made");
 }
 
 /// `choose` is `sample` plus the number stretched over the chosen light's
@@ -216,7 +251,7 @@ fn bvh_depth_stays_within_the_trail_on_skewed_powers() {
         .collect();
     let s = BvhLightSampler::new(&lights, &SPHERE);
     let depth = s.depth();
-    assert!(depth <= 64, "depth {depth}");
+    assert!(depth <= 63, "depth {depth}");
     for (p, n) in points(20, 9) {
         let sum: f64 = (0..lights.len()).map(|i| s.pmf(p, n, i) as f64).sum();
         assert!((sum - 1.0).abs() < 1e-4, "at {p}: {sum}");
