@@ -529,6 +529,14 @@ enum BinaryKind {
     Inner(usize, usize),
 }
 
+/// What a `sample_many` descent answers for: the shading point and normal,
+/// and one output per number.
+struct Many<'a> {
+    p: Vec3,
+    n: Vec3,
+    out: &'a mut [Option<(usize, f32)>],
+}
+
 /// The descent's entry points, each compiled twice: for baseline x86-64
 /// and with AVX2 enabled (the same operations, so the same bits: see
 /// [`Node::importance`]), chosen by `BvhLightSampler::avx`.
@@ -729,48 +737,26 @@ impl BvhLightSampler {
         let work = &mut work[..len];
         work.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         if !work.is_empty() {
-            dispatch!(self.descend_base / descend_avx(0, tree as f64, p, n, work, out))
+            let q = &mut Many { p, n, out };
+            dispatch!(self.descend_base / descend_avx(0, tree as f64, work, q))
         }
     }
 
-    fn descend_base(
-        &self,
-        i: usize,
-        pmf: f64,
-        p: Vec3,
-        n: Vec3,
-        work: &mut [(f64, u32)],
-        out: &mut [Option<(usize, f32)>],
-    ) {
-        self.descend_in::<false>(i, pmf, p, n, work, out)
+    fn descend_base(&self, i: usize, pmf: f64, work: &mut [(f64, u32)], q: &mut Many) {
+        self.descend_in::<false>(i, pmf, work, q)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn descend_avx(
-        &self,
-        i: usize,
-        pmf: f64,
-        p: Vec3,
-        n: Vec3,
-        work: &mut [(f64, u32)],
-        out: &mut [Option<(usize, f32)>],
-    ) {
-        self.descend_in::<true>(i, pmf, p, n, work, out)
+    unsafe fn descend_avx(&self, i: usize, pmf: f64, work: &mut [(f64, u32)], q: &mut Many) {
+        self.descend_in::<true>(i, pmf, work, q)
     }
 
     /// The numbers of `work` (sorted) below node `i`, reached with
     /// probability `pmf`; recursing through the AVX entry point or not.
     #[inline(always)]
-    fn descend_in<const AVX: bool>(
-        &self,
-        i: usize,
-        pmf: f64,
-        p: Vec3,
-        n: Vec3,
-        work: &mut [(f64, u32)],
-        out: &mut [Option<(usize, f32)>],
-    ) {
+    fn descend_in<const AVX: bool>(&self, i: usize, pmf: f64, work: &mut [(f64, u32)], q: &mut Many) {
+        let (p, n) = (q.p, q.n);
         let node = &self.nodes[i];
         let choice = if AVX { node.choice::<f32>(p, n, i == 0) } else { node.choice::<Vec4>(p, n, i == 0) };
         let Some((weights, sum)) = choice else { return };
@@ -794,17 +780,17 @@ impl BvhLightSampler {
             let child = node.child[lane];
             if child & LEAF != 0 {
                 for &(_, j) in run.iter() {
-                    out[j as usize] = Some(((child & !LEAF) as usize, pmf as f32));
+                    q.out[j as usize] = Some(((child & !LEAF) as usize, pmf as f32));
                 }
             } else {
                 #[cfg(target_arch = "x86_64")]
                 if AVX {
                     // SAFETY: `AVX` is only true below `descend_avx`, which
                     // runs where the CPU has AVX2.
-                    unsafe { self.descend_avx(child as usize, pmf, p, n, run, out) };
+                    unsafe { self.descend_avx(child as usize, pmf, run, q) };
                     continue;
                 }
-                self.descend_base(child as usize, pmf, p, n, run, out);
+                self.descend_base(child as usize, pmf, run, q);
             }
         }
     }
