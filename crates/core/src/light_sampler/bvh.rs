@@ -440,7 +440,7 @@ impl Node {
     #[inline(always)]
     fn choice<V: Lane>(&self, p: Vec3, n: Vec3, root: bool) -> Option<([f64; W], f64)> {
         let imp = self.importance::<V>(p, n).map(f64::from);
-        let sum = sum8(&imp);
+        let sum = lane_sum(&imp);
         if sum > 0.0 {
             return Some((imp, sum));
         }
@@ -448,28 +448,16 @@ impl Node {
             return None;
         }
         let phi = self.phi.map(f64::from);
-        Some((phi, sum8(&phi)))
+        Some((phi, lane_sum(&phi)))
     }
 }
 
-/// The running sums of the lanes' weights, formed in a tree of additions
-/// (log2 W deep rather than W - 1); the last is their sum.
+/// The sum of the lanes' weights in a tree of additions (three deep
+/// rather than a chain of seven: the descent waits on it at every node).
 #[inline(always)]
-fn prefix(w: &[f64; W]) -> [f64; W] {
-    let mut ends = [0.0; W];
-    let (s01, s23) = (w[0] + w[1], w[2] + w[3]);
-    let s03 = s01 + s23;
-    ends[..4].copy_from_slice(&[w[0], s01, s01 + w[2], s03]);
-    if W == 8 {
-        let (s45, s67) = (w[4] + w[5], w[6] + w[7]);
-        ends[4..].copy_from_slice(&[s03 + w[4], s03 + s45, s03 + (s45 + w[6]), s03 + (s45 + s67)]);
-    }
-    ends
-}
-
-#[inline(always)]
-fn sum8(w: &[f64; W]) -> f64 {
-    prefix(w)[W - 1]
+fn lane_sum(w: &[f64; W]) -> f64 {
+    const { assert!(W == 8) };
+    ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
 }
 
 /// The lanes taken from the root to a light, `LANE_BITS` per level.
