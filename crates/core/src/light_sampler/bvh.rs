@@ -40,7 +40,7 @@
 //!   63 levels a light's trail holds (a wide level is at least one binary
 //!   one).
 
-use crate::geometry::{Aabb, Isa};
+use crate::geometry::Aabb;
 use crate::light::{Light, LightModel, SceneSphere};
 use crate::math::{Vec3, INV_4PI, PI};
 use glam::Vec4;
@@ -495,7 +495,8 @@ pub struct BvhLightSampler {
     infinite: Vec<u32>,
     places: Vec<Place>,
     /// The descent runs in the `avx2` entry points (the CPU has AVX2).
-    pub(crate) avx: bool,
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    avx: bool,
 }
 
 const BUCKETS: usize = 12;
@@ -527,7 +528,8 @@ struct Many<'a> {
 
 /// The descent's entry points, each compiled twice: for baseline x86-64
 /// and with AVX2 enabled (the same operations, so the same bits: see
-/// [`Node::importance`]), chosen by `BvhLightSampler::avx`.
+/// [`Node::importance`]), chosen by `BvhLightSampler::avx`. It returns
+/// from the function it is in, so it goes in tail position.
 macro_rules! dispatch {
     ($self:ident . $base:ident / $avx:ident ( $($arg:expr),* )) => {{
         #[cfg(target_arch = "x86_64")]
@@ -543,7 +545,10 @@ macro_rules! dispatch {
 
 impl BvhLightSampler {
     pub fn new(lights: &[Light], sphere: &SceneSphere) -> BvhLightSampler {
-        let avx = matches!(crate::geometry::Isa::detect(), Isa::Avx512 | Isa::Avx2);
+        #[cfg(target_arch = "x86_64")]
+        let avx = matches!(crate::geometry::Isa::detect(), crate::geometry::Isa::Avx512 | crate::geometry::Isa::Avx2);
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx = false;
         let mut s = BvhLightSampler { places: vec![Place::Absent; lights.len()], avx, ..Default::default() };
         let mut leaves = Vec::new();
         for (i, l) in lights.iter().enumerate() {

@@ -58,6 +58,7 @@ impl<const M: usize> TriGroup<M> {
 /// up with the same operations (so the same bits) but without its
 /// indexing, which the compiler left as a call with branches.
 #[derive(Clone, Copy, Debug)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(super) struct TriRay {
     pub o: [f32; 3],
     pub d: [f32; 3],

@@ -93,6 +93,8 @@ pub(super) fn prefetch<const W: usize, const M: usize>(bvh: &WideBvhN<W, M>, c: 
             unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off)) };
         }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (bvh, c);
 }
 
 const PREFETCH: bool = true;
