@@ -18,7 +18,9 @@
 //! over the light paths traced for the whole film. The image is
 //! `sum / count + splat * (width * height) / light_paths`: a splat's
 //! estimate is per light path, and a pass of `spp` samples per pixel that
-//! traces one light path per sample adds `width * height * spp` paths.
+//! traces one light path per sample adds `width * height * spp` paths (an
+//! integrator that traces one only with probability p counts every chance
+//! and divides its splats by p, as `bdpt` does).
 //! Splats are collected per tile ([`Splats`]) and merged after the pass,
 //! bands of rows in parallel; the sums are integers, whose order does not
 //! matter, so the image is the same bit for bit on any thread count, and

@@ -1,8 +1,9 @@
 //! The bidirectional path tracer.
 //!
-//! Per camera sample: one light subpath (a light chosen by the scene's
-//! light sampler, a ray from `sample_le`), every vertex of it connected to
-//! the camera (t = 1, splatted onto the film) and stored; then the camera
+//! Per camera sample: with probability `light_paths`, one light subpath (a
+//! light chosen by the scene's light sampler, a ray from `sample_le`, its
+//! throughput divided by that probability), every vertex of it connected
+//! to the camera (t = 1, splatted onto the film) and stored; then the camera
 //! subpath, whose every vertex takes the emission it hits (s = 0), a light
 //! sample (s = 1) and a connection to each stored light vertex (s >= 2).
 //!
@@ -28,15 +29,15 @@
 //! estimate for the whole film, divided by the light paths traced
 //! (`caustic_core::film`), and the camera's pdf is per unit area of the
 //! whole image plane (pbrt's convention), so the camera strategies and
-//! light tracing weigh against each other with one light path per camera
-//! sample.
+//! light tracing weigh against each other with `light_paths` light paths
+//! per camera sample (`mis` has how the weights take it).
 
 use crate::mis::{weight, Emission, Heuristic, MisState};
 use caustic_plugin::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use caustic_plugin::film::{Film, Splats};
 use caustic_plugin::integrator::{render_pixel_pass, Integrator, PassContext, PassStats, PixelIntegrator};
 use caustic_plugin::light::{LightHit, LightModel};
-use caustic_plugin::math::{offset_ray_origin, Frame, Ray, Rgb, Vec3};
+use caustic_plugin::math::{offset_ray_origin, Frame, Ray, Rgb, Vec3, ONE_MINUS_EPSILON};
 use caustic_plugin::sampler::layout::{bounce, Slot};
 use caustic_plugin::sampler::Sampler;
 use caustic_plugin::scene::{Scene, SurfaceHit, NONE};
@@ -53,11 +54,28 @@ pub struct Bdpt {
     pub only: Option<Vec<(u32, u32)>>,
     /// With `only`: each strategy without its MIS weight.
     pub unweighted: bool,
+    /// The probability that a sample traces its light subpath (the light
+    /// paths per camera sample, in (0, 1]): the strategies s >= 2 and
+    /// light tracing cost that fraction and are that much less likely in
+    /// the MIS weights; the light sample and emission hits are always there.
+    pub light_paths: f32,
 }
+
+/// Light subpaths per camera sample by default: chosen by time x relMSE
+/// (docs/bdpt.md, "Light paths per camera sample").
+pub const DEFAULT_LIGHT_PATHS: f32 = 0.25;
 
 impl Default for Bdpt {
     fn default() -> Self {
-        Bdpt { max_depth: 5, rr_depth: 3, mis: Heuristic::Power, light_tracing: true, only: None, unweighted: false }
+        Bdpt {
+            max_depth: 5,
+            rr_depth: 3,
+            mis: Heuristic::Power,
+            light_tracing: true,
+            only: None,
+            unweighted: false,
+            light_paths: DEFAULT_LIGHT_PATHS,
+        }
     }
 }
 
@@ -300,9 +318,21 @@ struct Walk {
     /// in its first conversion).
     from_infinity: bool,
     eta_scale: f32,
+    /// The probability that the sample has a light subpath, as the MIS
+    /// weights take it.
+    light_paths: f32,
 }
 
 impl Bdpt {
+    /// The probability that a sample of `strategies` has a light subpath:
+    /// a sample of one strategy has the one it needs.
+    fn light_paths_for(&self, strategies: Strategies) -> f32 {
+        match strategies {
+            Strategies::All => self.light_paths,
+            Strategies::One(..) => 1.0,
+        }
+    }
+
     fn wanted(&self, strategies: Strategies, s: u32, t: u32) -> bool {
         match strategies {
             Strategies::All => self.only.as_ref().is_none_or(|v| v.contains(&(s, t))),
@@ -389,34 +419,47 @@ impl Bdpt {
         path: &mut LightPath<'a>,
         strategies: Strategies,
     ) {
+        let light_paths = self.light_paths_for(strategies);
         // Segments the walk may take: its last vertex is light vertex s - 1.
         let max_len = match strategies {
             Strategies::All => self.max_depth,
             Strategies::One(s, _) => (s - 1).min(self.max_depth),
         };
         sampler.set_dimension(bounce(EMISSION, Slot::LightChoice));
-        let Some((li, pmf)) = scene.emission_sampler.sample(sampler.next_1d()) else { return };
+        // The light's number also decides whether there is a light
+        // subpath: below `light_paths`, rescaled to choose the light.
+        let mut u_light = sampler.next_1d();
+        if light_paths < 1.0 {
+            if u_light >= light_paths {
+                return;
+            }
+            u_light = (u_light / light_paths).min(ONE_MINUS_EPSILON);
+        }
+        let Some((li, pmf)) = scene.emission_sampler.sample(u_light) else { return };
         let u_pos = sampler.next_2d();
         sampler.set_dimension(bounce(EMISSION, Slot::Bsdf));
         let u_dir = sampler.next_2d();
         let light = &scene.lights[li];
         let Some(e) = light.sample_le(u_pos, u_dir, &scene.sphere) else { return };
         let flags = light.flags();
-        let emission_pdf = pmf * e.pdf_pos * e.pdf_dir;
+        let emission_pdf = light_paths * pmf * e.pdf_pos * e.pdf_dir;
         if !(emission_pdf > 0.0) || e.radiance.is_black() {
             return;
         }
         // The emission's cosine (a point light's and a light at infinity's is 1).
         let cos_light = if e.n == Vec3::ZERO || flags.infinite { 1.0 } else { e.n.dot(e.w).abs() };
         let beta0 = e.radiance * (cos_light / emission_pdf);
-        let mis = self.mis.light_start(&Emission {
-            pmf,
-            pdf_pos: e.pdf_pos,
-            pdf_dir: e.pdf_dir,
-            cos: cos_light,
-            delta: flags.delta,
-            infinite: flags.infinite,
-        });
+        let mis = self.mis.light_start(
+            &Emission {
+                pmf,
+                pdf_pos: e.pdf_pos,
+                pdf_dir: e.pdf_dir,
+                cos: cos_light,
+                delta: flags.delta,
+                infinite: flags.infinite,
+            },
+            light_paths,
+        );
         let origin = if e.n == Vec3::ZERO || flags.infinite { e.p } else { offset_ray_origin(e.p, e.p_err, e.n) };
         let mut w = Walk {
             ray: Ray::new(origin, e.w),
@@ -425,6 +468,7 @@ impl Bdpt {
             len: 0,
             from_infinity: flags.infinite,
             eta_scale: 1.0,
+            light_paths,
         };
         let scale0 = beta0.max_component();
         for depth in 0..self.max_depth {
@@ -497,7 +541,8 @@ impl Bdpt {
         // The t = 1 strategies against this camera sample (none off the film,
         // where light tracing cannot land, or without light tracing).
         let mis = self.mis.camera_start(cam_pdf, self.light_tracing);
-        let mut w = Walk { ray, beta: Rgb::WHITE, mis, len: 0, from_infinity: false, eta_scale: 1.0 };
+        let light_paths = self.light_paths_for(strategies);
+        let mut w = Walk { ray, beta: Rgb::WHITE, mis, len: 0, from_infinity: false, eta_scale: 1.0, light_paths };
         let mut l = Rgb::BLACK;
         for depth in 0.. {
             *rays += 1;
@@ -549,7 +594,7 @@ impl Bdpt {
         }
         let pmf = scene.emission_sampler.pmf(hit.light as usize);
         let (pdf_pos, pdf_dir) = light.pdf_le(&at, hit.ng, -w.ray.d, &scene.sphere);
-        le * self.weight(self.mis.emitted(&w.mis, pmf * pdf_pos, pmf * pdf_pos * pdf_dir))
+        le * self.weight(self.mis.emitted(&w.mis, pmf * pdf_pos, w.light_paths * pmf * pdf_pos * pdf_dir))
     }
 
     /// s = 0 for a walk that left the scene: the lights at infinity.
@@ -574,7 +619,7 @@ impl Bdpt {
             let pmf = scene.emission_sampler.pmf(i as usize);
             let direct = pmf * light.pdf_li(w.ray.o, &at);
             let (pdf_pos, pdf_dir) = light.pdf_le(&at, Vec3::ZERO, -w.ray.d, &scene.sphere);
-            l += le * self.weight(self.mis.emitted(&w.mis, direct, pmf * pdf_pos * pdf_dir));
+            l += le * self.weight(self.mis.emitted(&w.mis, direct, w.light_paths * pmf * pdf_pos * pdf_dir));
         }
         l
     }
@@ -622,7 +667,7 @@ impl Bdpt {
             let (_, pdf_dir) = emit_dir(-ls.wi);
             pdf_dir * cos_here / (ls.dist * ls.dist)
         };
-        let others = self.mis.light_sample(&w.mis, bsdf, direct, ratio, e.rev);
+        let others = self.mis.light_sample(&w.mis, bsdf, direct, w.light_paths * ratio, e.rev);
         let contrib = e.f * ls.radiance * (surf.cos_s(ls.wi) / direct) * self.weight(others);
         if contrib.is_black() {
             return Rgb::BLACK;

@@ -36,6 +36,13 @@ impl Plugin for BdptPlugin {
                 "the t = 1 strategies: connect light subpaths to the camera and splat",
             ),
             param(
+                "light_paths",
+                ParamKind::Float,
+                ParamValue::Float(crate::bdpt::DEFAULT_LIGHT_PATHS as f64),
+                "light subpaths per camera sample: the probability a sample traces one (the s >= 2 and t = 1 strategies)",
+            )
+            .range(1e-3, 1.0),
+            param(
                 "debug_strategies",
                 ParamKind::String,
                 ParamValue::String(String::new()),
@@ -54,6 +61,7 @@ impl Plugin for BdptPlugin {
             Case::with("balance heuristic", &[("mis", s("balance"))]),
             Case::with("no light tracing", &[("light_tracing", ParamValue::Bool(false))]),
             Case::with("max_depth 2", &[(MAX_DEPTH_PARAM, ParamValue::Int(2))]),
+            Case::with("a light path every sample", &[("light_paths", ParamValue::Float(1.0))]),
         ];
         let entry = Entry::new(
             "bidirectional path tracer: every connection strategy (s, t) with light tracing, MIS by the power or balance heuristic",
@@ -73,6 +81,7 @@ impl Plugin for BdptPlugin {
                     light_tracing: p.bool("light_tracing"),
                     only,
                     unweighted: p.bool("debug_unweighted"),
+                    light_paths: p.float("light_paths") as f32,
                 };
                 Ok(Box::new(bdpt) as Box<dyn Integrator>)
             },

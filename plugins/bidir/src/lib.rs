@@ -15,6 +15,7 @@
 //! | `rr_depth` | int | 3 | scattering events of a subpath before Russian roulette may end it |
 //! | `mis` | string | `power` | `balance` or `power` heuristic over all strategies of a path length |
 //! | `light_tracing` | bool | true | the t = 1 strategies: light subpath vertices connected to the camera and splatted |
+//! | `light_paths` | float | 0.25 | light subpaths per camera sample, in (0, 1]: the probability that a sample traces one (for the s >= 2 and t = 1 strategies) |
 //! | `debug_strategies` | string | "" | only these strategies, as `s,t` pairs separated by `;` (e.g. `1,2;2,2`); empty: all |
 //! | `debug_unweighted` | bool | false | with `debug_strategies`: each strategy alone, without its MIS weight |
 //!

@@ -20,8 +20,16 @@
 //! 0 there and its forward and reverse pdfs (equal) cancel; a light that is
 //! a delta in position cannot be hit (`d_vc` = 0), one at infinity has no
 //! distance to its first vertex. Densities are per unit area with geometric
-//! normals' cosines; the camera's per unit area of the whole image plane
-//! (one light path per camera sample).
+//! normals' cosines; the camera's per unit area of the whole image plane.
+//!
+//! **Light paths per camera sample.** A sample may trace its light subpath
+//! only with probability `n_l` (`light_paths`, in (0, 1]); every strategy
+//! that uses the light subpath (s >= 2, light tracing among them) then has
+//! density `n_l p_s`, the light sample (s = 1) and emission hits (s = 0)
+//! keep `p_s`. Only the ratios that cross from s <= 1 to s >= 2 change:
+//! the light subpath's start (its two numbers hold the s = 0 and s = 1
+//! terms) is divided by `n_l`, and the camera side's share at s = 0 and
+//! s = 1 (all s >= 2 terms but the light sample's) is multiplied by it.
 
 /// The power of the heuristic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,14 +72,15 @@ impl Heuristic {
         }
     }
 
-    /// A light subpath leaving the light.
-    pub fn light_start(self, e: &Emission) -> MisState {
+    /// A light subpath leaving the light, traced for a fraction
+    /// `light_paths` of the camera samples.
+    pub fn light_start(self, e: &Emission, light_paths: f32) -> MisState {
         let emission_pdf = e.pmf * e.pdf_pos * e.pdf_dir;
         // The light sample's density of x_0 over the emission's density of
         // x_0 and the direction: per area of x_1 once `arrive` converts.
-        let d_vcm = if e.infinite { self.m(1.0 / e.pdf_pos) } else { self.m(1.0 / e.pdf_dir) };
-        let d_vc = if e.delta { 0.0 } else { self.m(e.cos / emission_pdf) };
-        MisState { d_vcm, d_vc }
+        let d_vcm = if e.infinite { 1.0 / e.pdf_pos } else { 1.0 / e.pdf_dir };
+        let d_vc = if e.delta { 0.0 } else { e.cos / emission_pdf };
+        MisState { d_vcm: self.m(d_vcm / light_paths), d_vc: self.m(d_vc / light_paths) }
     }
 
     /// A camera subpath: `pdf_dir` the camera's solid-angle density of the
@@ -108,7 +117,7 @@ impl Heuristic {
     /// s = 0, the camera subpath hit the light: the other strategies' share,
     /// with `direct` the light sample's density of the point (per area; per
     /// solid angle at infinity) and `emission` the light subpath's
-    /// (`pmf * pdf_pos * pdf_dir`).
+    /// (`pmf * pdf_pos * pdf_dir`) times the light paths per camera sample.
     pub fn emitted(self, cam: &MisState, direct: f32, emission: f32) -> f32 {
         self.m(direct) * cam.d_vcm + self.m(emission) * cam.d_vc
     }
@@ -118,8 +127,9 @@ impl Heuristic {
     /// light sample's solid-angle pdf (with the pmf), `emission_ratio` the
     /// emission's density of the camera vertex per unit area over the light
     /// sample's density of the light point (finite lights: `pdf_dir cos /
-    /// dist^2`; at infinity: `pdf_pos cos`), `rev` the camera vertex's pdf
-    /// from the light's direction back along the camera subpath.
+    /// dist^2`; at infinity: `pdf_pos cos`) times the light paths per
+    /// camera sample, `rev` the camera vertex's pdf from the light's
+    /// direction back along the camera subpath.
     pub fn light_sample(self, cam: &MisState, bsdf: f32, direct: f32, emission_ratio: f32, rev: f32) -> f32 {
         self.m(bsdf / direct) + self.m(emission_ratio) * (cam.d_vcm + cam.d_vc * self.m(rev))
     }
@@ -160,9 +170,10 @@ mod tests {
     //! The recursive weights against Veach's definition on random paths:
     //! every length from 1 to 8 segments, delta vertices anywhere between
     //! the ends, area and point lights, both heuristics, light tracing on
-    //! and off. The explicit weights are computed from the products of
-    //! per-vertex densities; the recursive ones by walking each strategy's
-    //! two subpaths through the functions the integrator calls.
+    //! and off, one light path per camera sample and fewer. The explicit
+    //! weights are computed from the products of per-vertex densities; the
+    //! recursive ones by walking each strategy's two subpaths through the
+    //! functions the integrator calls.
     use super::*;
     use caustic_plugin::math::{Pcg32, Vec3, INV_PI};
 
@@ -245,13 +256,15 @@ mod tests {
             let end_ok = |i: usize| i == 0 || i == k || !self.delta[i];
             end_ok(s - 1) && end_ok(s)
         }
-        fn explicit(&self, h: Heuristic, light_tracing: bool) -> Vec<Option<f64>> {
+        /// `n_l` light paths per camera sample: the strategies that use
+        /// the light subpath (s >= 2) are that much less likely.
+        fn explicit(&self, h: Heuristic, light_tracing: bool, n_l: f32) -> Vec<Option<f64>> {
             let k = self.k();
             let p: Vec<f64> = (0..=k)
                 .map(|s| {
                     let light: f64 = (0..s).map(|i| self.fwd(i) as f64).product();
                     let cam: f64 = (s..k).map(|i| self.rev(i) as f64).product();
-                    light * cam
+                    light * cam * if s >= 2 { n_l as f64 } else { 1.0 }
                 })
                 .collect();
             let pw = |x: f64| if h == Heuristic::Power { x * x } else { x };
@@ -260,7 +273,7 @@ mod tests {
         }
 
         /// The light subpath of strategy s, up to x_{s-1}.
-        fn light_walk(&self, h: Heuristic, s: usize) -> MisState {
+        fn light_walk(&self, h: Heuristic, s: usize, n_l: f32) -> MisState {
             let e = Emission {
                 pmf: self.pmf,
                 pdf_pos: self.light_pos_pdf(),
@@ -269,7 +282,7 @@ mod tests {
                 delta: self.point_light,
                 infinite: false,
             };
-            let mut st = h.light_start(&e);
+            let mut st = h.light_start(&e, n_l);
             for i in 1..s {
                 h.arrive(&mut st, self.cos(i, i - 1), self.d2(i - 1, i).sqrt(), false);
                 if i + 1 < s {
@@ -304,7 +317,7 @@ mod tests {
             st
         }
 
-        fn recursive(&self, h: Heuristic, light_tracing: bool) -> Vec<Option<f64>> {
+        fn recursive(&self, h: Heuristic, light_tracing: bool, n_l: f32) -> Vec<Option<f64>> {
             let k = self.k();
             (0..=k)
                 .map(|s| {
@@ -318,10 +331,10 @@ mod tests {
                         } else {
                             let cam = self.camera_walk(h, 0, light_tracing);
                             let direct = self.pmf * self.light_pos_pdf();
-                            h.emitted(&cam, direct, direct * self.light_dir_pdf())
+                            h.emitted(&cam, direct, direct * self.light_dir_pdf() * n_l)
                         }
                     } else if t == 1 {
-                        let light = self.light_walk(h, s);
+                        let light = self.light_walk(h, s, n_l);
                         let camera_pdf_a = self.cam_pdf * self.cos(k - 1, k) / self.d2(k - 1, k);
                         h.to_camera(&light, camera_pdf_a, self.pdf(k - 1, k, k - 2))
                     } else if s == 1 {
@@ -329,10 +342,10 @@ mod tests {
                         let bsdf = if self.point_light { 0.0 } else { self.pdf(1, 2, 0) };
                         let direct = self.pmf * self.light_pos_pdf() * self.d2(0, 1)
                             / if self.point_light { 1.0 } else { self.cos(0, 1) };
-                        let ratio = self.light_dir_pdf() * self.cos(1, 0) / self.d2(0, 1);
+                        let ratio = self.light_dir_pdf() * self.cos(1, 0) / self.d2(0, 1) * n_l;
                         h.light_sample(&cam, bsdf, direct, ratio, self.pdf(1, 0, 2))
                     } else {
-                        let (cam, light) = (self.camera_walk(h, s, light_tracing), self.light_walk(h, s));
+                        let (cam, light) = (self.camera_walk(h, s, light_tracing), self.light_walk(h, s, n_l));
                         let camera_pdf_a = self.pdf(s, s + 1, s - 1) * self.cos(s - 1, s) / self.d2(s - 1, s);
                         let light_pdf_a = self.pdf(s - 1, s - 2, s) * self.cos(s, s - 1) / self.d2(s - 1, s);
                         h.connect(
@@ -379,15 +392,15 @@ mod tests {
             for _ in 0..400 {
                 let path = random_path(&mut rng, k);
                 for h in [Heuristic::Balance, Heuristic::Power] {
-                    for light_tracing in [true, false] {
-                        let want = path.explicit(h, light_tracing);
-                        let got = path.recursive(h, light_tracing);
+                    for (light_tracing, n_l) in [(true, 1.0), (false, 1.0), (true, 0.3), (false, 0.05)] {
+                        let want = path.explicit(h, light_tracing, n_l);
+                        let got = path.recursive(h, light_tracing, n_l);
                         let sum: f64 = got.iter().flatten().sum();
                         let any = want.iter().any(Option::is_some);
                         if any {
                             assert!(
                                 (sum - 1.0).abs() < 1e-3,
-                                "k={k} {h:?} lt={light_tracing}: weights sum to {sum}: {got:?}"
+                                "k={k} {h:?} lt={light_tracing} n_l={n_l}: weights sum to {sum}: {got:?}"
                             );
                         }
                         for (s, (w, g)) in want.iter().zip(&got).enumerate() {
@@ -395,7 +408,7 @@ mod tests {
                                 (Some(w), Some(g)) => {
                                     assert!(
                                         (w - g).abs() < 1e-3 * w.max(1e-3),
-                                        "k={k} s={s} {h:?} lt={light_tracing} delta={:?} point={}: {g} vs {w}",
+                                        "k={k} s={s} {h:?} lt={light_tracing} n_l={n_l} delta={:?} point={}: {g} vs {w}",
                                         path.delta,
                                         path.point_light
                                     );
@@ -409,6 +422,6 @@ mod tests {
                 }
             }
         }
-        assert!(checked > 20_000, "{checked}");
+        assert!(checked > 40_000, "{checked}");
     }
 }

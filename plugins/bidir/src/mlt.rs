@@ -120,6 +120,9 @@ impl Mlt {
         chains: u32,
         multiplex: bool,
     ) -> Mlt {
+        // A chain's state is a sample with its light subpath (all of BDPT's
+        // strategies, or the one a multiplexed state picked).
+        let bdpt = Bdpt { light_paths: 1.0, ..bdpt };
         let state = Mutex::new(None);
         Mlt { bdpt, mutations_per_pixel, large_step, sigma, bootstrap, chains, multiplex, state }
     }

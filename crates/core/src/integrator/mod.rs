@@ -150,7 +150,8 @@ pub trait Integrator: Send + Sync {
 /// Radiance along one camera ray; `rays` counts the rays traced.
 pub trait PixelIntegrator: Send + Sync {
     /// Whether `li_splat` traces one light path per camera sample whose
-    /// contributions it splats (the film then counts them: `film`).
+    /// contributions it splats (the film then counts them: `film`; one
+    /// traced with probability p splats its estimate divided by p).
     const SPLATS: bool = false;
     /// `sampler` has drawn the film position and lens point (dimensions
     /// 0..4, `sampler::layout`); `li` draws from `layout::bounce` on.
