@@ -1,11 +1,12 @@
 //! The bidirectional path tracer.
 //!
 //! Per camera sample: with probability `light_paths`, one light subpath (a
-//! light chosen by the scene's light sampler, a ray from `sample_le`, its
-//! throughput divided by that probability), every vertex of it connected
-//! to the camera (t = 1, splatted onto the film) and stored; then the camera
-//! subpath, whose every vertex takes the emission it hits (s = 0), a light
-//! sample (s = 1) and a connection to each stored light vertex (s >= 2).
+//! light chosen by power, a ray from `sample_le`, its throughput divided
+//! by that probability), every vertex of it connected to the camera (t =
+//! 1, splatted onto the film) and stored; then the camera subpath, whose
+//! every vertex takes the emission it hits (s = 0), a light sample (s = 1,
+//! its light chosen by the scene's light sampler there, as the path tracer
+//! chooses) and a connection to each stored light vertex (s >= 2).
 //!
 //! **MIS in O(1) per connection.** The weight of strategy (s, t) of a path
 //! is `1 / sum_i (p_i / p_s)^b` (b = 1 balance, 2 power) over the
@@ -321,6 +322,10 @@ struct Walk {
     /// The probability that the sample has a light subpath, as the MIS
     /// weights take it.
     light_paths: f32,
+    /// A camera walk's last vertex and shading normal, where a light
+    /// sample for what the walk hits next would have been drawn.
+    from_p: Vec3,
+    from_n: Vec3,
 }
 
 impl Bdpt {
@@ -469,6 +474,8 @@ impl Bdpt {
             from_infinity: flags.infinite,
             eta_scale: 1.0,
             light_paths,
+            from_p: Vec3::ZERO,
+            from_n: Vec3::ZERO,
         };
         let scale0 = beta0.max_component();
         for depth in 0..self.max_depth {
@@ -478,6 +485,12 @@ impl Bdpt {
             let surf = Surface::new(scene, &hit, -w.ray.d);
             let dist = hit.t * w.ray.d.length();
             self.arrive(&mut w, &surf, dist);
+            if w.len == 1 {
+                // A light sample at this vertex would choose the light with
+                // the light sampler; the walk chose it by power.
+                let direct = scene.light_sampler.pmf(surf.p, surf.frame.z, li);
+                self.mis.light_choice(&mut w.mis, direct / pmf);
+            }
             if surf.connectible() {
                 let v = LightVertex { surf, wo: -w.ray.d, beta: w.beta, mis: w.mis, len: w.len };
                 if self.light_tracing && self.wanted(strategies, w.len + 1, 1) {
@@ -542,7 +555,17 @@ impl Bdpt {
         // where light tracing cannot land, or without light tracing).
         let mis = self.mis.camera_start(cam_pdf, self.light_tracing);
         let light_paths = self.light_paths_for(strategies);
-        let mut w = Walk { ray, beta: Rgb::WHITE, mis, len: 0, from_infinity: false, eta_scale: 1.0, light_paths };
+        let mut w = Walk {
+            ray,
+            beta: Rgb::WHITE,
+            mis,
+            len: 0,
+            from_infinity: false,
+            eta_scale: 1.0,
+            light_paths,
+            from_p: Vec3::ZERO,
+            from_n: Vec3::ZERO,
+        };
         let mut l = Rgb::BLACK;
         for depth in 0.. {
             *rays += 1;
@@ -573,6 +596,7 @@ impl Bdpt {
             if w.len >= max_len {
                 break;
             }
+            (w.from_p, w.from_n) = (surf.p, surf.frame.z);
             if !self.scatter(&mut w, &surf, TransportMode::Radiance, |s| camera_dim(depth, s), sampler) {
                 break;
             }
@@ -593,8 +617,9 @@ impl Bdpt {
             return le;
         }
         let pmf = scene.emission_sampler.pmf(hit.light as usize);
+        let direct = scene.light_sampler.pmf(w.from_p, w.from_n, hit.light as usize);
         let (pdf_pos, pdf_dir) = light.pdf_le(&at, hit.ng, -w.ray.d, &scene.sphere);
-        le * self.weight(self.mis.emitted(&w.mis, pmf * pdf_pos, w.light_paths * pmf * pdf_pos * pdf_dir))
+        le * self.weight(self.mis.emitted(&w.mis, direct * pdf_pos, w.light_paths * pmf * pdf_pos * pdf_dir))
     }
 
     /// s = 0 for a walk that left the scene: the lights at infinity.
@@ -617,7 +642,7 @@ impl Bdpt {
                 continue;
             }
             let pmf = scene.emission_sampler.pmf(i as usize);
-            let direct = pmf * light.pdf_li(w.ray.o, &at);
+            let direct = scene.light_sampler.pmf(w.from_p, w.from_n, i as usize) * light.pdf_li(w.ray.o, &at);
             let (pdf_pos, pdf_dir) = light.pdf_le(&at, Vec3::ZERO, -w.ray.d, &scene.sphere);
             l += le * self.weight(self.mis.emitted(&w.mis, direct, w.light_paths * pmf * pdf_pos * pdf_dir));
         }
@@ -635,7 +660,9 @@ impl Bdpt {
         rays: &mut u64,
     ) -> Rgb {
         sampler.set_dimension(camera_dim(depth, Slot::LightChoice));
-        let Some((li, pmf)) = scene.emission_sampler.sample(sampler.next_1d()) else { return Rgb::BLACK };
+        let Some((li, pmf)) = scene.light_sampler.sample(surf.p, surf.frame.z, sampler.next_1d()) else {
+            return Rgb::BLACK;
+        };
         let u = sampler.next_2d();
         let light = &scene.lights[li];
         let Some(ls) = light.sample_li(surf.p, u, &scene.sphere) else { return Rgb::BLACK };
@@ -667,7 +694,9 @@ impl Bdpt {
             let (_, pdf_dir) = emit_dir(-ls.wi);
             pdf_dir * cos_here / (ls.dist * ls.dist)
         };
-        let others = self.mis.light_sample(&w.mis, bsdf, direct, w.light_paths * ratio, e.rev);
+        // The emission would have chosen the light by power.
+        let choice = scene.emission_sampler.pmf(li) / pmf;
+        let others = self.mis.light_sample(&w.mis, bsdf, direct, w.light_paths * choice * ratio, e.rev);
         let contrib = e.f * ls.radiance * (surf.cos_s(ls.wi) / direct) * self.weight(others);
         if contrib.is_black() {
             return Rgb::BLACK;

@@ -22,6 +22,14 @@
 //! distance to its first vertex. Densities are per unit area with geometric
 //! normals' cosines; the camera's per unit area of the whole image plane.
 //!
+//! **Two light choices.** The light sample (s = 1) picks its light with
+//! the scene's light sampler at the vertex it lights (a light BVH weighs
+//! the lights by where that vertex is), the light subpath with the
+//! emission sampler (by power): x_0's density differs between s = 1 and
+//! s >= 2 by the ratio of the two probabilities, which the light subpath
+//! takes in at its first vertex ([`Heuristic::light_choice`]) and the light
+//! sample in its emission ratio.
+//!
 //! **Light paths per camera sample.** A sample may trace its light subpath
 //! only with probability `n_l` (`light_paths`, in (0, 1]); every strategy
 //! that uses the light subpath (s >= 2, light tracing among them) then has
@@ -90,6 +98,13 @@ impl Heuristic {
         MisState { d_vcm, d_vc: 0.0 }
     }
 
+    /// At the light subpath's first vertex: `ratio` the light sampler's
+    /// probability of choosing the subpath's light from there over the
+    /// emission sampler's (the s = 1 term of the sums).
+    pub fn light_choice(self, st: &mut MisState, ratio: f32) {
+        st.d_vcm *= self.m(ratio);
+    }
+
     /// The subpath reached a vertex over `dist` at |cos| `cos` with its
     /// geometric normal; `from_infinity`: the first vertex after a light at
     /// infinity (its density is per solid angle, no distance).
@@ -116,7 +131,8 @@ impl Heuristic {
 
     /// s = 0, the camera subpath hit the light: the other strategies' share,
     /// with `direct` the light sample's density of the point (per area; per
-    /// solid angle at infinity) and `emission` the light subpath's
+    /// solid angle at infinity), with the light sampler's probability at
+    /// the previous vertex, and `emission` the light subpath's
     /// (`pmf * pdf_pos * pdf_dir`) times the light paths per camera sample.
     pub fn emitted(self, cam: &MisState, direct: f32, emission: f32) -> f32 {
         self.m(direct) * cam.d_vcm + self.m(emission) * cam.d_vc
@@ -125,10 +141,11 @@ impl Heuristic {
     /// s = 1, a light sample at a camera vertex: `bsdf` the BSDF's
     /// solid-angle pdf of the direction (0 for a delta light), `direct` the
     /// light sample's solid-angle pdf (with the pmf), `emission_ratio` the
-    /// emission's density of the camera vertex per unit area over the light
-    /// sample's density of the light point (finite lights: `pdf_dir cos /
-    /// dist^2`; at infinity: `pdf_pos cos`) times the light paths per
-    /// camera sample, `rev` the camera vertex's pdf from the light's
+    /// emission's density of the light point and the camera vertex (per
+    /// unit area) over the light sample's density of the light point
+    /// (finite lights: `pdf_dir cos / dist^2`; at infinity: `pdf_pos cos`;
+    /// each times the emission's light choice over the light sample's) times
+    /// the light paths per camera sample, `rev` the camera vertex's pdf from the light's
     /// direction back along the camera subpath.
     pub fn light_sample(self, cam: &MisState, bsdf: f32, direct: f32, emission_ratio: f32, rev: f32) -> f32 {
         self.m(bsdf / direct) + self.m(emission_ratio) * (cam.d_vcm + cam.d_vc * self.m(rev))
@@ -170,7 +187,8 @@ mod tests {
     //! The recursive weights against Veach's definition on random paths:
     //! every length from 1 to 8 segments, delta vertices anywhere between
     //! the ends, area and point lights, both heuristics, light tracing on
-    //! and off, one light path per camera sample and fewer. The explicit
+    //! and off, one light path per camera sample and fewer, the light
+    //! sample's light choice other than the emission's. The explicit
     //! weights are computed from the products of per-vertex densities; the
     //! recursive ones by walking each strategy's two subpaths through the
     //! functions the integrator calls.
@@ -183,7 +201,10 @@ mod tests {
         /// Interior vertex i is a delta BSDF.
         delta: Vec<bool>,
         point_light: bool,
+        /// The emission's probability of the light.
         pmf: f32,
+        /// The light sample's at x_1 (another light sampler's).
+        pmf_direct: f32,
         light_area: f32,
         /// The camera's solid-angle density toward x_{k-1}.
         cam_pdf: f32,
@@ -264,7 +285,9 @@ mod tests {
                 .map(|s| {
                     let light: f64 = (0..s).map(|i| self.fwd(i) as f64).product();
                     let cam: f64 = (s..k).map(|i| self.rev(i) as f64).product();
-                    light * cam * if s >= 2 { n_l as f64 } else { 1.0 }
+                    // s = 1 chose the light with the light sampler.
+                    let choice = if s == 1 { (self.pmf_direct / self.pmf) as f64 } else { 1.0 };
+                    light * cam * choice * if s >= 2 { n_l as f64 } else { 1.0 }
                 })
                 .collect();
             let pw = |x: f64| if h == Heuristic::Power { x * x } else { x };
@@ -285,6 +308,9 @@ mod tests {
             let mut st = h.light_start(&e, n_l);
             for i in 1..s {
                 h.arrive(&mut st, self.cos(i, i - 1), self.d2(i - 1, i).sqrt(), false);
+                if i == 1 {
+                    h.light_choice(&mut st, self.pmf_direct / self.pmf);
+                }
                 if i + 1 < s {
                     h.scatter(
                         &mut st,
@@ -330,8 +356,9 @@ mod tests {
                             0.0
                         } else {
                             let cam = self.camera_walk(h, 0, light_tracing);
-                            let direct = self.pmf * self.light_pos_pdf();
-                            h.emitted(&cam, direct, direct * self.light_dir_pdf() * n_l)
+                            let direct = self.pmf_direct * self.light_pos_pdf();
+                            let emission = self.pmf * self.light_pos_pdf() * self.light_dir_pdf();
+                            h.emitted(&cam, direct, emission * n_l)
                         }
                     } else if t == 1 {
                         let light = self.light_walk(h, s, n_l);
@@ -340,9 +367,10 @@ mod tests {
                     } else if s == 1 {
                         let cam = self.camera_walk(h, 1, light_tracing);
                         let bsdf = if self.point_light { 0.0 } else { self.pdf(1, 2, 0) };
-                        let direct = self.pmf * self.light_pos_pdf() * self.d2(0, 1)
+                        let direct = self.pmf_direct * self.light_pos_pdf() * self.d2(0, 1)
                             / if self.point_light { 1.0 } else { self.cos(0, 1) };
-                        let ratio = self.light_dir_pdf() * self.cos(1, 0) / self.d2(0, 1) * n_l;
+                        let ratio =
+                            self.light_dir_pdf() * self.cos(1, 0) / self.d2(0, 1) * (self.pmf / self.pmf_direct) * n_l;
                         h.light_sample(&cam, bsdf, direct, ratio, self.pdf(1, 0, 2))
                     } else {
                         let (cam, light) = (self.camera_walk(h, s, light_tracing), self.light_walk(h, s, n_l));
@@ -379,6 +407,7 @@ mod tests {
             delta,
             point_light: v(0.0, 1.0) < 0.3,
             pmf: v(0.1, 1.0),
+            pmf_direct: v(0.05, 1.0),
             light_area: v(0.05, 2.0),
             cam_pdf: v(0.2, 5.0),
         }
