@@ -81,7 +81,7 @@ fn every_reuse_setting_is_unbiased() {
     // veach-mis at 256 spp its error was heavy-tailed enough to cross the
     // bound once; at 64-4096 spp against a 65536-spp path its relMSE falls
     // as 1/spp, as an unbiased one does: docs/restir.md).
-    let settings: [(&str, u32, Setting); 7] = [
+    let settings: [(&str, u32, Setting); 9] = [
         ("no reuse", 256, |r| {
             r.temporal_cap = 0.0;
             r.spatial_iterations = 0;
@@ -105,6 +105,12 @@ fn every_reuse_setting_is_unbiased() {
             r.visibility_reuse = false;
             r.temporal_cap = 20.0;
         }),
+        ("GI: 4 iterations of 5 within 30 pixels", 256, |r| {
+            r.gi_iterations = 4;
+            r.spatial_neighbors = 5;
+            r.radius = 30.0;
+        }),
+        ("no GI", 256, |r| r.gi = false),
         ("4 bsdf candidates", 256, |r| r.bsdf_candidates = 4),
         ("no bsdf candidates", 256, |r| r.bsdf_candidates = 0),
     ];
@@ -148,4 +154,44 @@ fn the_biased_mode_is_biased_and_the_agreement_test_sees_it() {
         caught.iter().any(|c| c == "many-lights.ron"),
         "the biased mode passed on many-lights.ron; caught on {caught:?}"
     );
+}
+
+/// A diffuse floor lit by a glossy wall (Phong, exponent 10) that a spot
+/// light shines on: the light the floor gets from the wall depends on
+/// where on the floor it arrives, so a GI sample on the wall moved to
+/// another pixel keeps its radiance only if the wall were Lambertian.
+const GLOSSY_BOUNCE: &str = r#"(
+    camera: (eye: (0.0, 1.2, 3.0), look_at: (0.0, 0.2, -0.5), fovy: 50.0, width: 32, height: 24),
+    render: (max_depth: 3),
+    materials: [
+        (name: "floor", type: "diffuse", params: {"reflectance": 0.7}),
+        (name: "wall", type: "phong", params: {"kd": 0.0, "ks": 0.9, "exponent": 10.0}),
+    ],
+    shapes: [
+        Quad(material: "floor", transform: [Rotate(axis: (1.0, 0.0, 0.0), degrees: -90.0), Scale((3.0, 1.0, 3.0))]),
+        Quad(material: "wall", transform: [Scale((3.0, 1.5, 1.0)), Translate((0.0, 1.5, -1.0))]),
+    ],
+    lights: [
+        Named((type: "spot", params: {"position": (0.0, 2.5, 1.5), "look_at": (0.0, 0.8, -1.0), "intensity": (30.0, 30.0, 30.0), "cutoff": 25.0, "falloff_start": 20.0})),
+    ],
+)"#;
+
+/// GI reuse across a whole image of glossy second surfaces agrees with
+/// path: the shift refuses them. (Letting it move them anyway fails this
+/// test: checked by hand, block relMSE 3.9e-5 against a bound of 1.6e-5,
+/// where the plugin as it is gets 1.9e-6 against 8.2e-6.)
+#[test]
+fn gi_reuse_leaves_glossy_second_surfaces_alone() {
+    let dir = std::env::temp_dir().join(format!("caustic-restir-glossy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("glossy.ron");
+    std::fs::write(&file, GLOSSY_BOUNCE).unwrap();
+    let scene = load(&file, None);
+    let mut r = restir_for(&scene);
+    r.gi_iterations = 4;
+    r.spatial_neighbors = 5;
+    r.radius = 30.0;
+    let (e, allowed) = agreement(&scene, &r, 4096, 1024);
+    println!("glossy bounce: block relMSE {e:.2e} (allowed {allowed:.2e})");
+    assert!(e < allowed, "restir's block relMSE against path {e:.2e}, above the {allowed:.2e} noise explains");
 }

@@ -1,4 +1,4 @@
-//! ReSTIR DI, the `restir` plugin's integrator `restir` (Bitterli et al.
+//! ReSTIR DI and GI, the `restir` plugin's integrator `restir` (Bitterli et al.
 //! 2020, "Spatiotemporal reservoir resampling for real-time ray tracing
 //! with dynamic direct lighting"), for offline progressive rendering: the
 //! camera is still, and each sample index of the render is a frame. Build
@@ -12,10 +12,12 @@
 //! | `bsdf_candidates` | int | 1 | BSDF-sampled candidates per pixel per frame |
 //! | `temporal_cap` | float | 0 | temporal reuse: the last frame's reservoir counts at most this many times the new one (0: off) |
 //! | `spatial_neighbors` | int | 3 | neighbours per spatial pass |
-//! | `spatial_iterations` | int | 1 | spatial passes per frame (0: none) |
-//! | `radius` | float | 5 | pixels within which neighbours are picked |
+//! | `spatial_iterations` | int | 4 | spatial passes over the light samples per frame (0: none) |
+//! | `radius` | float | 2 | pixels within which neighbours are picked |
 //! | `biased` | bool | false | Bitterli's biased combination (for comparison) |
 //! | `visibility_reuse` | bool | true | shadow rays for every sample drawn and every target across pixels; false: unshadowed targets throughout and one shadow ray when shading (unbiased too, fewer rays, occluded samples kept) |
+//! | `gi` | bool | true | ReSTIR GI: the light of the first bounce resampled across pixels too |
+//! | `gi_iterations` | int | 4 | spatial passes over the GI samples per frame (0: none) |
 //!
 //! The defaults are the fastest to converge of those measured at equal
 //! time (docs/restir.md): Bitterli et al.'s 32 candidates, temporal cap 20
@@ -68,10 +70,39 @@
 //! Bitterli et al.'s biased variant: cheaper, and darker where occluders
 //! separate neighbours (docs/restir.md has the measured bias).
 //!
+//! **ReSTIR GI** (Ouyang et al. 2021; `gi`, on by default): the light
+//! the first surface gets from its first non-delta BSDF bounce is
+//! resampled across pixels too. A GI sample is the path's second surface
+//! x₂ (a point, in area measure) with the radiance the path found from
+//! there on (`FirstBounce::suffix`: the second surface's next-event
+//! estimate and everything beyond, without its emission, which is the
+//! first surface's direct light above); its source density is the BSDF
+//! pdf times roulette's survival times |cos₂|/d², so at its own pixel the
+//! sample gives exactly the path's estimate. It moves to another pixel by
+//! reconnection: the same x₂ and the same radiance, with p̂ = luminance of
+//! f·|cos₁|·L·|cos₂|/d² and visibility, Jacobian 1 in area measure. That
+//! is exact only where x₂ sends the same radiance toward the new pixel as
+//! toward the old one: its BxDF Lambertian and its shading (frame and
+//! normals, which `Scene::shade` orients toward the viewer) the same from
+//! both; elsewhere the shift is refused (p̂ = 0), and pairwise MIS gives
+//! the sample's own pixel all of its weight. The suffix's roulette looks
+//! at the suffix's own throughput, so that what the path found beyond x₂
+//! does not depend on the pixel it came from. Visibility is in every GI
+//! target whatever `visibility_reuse` says: a GI sample is a ray's hit,
+//! so a pixel can only have made points it sees, and pairwise weights
+//! without visibility would count pixels that could not have made the
+//! sample (only the biased mode leaves it out, and traces the final
+//! sample's ray). GI passes share each pass's draw of neighbours with the
+//! light samples' passes. The pixel's value is then its emission and
+//! delta-lobe light (from the path tracer), the direct light's reservoir
+//! and the GI reservoir. A scene with null surfaces (media boundaries)
+//! keeps the path tracer's first bounce.
+//!
 //! **The rest of the image** is the path tracer's (`PathIntegrator` with
 //! `direct_at_first_hit` off): emitters seen directly, light through a
-//! delta lobe of the first surface, and all indirect light, with the
-//! light sampler's next-event estimation from the second vertex on.
+//! delta lobe of the first surface, and (with `gi` off) all indirect
+//! light, with the light sampler's next-event estimation from the second
+//! vertex on.
 //!
 //! **Determinism.** Every random decision is drawn from a stream keyed by
 //! (seed, pixel, sample index, phase), and phases run pixel by pixel from
@@ -117,6 +148,10 @@ pub struct Restir {
     /// Samples are visibility-tested when drawn and in every target across
     /// pixels (off: unshadowed targets, one shadow ray when shading).
     pub visibility_reuse: bool,
+    /// ReSTIR GI for the first bounce's light as well.
+    pub gi: bool,
+    /// Spatial passes over the GI reservoirs per frame.
+    pub gi_iterations: u32,
     /// The last frame of the render in progress.
     history: Mutex<Option<History>>,
 }
@@ -129,10 +164,12 @@ impl Restir {
             bsdf_candidates: 1,
             temporal_cap: 0.0,
             spatial_neighbors: 3,
-            spatial_iterations: 1,
-            radius: 5.0,
+            spatial_iterations: 4,
+            radius: 2.0,
             biased: false,
             visibility_reuse: true,
+            gi: true,
+            gi_iterations: 4,
             history: Mutex::new(None),
         }
     }
@@ -161,33 +198,75 @@ struct LightPoint {
     at: At,
 }
 
+/// A ReSTIR GI sample (Ouyang et al. 2021): the second surface of a
+/// pixel's path, in area measure, with the radiance the path found from
+/// there on (`FirstBounce::suffix`).
+#[derive(Clone, Copy, Debug)]
+struct GiPoint {
+    hit: SurfaceHit,
+    /// Toward the first surface it was found from, without that bounce's
+    /// throughput.
+    lr: Rgb,
+    /// The geometric normal and shading frame `Scene::shade` gave it seen
+    /// from the pixel that found it.
+    ng: Vec3,
+    frame: Frame,
+    /// Its BxDF is Lambertian: what it reflects is the same toward every
+    /// direction it shades alike from.
+    diffuse: bool,
+    /// The pixel whose path found it.
+    from: u32,
+}
+
+/// What a reservoir can hold.
+trait Sample: Copy {
+    const NONE: Self;
+    fn exists(&self) -> bool;
+}
+
+impl Sample for LightPoint {
+    const NONE: LightPoint = LightPoint { light: NONE, at: At::Delta };
+    fn exists(&self) -> bool {
+        self.light != NONE
+    }
+}
+
+impl Sample for Option<GiPoint> {
+    const NONE: Option<GiPoint> = None;
+    fn exists(&self) -> bool {
+        self.is_some()
+    }
+}
+
 /// A reservoir: the sample kept, its unbiased contribution weight `w`
 /// (W), its confidence `m` (M) and p̂ of the sample at the reservoir's own
 /// pixel (with visibility in the unbiased mode), for the next reuse.
 #[derive(Clone, Copy, Debug)]
-struct Reservoir {
-    y: LightPoint,
+struct Reservoir<Y = LightPoint> {
+    y: Y,
     w: f32,
     m: f32,
     p_hat: f32,
 }
 
-impl Reservoir {
-    const EMPTY: Reservoir = Reservoir { y: LightPoint { light: NONE, at: At::Delta }, w: 0.0, m: 0.0, p_hat: 0.0 };
+impl<Y: Sample> Reservoir<Y> {
+    const EMPTY: Reservoir<Y> = Reservoir { y: Y::NONE, w: 0.0, m: 0.0, p_hat: 0.0 };
 }
 
+type GiReservoir = Reservoir<Option<GiPoint>>;
+
 /// Weighted reservoir sampling of a stream of candidates.
-struct Stream {
-    pick: Reservoir,
+struct Stream<Y = LightPoint> {
+    pick: Reservoir<Y>,
     w_sum: f64,
 }
 
-impl Stream {
-    fn new() -> Stream {
+impl<Y: Sample> Stream<Y> {
+    fn new() -> Stream<Y> {
         Stream { pick: Reservoir::EMPTY, w_sum: 0.0 }
     }
 
-    fn add(&mut self, y: LightPoint, w: f32, p_hat: f32, rng: &mut Pcg32) {
+    fn add(&mut self, y: Y, w: f32, p_hat: f32, rng: &mut Pcg32) {
         if !(w > 0.0) || !w.is_finite() {
             return;
         }
@@ -199,7 +278,7 @@ impl Stream {
     }
 
     /// The reservoir: W = Σw / p̂(Y), with confidence `m`.
-    fn finish(mut self, m: f32) -> Reservoir {
+    fn finish(mut self, m: f32) -> Reservoir<Y> {
         self.pick.m = m;
         self.pick.w = if self.pick.p_hat > 0.0 { (self.w_sum / self.pick.p_hat as f64) as f32 } else { 0.0 };
         if !self.pick.w.is_finite() {
@@ -224,6 +303,8 @@ struct Surface {
     material: u32,
     /// Distance from the camera.
     depth: f32,
+    /// Its pixel's index.
+    pixel: u32,
 }
 
 /// A surface with its BxDF, ready to evaluate samples.
@@ -324,6 +405,55 @@ impl<'a> Shading<'a> {
             _ => 0.0,
         }
     }
+
+    /// The unshadowed contribution of the GI sample `y` here (pixel
+    /// `pixel`) in area measure, f·|cos|·L·|cos₂|/d², and the direction
+    /// to it; `None` where it contributes nothing or cannot be moved here:
+    /// the reconnection shift keeps the second surface and what the path
+    /// found beyond it, which is exact only if that surface is Lambertian
+    /// and shades the same from here as from the pixel that found it.
+    fn gi_eval(&self, scene: &Scene, y: &GiPoint, pixel: u32) -> Option<(Rgb, Vec3, f32)> {
+        let to = y.hit.p - self.s.p;
+        let d2 = to.length_squared();
+        if !(d2 > 0.0) {
+            return None;
+        }
+        let dist = d2.sqrt();
+        let wi = to / dist;
+        if y.from != pixel {
+            if !y.diffuse {
+                return None;
+            }
+            let there = scene.shade(&y.hit, -wi);
+            if there.ng != y.ng
+                || there.frame.x != y.frame.x
+                || there.frame.y != y.frame.y
+                || there.frame.z != y.frame.z
+            {
+                return None;
+            }
+        }
+        let c = self.f_cos(wi) * y.lr * (y.hit.ng.dot(wi).abs() / d2);
+        (!c.is_black()).then_some((c, wi, dist))
+    }
+
+    /// Whether nothing lies between this surface and the GI sample's.
+    fn gi_visible(&self, scene: &Scene, y: &GiPoint, wi: Vec3, rays: &mut u64) -> bool {
+        *rays += 1;
+        let o = self.origin(wi);
+        let side = if y.hit.ng.dot(wi) < 0.0 { y.hit.ng } else { -y.hit.ng };
+        let to = offset_ray_origin(y.hit.p, y.hit.p_err, side) - o;
+        let len = to.length();
+        len > 0.0 && !scene.occluded(&Ray { o, d: to / len, t_max: len })
+    }
+
+    /// p̂ of the GI sample `y` here, with visibility when `shadowed`.
+    fn gi_target(&self, scene: &Scene, y: &GiPoint, pixel: u32, shadowed: bool, rays: &mut u64) -> f32 {
+        match self.gi_eval(scene, y, pixel) {
+            Some((c, wi, _)) if !shadowed || self.gi_visible(scene, y, wi, rays) => p_hat(c),
+            _ => 0.0,
+        }
+    }
 }
 
 fn p_hat(c: Rgb) -> f32 {
@@ -358,6 +488,9 @@ struct Primary {
     rest: Rgb,
     surface: Option<Surface>,
     reservoir: Reservoir,
+    /// The GI sample of the path's first BSDF bounce (`gi` on; `rest`
+    /// then leaves that bounce's light out).
+    gi: GiReservoir,
 }
 
 impl Restir {
@@ -378,18 +511,31 @@ impl Restir {
         let ray = camera_ray(scene, sampler, [x, y], s);
         // The path tracer's first hit and first BSDF sample serve here too:
         // the surface, and the first BSDF candidate.
-        let mut first = FirstBounce::default();
+        let gi = self.gi_on(scene);
+        let mut first = FirstBounce { track_suffix: gi, ..Default::default() };
         let rest = self.path.li_observed(scene, ray, sampler, rays, Some(&mut first));
-        let none = Primary { rest, surface: None, reservoir: Reservoir::EMPTY };
+        let none = Primary { rest, surface: None, reservoir: Reservoir::EMPTY, gi: Reservoir::EMPTY };
         if self.path.max_depth == 0 || !scene.has_lights() {
             return none;
         }
         let Some(hit) = first.hit else { return none };
-        let Some(surface) = surface(scene, &hit, -ray.d) else { return none };
         let pixel = (y * cam.width + x) as usize;
+        let Some(surface) = surface(scene, &hit, -ray.d, pixel as u32) else { return none };
         let mut rng = stream(seed, pixel, s, 1);
         let reservoir = self.initial(scene, &surface, &first, &mut rng, rays);
-        Primary { rest, surface: Some(surface), reservoir }
+        let (rest, gi) = match first.sample {
+            Some((wi, pdf, false)) if gi => (first.before, initial_gi(scene, &surface, &first, wi, pdf, pixel as u32)),
+            _ => (rest, Reservoir { m: 1.0, ..Reservoir::EMPTY }),
+        };
+        Primary { rest, surface: Some(surface), reservoir, gi }
+    }
+
+    /// Whether the light of the first bounce is resampled too: `gi` on, a
+    /// path long enough to have a second surface's light, and no null
+    /// surfaces (their boundaries would need the path tracer's walk
+    /// through them in the reuse's visibility).
+    fn gi_on(&self, scene: &Scene) -> bool {
+        self.gi && self.path.max_depth >= 2 && !scene.null_surfaces
     }
 
     /// RIS over the light sampler's and the BSDF's candidates, then the
@@ -486,6 +632,12 @@ impl Restir {
         r
     }
 
+    /// Visibility in the targets across pixels: where samples are
+    /// visibility-tested (the default), and never in the biased mode.
+    fn shadowed_targets(&self) -> bool {
+        self.visibility_reuse && !self.biased
+    }
+
     /// The canonical reservoir `c` at `sc` combined with `others` (each
     /// with its pixel's surface), by generalised RIS.
     fn combine(
@@ -493,7 +645,7 @@ impl Restir {
         scene: &Scene,
         sc: &Surface,
         c: &Reservoir,
-        others: &[(&Surface, Reservoir)],
+        others: &[(&Surface, &Reservoir)],
         rng: &mut Pcg32,
         rays: &mut u64,
     ) -> Reservoir {
@@ -501,21 +653,37 @@ impl Restir {
             return *c;
         }
         let here = Shading::new(scene, sc);
+        let shadowed = self.shadowed_targets();
+        self.combine_by(c, others, rng, &mut |at, y| match at {
+            None => here.target(scene, y, shadowed, rays),
+            Some(s) => Shading::new(scene, s).target(scene, y, shadowed, rays),
+        })
+    }
+
+    /// [`Self::combine`] for any sample type, `target(None, y)` being p̂ of
+    /// `y` at the canonical pixel and `target(Some(s), y)` at surface `s`.
+    fn combine_by<Y: Sample>(
+        &self,
+        c: &Reservoir<Y>,
+        others: &[(&Surface, &Reservoir<Y>)],
+        rng: &mut Pcg32,
+        target: &mut dyn FnMut(Option<&Surface>, &Y) -> f32,
+    ) -> Reservoir<Y> {
+        if others.is_empty() {
+            return *c;
+        }
         let k = others.len() as f32;
         let m_total: f32 = c.m + others.iter().map(|(_, r)| r.m).sum::<f32>();
-        // Visibility in the targets across pixels: where samples are
-        // visibility-tested (the default), and never in the biased mode.
-        let shadowed = self.visibility_reuse && !self.biased;
         let mut st = Stream::new();
         let mut m_c = 0.0f32;
         for (s, r) in others {
-            if r.w > 0.0 && r.y.light != NONE {
-                let a = here.target(scene, &r.y, shadowed, rays);
+            if r.w > 0.0 && r.y.exists() {
+                let a = target(None, &r.y);
                 let m = if self.biased { r.m / m_total } else { pairwise(r.m, r.p_hat, c.m, a) / k };
                 st.add(r.y, m * a * r.w, a, rng);
             }
             if !self.biased && c.w > 0.0 {
-                let there = Shading::new(scene, s).target(scene, &c.y, shadowed, rays);
+                let there = target(Some(s), &c.y);
                 m_c += pairwise(c.m, c.p_hat, r.m, there);
             }
         }
@@ -534,15 +702,39 @@ impl Restir {
 
     /// Spatial neighbours of pixel `i`: up to `spatial_neighbors` pixels
     /// within `radius` with a surface like its own.
-    fn neighbours(&self, i: usize, w: u32, h: u32, surfaces: &[Option<Surface>], rng: &mut Pcg32) -> Vec<usize> {
+    fn neighbours(
+        &self,
+        i: usize,
+        w: u32,
+        h: u32,
+        radius: f32,
+        surfaces: &[Option<Surface>],
+        rng: &mut Pcg32,
+    ) -> Vec<usize> {
         let Some(sc) = &surfaces[i] else { return Vec::new() };
-        let (x0, y0) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
+        let (x0, y0) = ((i as u32 % w) as i64, (i as u32 / w) as i64);
+        // Uniform over the other pixels within `radius` (integer offsets,
+        // by rejection from the square: no square root, sine or rounding
+        // per draw, which were a sixth of the time with four passes).
+        let reach = radius.min(1e4).floor() as i64;
+        let side = (2 * reach + 1) as u64;
+        let r2 = (radius as f64) * (radius as f64);
         let mut out = Vec::with_capacity(self.spatial_neighbors as usize);
         for _ in 0..self.spatial_neighbors {
-            let r = self.radius * rng.next_f32().sqrt();
-            let phi = 2.0 * std::f32::consts::PI * rng.next_f32();
-            let (x, y) = ((x0 + r * phi.cos()).round(), (y0 + r * phi.sin()).round());
-            if x < 0.0 || y < 0.0 || x >= w as f32 || y >= h as f32 {
+            let mut offset = None;
+            for _ in 0..8 {
+                let (dx, dy) = (
+                    ((rng.next_u32() as u64 * side) >> 32) as i64 - reach,
+                    ((rng.next_u32() as u64 * side) >> 32) as i64 - reach,
+                );
+                if (dx, dy) != (0, 0) && ((dx * dx + dy * dy) as f64) <= r2 {
+                    offset = Some((dx, dy));
+                    break;
+                }
+            }
+            let Some((dx, dy)) = offset else { continue };
+            let (x, y) = (x0 + dx, y0 + dy);
+            if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
                 continue;
             }
             let j = (y as u32 * w + x as u32) as usize;
@@ -572,7 +764,7 @@ fn pairwise(ma: f32, pa: f32, mb: f32, pb: f32) -> f32 {
 
 /// The surface a pixel's direct light is resampled at; `None` where no
 /// light can be resampled (no BxDF lobe but deltas).
-fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Option<Surface> {
+fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3, pixel: u32) -> Option<Surface> {
     let sh = scene.shade(hit, wo);
     if sh.flags.specular_only {
         return None;
@@ -586,7 +778,40 @@ fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3) -> Option<Surface> {
         uv: hit.uv,
         material: hit.material,
         depth: hit.t,
+        pixel,
     })
+}
+
+/// The GI reservoir of a pixel whose path left its first surface `s` by
+/// the non-delta BSDF sample (`wi`, solid-angle `pdf`): the path's second
+/// surface and what the path found from there, the one candidate, whose
+/// source density in area measure is pdf · survival · |cos₂| / d². Its
+/// contribution at its own pixel is then exactly the path's (beta1 ·
+/// suffix). A sample that escaped, or that roulette ended, is a failed
+/// draw: confidence 1, weight 0.
+fn initial_gi(scene: &Scene, s: &Surface, first: &FirstBounce, wi: Vec3, pdf: f32, pixel: u32) -> GiReservoir {
+    let failed = Reservoir { m: 1.0, ..Reservoir::EMPTY };
+    let Some(Some(hit)) = first.next else { return failed };
+    let d2 = (hit.p - s.p).length_squared();
+    let source = pdf * first.survival * hit.ng.dot(wi).abs() / d2;
+    if !(source > 0.0) || !source.is_finite() || first.suffix.is_black() {
+        return failed;
+    }
+    let there = scene.shade(&hit, -wi);
+    let y = GiPoint {
+        hit,
+        lr: first.suffix,
+        ng: there.ng,
+        frame: there.frame,
+        diffuse: matches!(there.bxdf, Bxdf::Diffuse(_)),
+        from: pixel,
+    };
+    let Some((c, _, _)) = Shading::new(scene, s).gi_eval(scene, &y, pixel) else { return failed };
+    let p = p_hat(c);
+    if !(p > 0.0) {
+        return failed;
+    }
+    Reservoir { y: Some(y), w: 1.0 / source, m: 1.0, p_hat: p }
 }
 
 /// Runs `f` for each of `n` items through the pass's pool and collects the
@@ -633,17 +858,19 @@ impl Restir {
         let mut rest = Vec::with_capacity((w * h) as usize);
         let mut surfaces = Vec::with_capacity((w * h) as usize);
         let mut res = Vec::with_capacity((w * h) as usize);
+        let mut gi = Vec::with_capacity((w * h) as usize);
         for p in rows.into_iter().flatten() {
             rest.push(p.rest);
             surfaces.push(p.surface);
             res.push(p.reservoir);
+            gi.push(p.gi);
         }
         // Phase 2: temporal reuse, the same pixel's reservoir of the last
         // frame, its confidence capped.
         let continues = history.next == s && history.width == w && history.height == h;
         if self.temporal_cap > 0.0 && continues {
             let (prev_s, prev_r, fresh) = (&history.surfaces, &history.reservoirs, &res);
-            let reused = self.by_pixel(ctx, w, h, rays, &|i, r| {
+            let reused = self.by_pixel(ctx, w, h, rays, Reservoir::EMPTY, &|i, r| {
                 let (Some(sc), Some(sp)) = (&surfaces[i], &prev_s[i]) else { return fresh[i] };
                 if sp.frame.z.dot(sc.frame.z) < NORMAL_COS || (sp.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
                     return fresh[i];
@@ -651,40 +878,83 @@ impl Restir {
                 let mut prev = prev_r[i];
                 prev.m = prev.m.min(self.temporal_cap * fresh[i].m);
                 let mut rng = stream(seed, i, s, 2);
-                self.combine(scene, sc, &fresh[i], &[(sp, prev)], &mut rng, r)
+                self.combine(scene, sc, &fresh[i], &[(sp, &prev)], &mut rng, r)
             });
             res = reused;
         }
-        // Phase 3: spatial reuse, each iteration from the last one's
-        // reservoirs.
-        for it in 0..self.spatial_iterations {
-            if self.spatial_neighbors == 0 {
-                break;
-            }
-            let input = &res;
-            let next = self.by_pixel(ctx, w, h, rays, &|i, r| {
+        // Phase 3: spatial reuse, each pass from the last one's
+        // reservoirs: the light samples' for `spatial_iterations` passes and
+        // the GI samples' for `gi_iterations`, both over one draw of
+        // neighbours per pixel and pass (the draw does not look at the
+        // samples, so sharing it keeps both unbiased; it was a tenth of the
+        // time with a draw each).
+        let gi_on = self.gi_on(scene);
+        let passes = if self.spatial_neighbors == 0 {
+            0
+        } else {
+            self.spatial_iterations.max(if gi_on { self.gi_iterations } else { 0 })
+        };
+        // A GI sample is a ray's hit, so a pixel can only have made points
+        // it sees: its targets must include visibility for the pairwise
+        // weights to sum to 1 over the pixels that could have made a
+        // sample, whatever `visibility_reuse` says (which is about light
+        // samples, drawn without a ray). Only the biased mode leaves it out.
+        let gi_shadowed = !self.biased;
+        let mut both: Vec<(Reservoir, GiReservoir)> = res.into_iter().zip(gi).collect();
+        for it in 0..passes {
+            let (di_pass, gi_pass) = (it < self.spatial_iterations, gi_on && it < self.gi_iterations);
+            let input = &both;
+            let next = self.by_pixel(ctx, w, h, rays, (Reservoir::EMPTY, Reservoir::EMPTY), &|i, r| {
                 let Some(sc) = &surfaces[i] else { return input[i] };
                 let mut rng = stream(seed, i, s, 3 + it as u64);
-                let others: Vec<(&Surface, Reservoir)> = self
-                    .neighbours(i, w, h, &surfaces, &mut rng)
+                let near: Vec<(&Surface, usize)> = self
+                    .neighbours(i, w, h, self.radius, &surfaces, &mut rng)
                     .into_iter()
-                    .filter_map(|j| surfaces[j].as_ref().map(|sj| (sj, input[j])))
+                    .filter_map(|j| surfaces[j].as_ref().map(|sj| (sj, j)))
                     .collect();
-                self.combine(scene, sc, &input[i], &others, &mut rng, r)
+                let (mut di, mut gi) = input[i];
+                if di_pass {
+                    let others: Vec<(&Surface, &Reservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].0)).collect();
+                    di = self.combine(scene, sc, &input[i].0, &others, &mut rng, r);
+                }
+                if gi_pass {
+                    let mut rng = stream(seed, i, s, 20 + it as u64);
+                    let others: Vec<(&Surface, &GiReservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].1)).collect();
+                    let here = Shading::new(scene, sc);
+                    let mut target = |at: Option<&Surface>, y: &Option<GiPoint>| {
+                        let Some(y) = y else { return 0.0 };
+                        match at {
+                            None => here.gi_target(scene, y, i as u32, gi_shadowed, r),
+                            Some(s) => Shading::new(scene, s).gi_target(scene, y, s.pixel, gi_shadowed, r),
+                        }
+                    };
+                    gi = self.combine_by(&input[i].1, &others, &mut rng, &mut target);
+                }
+                (di, gi)
             });
-            res = next;
+            both = next;
         }
         // Phase 4: shading.
-        let direct = self.by_pixel(ctx, w, h, rays, &|i, r| {
-            let (Some(sc), rv) = (&surfaces[i], &res[i]) else { return Rgb::BLACK };
-            if !(rv.w > 0.0) {
-                return Rgb::BLACK;
-            }
+        let direct = self.by_pixel(ctx, w, h, rays, Rgb::BLACK, &|i, r| {
+            let Some(sc) = &surfaces[i] else { return Rgb::BLACK };
             let sh = Shading::new(scene, sc);
-            match sh.eval(scene, &rv.y) {
-                Some((c, ls, _)) if !self.shades_with_a_shadow_ray() || sh.visible(scene, &rv.y, &ls, r) => c * rv.w,
-                _ => Rgb::BLACK,
+            let mut l = Rgb::BLACK;
+            let (rv, gv) = &both[i];
+            if rv.w > 0.0 {
+                match sh.eval(scene, &rv.y) {
+                    Some((c, ls, _)) if !self.shades_with_a_shadow_ray() || sh.visible(scene, &rv.y, &ls, r) => {
+                        l += c * rv.w
+                    }
+                    _ => {}
+                }
             }
+            if let (Some(y), true) = (&gv.y, gv.w > 0.0) {
+                match sh.gi_eval(scene, y, i as u32) {
+                    Some((c, wi, _)) if !self.biased || sh.gi_visible(scene, y, wi, r) => l += c * gv.w,
+                    _ => {}
+                }
+            }
+            l
         });
         let mut nonfinite = 0;
         for (i, (d, rest)) in direct.iter().zip(&rest).enumerate() {
@@ -695,29 +965,44 @@ impl Restir {
                 nonfinite += 1;
             }
         }
-        *history = History { width: w, height: h, next: s + 1, surfaces, reservoirs: res };
+        *history = History {
+            width: w,
+            height: h,
+            next: s + 1,
+            surfaces,
+            reservoirs: both.into_iter().map(|(r, _)| r).collect(),
+        };
         (ctx.progress)((w * h) as u64);
         nonfinite
     }
 
-    /// `f(pixel, rays)` for every pixel, in parallel by rows.
-    fn by_pixel<T: Send>(
+    /// `f(pixel, rays)` for every pixel, in parallel by rows, each written
+    /// once into its place (a GI reservoir is some 200 bytes; collecting
+    /// rows and joining them moved every one twice more, 3-6% of the
+    /// time). `fill` is what the buffer holds before.
+    fn by_pixel<T: Send + Copy>(
         &self,
         ctx: &PassContext,
         w: u32,
         h: u32,
         rays: &AtomicU64,
+        fill: T,
         f: &(dyn Fn(usize, &mut u64) -> T + Sync),
     ) -> Vec<T> {
-        par_map(ctx, h as usize, &|y| {
-            let mut r = 0u64;
-            let row: Vec<T> = (0..w as usize).map(|x| f(y * w as usize + x, &mut r)).collect();
-            rays.fetch_add(r, Ordering::Relaxed);
-            row
-        })
-        .into_iter()
-        .flatten()
-        .collect()
+        let w = w as usize;
+        let mut out = vec![fill; w * h as usize];
+        {
+            let rows: Vec<Mutex<&mut [T]>> = out.chunks_mut(w).map(Mutex::new).collect();
+            par_map(ctx, h as usize, &|y| {
+                let mut row = rows[y].lock().unwrap_or_else(|e| e.into_inner());
+                let mut r = 0u64;
+                for (x, v) in row.iter_mut().enumerate() {
+                    *v = f(y * w + x, &mut r);
+                }
+                rays.fetch_add(r, Ordering::Relaxed);
+            });
+        }
+        out
     }
 }
 
@@ -818,18 +1103,37 @@ impl Plugin for RestirPlugin {
                 ParamValue::Bool(true),
                 "shadow rays for every sample drawn and every target across pixels (false: unshadowed targets, one shadow ray when shading)",
             ),
+            param(
+                "gi",
+                ParamKind::Bool,
+                ParamValue::Bool(d.gi),
+                "ReSTIR GI: the light of the first bounce (the path's second surface and what it found from there) resampled across pixels too",
+            ),
+            param(
+                "gi_iterations",
+                ParamKind::Int,
+                ParamValue::Int(d.gi_iterations as i64),
+                "spatial passes over the GI reservoirs per frame (spatial_neighbors each)",
+            )
+            .range(0.0, 16.0),
+
         ];
         let cases = vec![
             Case::new("defaults", Default::default()),
             Case::with("biased", &[("biased", ParamValue::Bool(true))]),
             Case::with("no visibility reuse", &[("visibility_reuse", ParamValue::Bool(false))]),
+            Case::with("no gi", &[("gi", ParamValue::Bool(false))]),
             Case::with(
                 "no reuse",
-                &[("temporal_cap", ParamValue::Float(0.0)), ("spatial_iterations", ParamValue::Int(0))],
+                &[
+                    ("temporal_cap", ParamValue::Float(0.0)),
+                    ("spatial_iterations", ParamValue::Int(0)),
+                    ("gi_iterations", ParamValue::Int(0)),
+                ],
             ),
         ];
         let entry = Entry::new(
-            "ReSTIR DI (Bitterli et al. 2020): resampled direct light with temporal and spatial reuse, unbiased pairwise MIS; the path tracer for the rest",
+            "ReSTIR DI (Bitterli et al. 2020) and GI (Ouyang et al. 2021): resampled direct light and first-bounce light with spatial (and temporal) reuse, unbiased pairwise MIS; the path tracer for the rest",
             params,
             |p, ctx: &IntegratorContext| {
                 let mut r = Restir::new(max_depth(p, ctx));
@@ -841,6 +1145,8 @@ impl Plugin for RestirPlugin {
                 r.radius = p.float("radius") as f32;
                 r.biased = p.bool("biased");
                 r.visibility_reuse = p.bool("visibility_reuse");
+                r.gi = p.bool("gi");
+                r.gi_iterations = p.int("gi_iterations").max(0) as u32;
                 Ok(Box::new(r) as Box<dyn Integrator>)
             },
         )

@@ -153,6 +153,26 @@ pub struct FirstBounce {
     /// Where that sample's ray went (`Some(None)`: it escaped); `None`
     /// when the path ended before tracing it.
     pub next: Option<Option<SurfaceHit>>,
+    /// Set by the caller: also split the path's radiance at its second
+    /// surface (`before`, `beta1`, `suffix`), for an integrator that
+    /// reuses the path's suffix at other pixels (ReSTIR GI). The suffix's
+    /// Russian roulette then looks at the suffix's own throughput, so that
+    /// what it finds depends on the second surface and its random numbers
+    /// alone, not on the first bounce.
+    pub track_suffix: bool,
+    /// The radiance found before the first BSDF sample (emission of the
+    /// first surface, and its next-event estimate where that is on).
+    pub before: Rgb,
+    /// The first bounce's throughput, f·|cos|/pdf over roulette's
+    /// survival probability after it (`survival`).
+    pub beta1: Rgb,
+    /// The probability that roulette let the path past its first bounce.
+    pub survival: f32,
+    /// The radiance the path found from its second surface on, as seen
+    /// from the first (no first-bounce throughput in it): the emission
+    /// its weights count there and everything scattered from there. The
+    /// path's radiance is `before + beta1 * suffix`, up to rounding.
+    pub suffix: Rgb,
 }
 
 impl PixelIntegrator for PathIntegrator {
@@ -204,6 +224,9 @@ impl PathIntegrator {
         let mut prev_p = ray.o;
         let mut prev_n = Vec3::ZERO;
         let mut eta_scale = 1.0f32;
+        // The suffix from the second surface on (FirstBounce::track_suffix).
+        let track = first.as_ref().is_some_and(|f| f.track_suffix);
+        let (mut beta_s, mut l_s, mut eta_s) = (Rgb::WHITE, Rgb::BLACK, 1.0f32);
         loop {
             *rays += 1;
             let hit = traced.take().unwrap_or_else(|| scene.intersect(&ray));
@@ -219,6 +242,9 @@ impl PathIntegrator {
                 Some(h) if h.light != NONE => {
                     if let Some((le, w)) = self.emission(scene, h.light, &LightHit::Surface { p: h.p }, -ray.d, &prev) {
                         l += beta * le * w;
+                        if track && depth >= 1 {
+                            l_s += beta_s * le * w;
+                        }
                     }
                 }
                 Some(_) => {}
@@ -226,6 +252,9 @@ impl PathIntegrator {
                     for &i in &scene.infinite_lights {
                         if let Some((le, w)) = self.emission(scene, i, &LightHit::Infinite { dir: ray.d }, -ray.d, &prev) {
                             l += beta * le * w;
+                            if track && depth >= 1 {
+                                l_s += beta_s * le * w;
+                            }
                         }
                     }
                 }
@@ -276,6 +305,9 @@ impl PathIntegrator {
                                     _ => 1.0,
                                 };
                                 l += beta * f * ls.radiance * (wi.z.abs() * w / light_pdf);
+                                if track && depth >= 1 {
+                                    l_s += beta_s * f * ls.radiance * (wi.z.abs() * w / light_pdf);
+                                }
                             }
                         }
                     }
@@ -293,14 +325,21 @@ impl PathIntegrator {
             if depth == 0 {
                 if let Some(f) = first.as_deref_mut() {
                     f.sample = Some((wi_w, bs.pdf, bs.delta));
+                    f.before = l;
                 }
             }
             beta *= bs.f * (bs.wi.z.abs() / bs.pdf);
+            if track && depth >= 1 {
+                beta_s *= bs.f * (bs.wi.z.abs() / bs.pdf);
+            }
             if !(beta.max_component() > 0.0) {
                 break;
             }
             if bs.wi.z * wo.z < 0.0 {
                 eta_scale *= bs.eta * bs.eta;
+                if track && depth >= 1 {
+                    eta_s *= bs.eta * bs.eta;
+                }
             }
             prev_delta = bs.delta;
             prev_pdf = bs.pdf;
@@ -310,8 +349,10 @@ impl PathIntegrator {
             depth += 1;
 
             // Russian roulette (pbrt-v4): unbiased, the survivors carry 1/(1-q).
+            let mut survival = 1.0;
             if depth >= self.rr_depth {
-                let rr = beta.max_component() * eta_scale;
+                let in_suffix = track && depth >= 2;
+                let rr = if in_suffix { beta_s.max_component() * eta_s } else { beta.max_component() * eta_scale };
                 if rr < 1.0 {
                     let q = (1.0 - rr).max(0.0);
                     // depth was just incremented: this is the vertex's roulette.
@@ -320,7 +361,22 @@ impl PathIntegrator {
                         break;
                     }
                     beta = beta / (1.0 - q);
+                    if in_suffix {
+                        beta_s = beta_s / (1.0 - q);
+                    }
+                    survival = 1.0 - q;
                 }
+            }
+            if depth == 1 {
+                if let Some(f) = first.as_deref_mut() {
+                    f.beta1 = beta;
+                    f.survival = survival;
+                }
+            }
+        }
+        if track {
+            if let Some(f) = first {
+                f.suffix = l_s;
             }
         }
         l
