@@ -715,7 +715,8 @@ impl Restir {
         let (x0, y0) = ((i as u32 % w) as i64, (i as u32 / w) as i64);
         // Uniform over the other pixels within `radius` (integer offsets,
         // by rejection from the square: no square root, sine or rounding
-        // per draw, which were a sixth of the time with four passes).
+        // per draw; with them, drawing was 15% of the time with four
+        // passes).
         let reach = radius.min(1e4).floor() as i64;
         let side = (2 * reach + 1) as u64;
         let r2 = (radius as f64) * (radius as f64);
@@ -786,8 +787,8 @@ fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3, pixel: u32) -> Option<Surf
 /// the non-delta BSDF sample (`wi`, solid-angle `pdf`): the path's second
 /// surface and what the path found from there, the one candidate, whose
 /// source density in area measure is pdf · survival · |cos₂| / d². Its
-/// contribution at its own pixel is then exactly the path's (beta1 ·
-/// suffix). A sample that escaped, or that roulette ended, is a failed
+/// contribution at its own pixel is then exactly the path's (the first
+/// bounce's throughput times the suffix). A sample that escaped, or that roulette ended, is a failed
 /// draw: confidence 1, weight 0.
 fn initial_gi(scene: &Scene, s: &Surface, first: &FirstBounce, wi: Vec3, pdf: f32, pixel: u32) -> GiReservoir {
     let failed = Reservoir { m: 1.0, ..Reservoir::EMPTY };
@@ -886,8 +887,7 @@ impl Restir {
         // reservoirs: the light samples' for `spatial_iterations` passes and
         // the GI samples' for `gi_iterations`, both over one draw of
         // neighbours per pixel and pass (the draw does not look at the
-        // samples, so sharing it keeps both unbiased; it was a tenth of the
-        // time with a draw each).
+        // samples, so sharing it keeps both unbiased).
         let gi_on = self.gi_on(scene);
         let passes = if self.spatial_neighbors == 0 {
             0
@@ -977,9 +977,9 @@ impl Restir {
     }
 
     /// `f(pixel, rays)` for every pixel, in parallel by rows, each written
-    /// once into its place (a GI reservoir is some 200 bytes; collecting
-    /// rows and joining them moved every one twice more, 3-6% of the
-    /// time). `fill` is what the buffer holds before.
+    /// once into its place (a GI reservoir holds a whole surface hit;
+    /// collecting rows and joining them moved every one twice more).
+    /// `fill` is what the buffer holds before.
     fn by_pixel<T: Send + Copy>(
         &self,
         ctx: &PassContext,

@@ -154,7 +154,7 @@ pub struct FirstBounce {
     /// when the path ended before tracing it.
     pub next: Option<Option<SurfaceHit>>,
     /// Set by the caller: also split the path's radiance at its second
-    /// surface (`before`, `beta1`, `suffix`), for an integrator that
+    /// surface (`before`, `survival`, `suffix`), for an integrator that
     /// reuses the path's suffix at other pixels (ReSTIR GI). The suffix's
     /// Russian roulette then looks at the suffix's own throughput, so that
     /// what it finds depends on the second surface and its random numbers
@@ -163,15 +163,13 @@ pub struct FirstBounce {
     /// The radiance found before the first BSDF sample (emission of the
     /// first surface, and its next-event estimate where that is on).
     pub before: Rgb,
-    /// The first bounce's throughput, f·|cos|/pdf over roulette's
-    /// survival probability after it (`survival`).
-    pub beta1: Rgb,
     /// The probability that roulette let the path past its first bounce.
     pub survival: f32,
     /// The radiance the path found from its second surface on, as seen
     /// from the first (no first-bounce throughput in it): the emission
     /// its weights count there and everything scattered from there. The
-    /// path's radiance is `before + beta1 * suffix`, up to rounding.
+    /// path's radiance is `before` plus the first bounce's throughput
+    /// (f·|cos| / (pdf · survival)) times `suffix`, up to rounding.
     pub suffix: Rgb,
 }
 
@@ -369,7 +367,6 @@ impl PathIntegrator {
             }
             if depth == 1 {
                 if let Some(f) = first.as_deref_mut() {
-                    f.beta1 = beta;
                     f.survival = survival;
                 }
             }
