@@ -1,9 +1,10 @@
 //! Light samplers on real scenes: at the surface points camera rays reach
 //! in every scene we ship and every course dataset, each built-in's pmf
 //! sums to 1 over the scene's lights and `sample` reports `pmf`'s value bit
-//! for bit; and the path tracer with the light BVH converges to the image
-//! it makes with the power sampler (an MIS weight on the wrong pmf would
-//! bias it).
+//! for bit; the path tracer with the light BVH converges to the image it
+//! makes with the power sampler (an MIS weight on the wrong pmf would bias
+//! it); and with resampled next-event estimation (`light_candidates`) to
+//! the image it makes with one light sample.
 
 mod common;
 
@@ -91,6 +92,36 @@ fn path_with_the_light_bvh_converges_to_path_with_power() {
         if !(e < allowed) {
             failures
                 .push(format!("{}: bvh against power {e:.2e}, above the {allowed:.2e} noise explains", path.display()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// `light_candidates` above 1 (RIS over light samples, one traced) on every
+/// shipped scene and dataset, with each light sampler on the many-lights
+/// scene: the same image as one light sample per estimate. A wrong
+/// weight, a pick that looks at more than its number, or an MIS weight
+/// that no longer sums to one with the BSDF side's would bias it.
+#[test]
+fn resampled_next_event_estimation_converges_to_one_light_sample() {
+    let mut cases: Vec<(std::path::PathBuf, Option<LightSamplerKind>)> =
+        shipped_scenes().into_iter().map(|p| (p, None)).collect();
+    cases.extend(KINDS.iter().map(|&k| (repo("scenes/many-lights.ron"), Some(k))));
+    let mut failures = Vec::new();
+    for (path, kind) in &cases {
+        let mut scene = load(path, Some((32, 24)));
+        if let Some(k) = kind {
+            scene = with_light_sampler(&scene, *k);
+        }
+        let one = PathIntegrator { max_depth: scene.max_depth, ..Default::default() };
+        let many = PathIntegrator { light_candidates: 4, ..one.clone() };
+        let (e, allowed) = converges_to((&scene, &one, 1024), (&scene, &many, 512));
+        println!("{} ({kind:?}): block relMSE {e:.2e} (allowed {allowed:.2e})", path.display());
+        if !(e < allowed) {
+            failures.push(format!(
+                "{} ({kind:?}): 4 candidates against 1 {e:.2e}, above the {allowed:.2e} noise explains",
+                path.display()
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

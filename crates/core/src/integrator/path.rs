@@ -7,17 +7,18 @@
 //! | `max_depth` | -1 | scattering events: 0 shows emitters seen directly, 1 adds direct light; -1 takes the scene's render setting (else 5); caustic's N is Mitsuba's `max_depth` N + 1 |
 //! | `strategy` | `mis` | `mis`, `light` (light sampling only) or `bsdf` (BSDF sampling only) |
 //! | `rr_depth` | 5 | scattering events before Russian roulette may end a path ([`RR_DEPTH`](super::RR_DEPTH)) |
+//! | `light_candidates` | 1 | light samples per next-event estimate; above 1, one is kept by resampled importance sampling on its unshadowed contribution and traced (`PathIntegrator::next_event`) |
 //!
 //! Emitters are handled through [`LightModel`] alone (area lights where a
 //! ray hits an emitting triangle, lights at infinity where it escapes), so
 //! a plugin's light is sampled and weighted like a built-in.
 
 use super::{max_depth, max_depth_param, render_pixel_pass, BuiltinIntegrator, Integrator, IntegratorContext, PassContext, PassStats, PixelIntegrator};
-use crate::bxdf::{BxdfModel, TransportMode};
+use crate::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use crate::error::{suggest, Error, ErrorKind};
 use crate::film::Film;
 use crate::light::{LightHit, LightModel};
-use crate::math::{offset_ray_origin, power_heuristic, Ray, Rgb, Vec3};
+use crate::math::{offset_ray_origin, power_heuristic, Frame, Ray, Rgb, Vec3};
 use crate::sampler::layout::{bounce, Slot};
 use crate::sampler::Sampler;
 use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamSpec, ParamValue};
@@ -58,11 +59,21 @@ pub struct PathIntegrator {
     /// vertex. Off, there is no light sampling at the first hit, and an
     /// emitter reached from it by a non-delta BSDF sample counts 0.
     pub direct_at_first_hit: bool,
+    /// Light samples per next-event estimate (1..=[`MAX_LIGHT_CANDIDATES`]);
+    /// above 1, one is kept by resampled importance sampling and traced
+    /// (`PathIntegrator::next_event`).
+    pub light_candidates: u32,
 }
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        PathIntegrator { max_depth: 5, strategy: Strategy::Mis, rr_depth: super::RR_DEPTH, direct_at_first_hit: true }
+        PathIntegrator {
+            max_depth: 5,
+            strategy: Strategy::Mis,
+            rr_depth: super::RR_DEPTH,
+            direct_at_first_hit: true,
+            light_candidates: 1,
+        }
     }
 }
 
@@ -86,18 +97,32 @@ impl BuiltinIntegrator for PathIntegrator {
             param("strategy", ParamKind::String, ParamValue::String("mis".into()), "mis, light (light sampling only) or bsdf (BSDF sampling only)")
                 .choices(&STRATEGIES),
             param("rr_depth", ParamKind::Int, ParamValue::Int(super::RR_DEPTH as i64), "scattering events before Russian roulette may end a path").range(0.0, 1e4),
+            param(
+                "light_candidates",
+                ParamKind::Int,
+                ParamValue::Int(1),
+                "light samples per next-event estimate; above 1, one is kept by resampled importance sampling on its unshadowed contribution and traced",
+            )
+            .range(1.0, MAX_LIGHT_CANDIDATES as f64),
         ]
     }
 
     fn conformance() -> Conformance {
         let strategies = STRATEGIES.iter().map(|s| Case::with(format!("strategy={s}"), &[("strategy", ParamValue::String(s.to_string()))]));
-        Conformance::Cases(std::iter::once(Case::new("defaults", Default::default())).chain(strategies).collect())
+        let ris = Case::with("light_candidates=8", &[("light_candidates", ParamValue::Int(8))]);
+        Conformance::Cases(std::iter::once(Case::new("defaults", Default::default())).chain(strategies).chain([ris]).collect())
     }
 
     fn build(p: &CheckedParams, ctx: &IntegratorContext) -> Result<PathIntegrator> {
         let strategy = p.string("strategy").parse::<Strategy>().map_err(|e| Error::new(ErrorKind::BadValue, e))?;
         let max_depth = max_depth(p, ctx);
-        Ok(PathIntegrator { max_depth, strategy, rr_depth: p.int("rr_depth").max(0) as u32, direct_at_first_hit: true })
+        Ok(PathIntegrator {
+            max_depth,
+            strategy,
+            rr_depth: p.int("rr_depth").max(0) as u32,
+            direct_at_first_hit: true,
+            light_candidates: p.int("light_candidates").clamp(1, MAX_LIGHT_CANDIDATES as i64) as u32,
+        })
     }
 }
 
@@ -128,6 +153,48 @@ impl PathIntegrator {
         Some((le, weight))
     }
 }
+
+/// A scattering vertex as next-event estimation sees it.
+struct Vertex<'a> {
+    hit: &'a SurfaceHit,
+    bxdf: &'a Bxdf<'a>,
+    flags: BxdfFlags,
+    ng: Vec3,
+    frame: Frame,
+    /// Toward the last vertex, local.
+    wo: Vec3,
+    cos_go: f32,
+}
+
+impl Vertex<'_> {
+    /// f toward the world direction `wi` (local `wl`); the geometric
+    /// normal decides reflection versus transmission, so shading normals
+    /// cannot leak light through a surface.
+    #[inline]
+    fn f(&self, wi: Vec3, wl: Vec3) -> Rgb {
+        let cos_gi = self.ng.dot(wi);
+        let allowed = if cos_gi * self.cos_go > 0.0 { self.flags.reflection } else { self.flags.transmission };
+        if allowed && cos_gi != 0.0 {
+            self.bxdf.f(self.wo, wl, TransportMode::Radiance)
+        } else {
+            Rgb::BLACK
+        }
+    }
+}
+
+/// Offsets of candidates 1, 2, ... of a resampled next-event estimate
+/// from the first one's 2D number: the R2 sequence (Roberts 2018), so the
+/// shifted points stay apart. A toroidal shift keeps each candidate's
+/// number uniform and stratified across the pixel's samples.
+const R2: [f32; 2] = [0.754_877_7, 0.569_840_3];
+
+/// Dimension of the number that picks among resampled candidates at the
+/// vertex after `depth` events: far past the stratified ones (hashed
+/// independent values), as `layout::MEDIUM_STREAM`.
+const RIS_PICK: u32 = (1 << 30) + (1 << 20);
+
+/// Most light candidates per next-event estimate.
+pub const MAX_LIGHT_CANDIDATES: u32 = 32;
 
 /// What emission weighting needs of the vertex the ray left.
 struct Previous {
@@ -282,32 +349,11 @@ impl PathIntegrator {
             // Each draw has a fixed dimension per bounce, whether or not
             // this path made the draws before it (sampler::layout).
             if sample_lights && !flags.specular_only && (depth > 0 || self.direct_at_first_hit) {
-                if let Some((li, pmf, u)) = super::choose_light(scene, sampler, depth, hit.p, ns) {
-                    let light = &scene.lights[li];
-                    if let Some(ls) = light.sample_li(hit.p, u, &scene.sphere) {
-                        let cos_gi = ng.dot(ls.wi);
-                        let wi = frame.to_local(ls.wi);
-                        // The geometric normal decides reflection versus
-                        // transmission, so shading normals cannot leak light
-                        // through a surface.
-                        let reflect = cos_gi * cos_go > 0.0;
-                        let allowed = if reflect { flags.reflection } else { flags.transmission };
-                        let f = if allowed && cos_gi != 0.0 { bxdf.f(wo, wi, mode) } else { Rgb::BLACK };
-                        if !f.is_black() {
-                            let origin = offset_ray_origin(hit.p, hit.p_err, if cos_gi > 0.0 { ng } else { -ng });
-                            *rays += 1;
-                            if ls.shadow_ray(origin).is_some_and(|shadow| !scene.occluded_toward(&shadow, light)) {
-                                let light_pdf = pmf * ls.pdf;
-                                let w = match self.strategy {
-                                    Strategy::Mis if !light.flags().delta => power_heuristic(light_pdf, bxdf.pdf(wo, wi, mode)),
-                                    _ => 1.0,
-                                };
-                                l += beta * f * ls.radiance * (wi.z.abs() * w / light_pdf);
-                                if track && depth >= 1 {
-                                    l_s += beta_s * f * ls.radiance * (wi.z.abs() * w / light_pdf);
-                                }
-                            }
-                        }
+                let v = Vertex { hit: &hit, bxdf, flags, ng, frame, wo, cos_go };
+                if let Some((f, le, scale)) = self.next_event(scene, sampler, depth, &v, rays) {
+                    l += beta * f * le * scale;
+                    if track && depth >= 1 {
+                        l_s += beta_s * f * le * scale;
                     }
                 }
             }
@@ -378,4 +424,95 @@ impl PathIntegrator {
         }
         l
     }
+
+    /// Next-event estimation at vertex `v` (after `depth` events): the
+    /// light it receives through one shadow ray, MIS-weighted against BSDF
+    /// sampling, without the path's throughput, as f, L and the factor
+    /// their product takes; `None` where it is 0. One light sample, or with
+    /// `light_candidates` M > 1, resampled importance sampling (Talbot
+    /// 2005): M samples from the light sampler, one kept with probability
+    /// proportional to p̂/p (p̂ the luminance of its unshadowed f·L·|cos|,
+    /// p its light-sampling density), weighted (1/M)·Σ p̂/p / p̂(kept) and
+    /// traced. That estimates the integral of the light side's MIS weight
+    /// times f·L·|cos|·V without bias, whatever the weight, so the BSDF
+    /// side's weight (`emission`) stays the power heuristic against the
+    /// light sampler's density: the two still sum to one.
+    #[inline]
+    fn next_event(&self, scene: &Scene, sampler: &mut Sampler, depth: u32, v: &Vertex, rays: &mut u64) -> Option<(Rgb, Rgb, f32)> {
+        let p = v.hit.p;
+        let m = self.light_candidates.clamp(1, MAX_LIGHT_CANDIDATES) as usize;
+        let (li, pmf, ls, f, weight) = if m == 1 {
+            let (li, pmf, u) = super::choose_light(scene, sampler, depth, p, v.frame.z)?;
+            let ls = scene.lights[li].sample_li(p, u, &scene.sphere)?;
+            let f = v.f(ls.wi, v.frame.to_local(ls.wi));
+            (li, pmf, ls, f, 1.0)
+        } else {
+            // The choices stratified by one number, answered in one
+            // descent of a light BVH; the points by the 2D number shifted.
+            sampler.set_dimension(bounce(depth, Slot::Light));
+            let [uc, u1] = sampler.next_2d();
+            sampler.set_dimension(bounce(depth, Slot::LightChoice));
+            let u0 = sampler.next_1d();
+            let mut us = [0.0f32; MAX_LIGHT_CANDIDATES as usize];
+            for (j, u) in us[..m].iter_mut().enumerate() {
+                *u = ((j as f32 + uc) / m as f32).min(ONE_BELOW);
+            }
+            let mut picks = [None; MAX_LIGHT_CANDIDATES as usize];
+            scene.light_sampler.sample_many(p, v.frame.z, &us[..m], &mut picks[..m]);
+            sampler.set_dimension(RIS_PICK + depth);
+            let mut u_pick = sampler.next_1d();
+            let (mut kept, mut w_sum) = (None, 0.0f32);
+            for (j, pick) in picks[..m].iter().enumerate() {
+                let Some((li, pmf)) = *pick else { continue };
+                let shift = |u: f32, r: f32| {
+                    let x = u + (j as f32 * r).fract();
+                    (if x >= 1.0 { x - 1.0 } else { x }).min(ONE_BELOW)
+                };
+                let u = [shift(u0, R2[0]), shift(u1, R2[1])];
+                let Some(ls) = scene.lights[li].sample_li(p, u, &scene.sphere) else { continue };
+                let wl = v.frame.to_local(ls.wi);
+                let f = v.f(ls.wi, wl);
+                let p_hat = (f * ls.radiance).luminance() * wl.z.abs();
+                let w = p_hat / (pmf * ls.pdf);
+                if !(w > 0.0) || !w.is_finite() {
+                    continue;
+                }
+                w_sum += w;
+                // One number picks the reservoir's sample in a single
+                // pass: keep the new one with probability w / Σw, and
+                // rescale the number into what is left.
+                let q = w / w_sum;
+                if u_pick < q {
+                    u_pick = (u_pick / q).min(ONE_BELOW);
+                    kept = Some((li, pmf, ls, f, p_hat));
+                } else {
+                    u_pick = ((u_pick - q) / (1.0 - q)).min(ONE_BELOW);
+                }
+            }
+            let (li, pmf, ls, f, p_hat) = kept?;
+            // f·L·|cos| / (pmf·pdf) · weight is the RIS estimate.
+            let p_hat = p_hat.max(f32::MIN_POSITIVE);
+            (li, pmf, ls, f, w_sum / m as f32 * (pmf * ls.pdf) / p_hat)
+        };
+        if f.is_black() {
+            return None;
+        }
+        let light = &scene.lights[li];
+        let cos_gi = v.ng.dot(ls.wi);
+        let origin = offset_ray_origin(p, v.hit.p_err, if cos_gi > 0.0 { v.ng } else { -v.ng });
+        *rays += 1;
+        if ls.shadow_ray(origin).is_none_or(|shadow| scene.occluded_toward(&shadow, light)) {
+            return None;
+        }
+        let light_pdf = pmf * ls.pdf;
+        let wl = v.frame.to_local(ls.wi);
+        let mis = match self.strategy {
+            Strategy::Mis if !light.flags().delta => power_heuristic(light_pdf, v.bxdf.pdf(v.wo, wl, TransportMode::Radiance)),
+            _ => 1.0,
+        };
+        Some((f, ls.radiance, wl.z.abs() * mis * weight / light_pdf))
+    }
 }
+
+/// The largest f32 below 1.
+const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
