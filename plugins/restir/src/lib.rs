@@ -18,6 +18,7 @@
 //! | `visibility_reuse` | bool | true | shadow rays for every sample drawn and every target across pixels; false: unshadowed targets throughout and one shadow ray when shading (unbiased too, fewer rays, occluded samples kept) |
 //! | `gi` | bool | true | ReSTIR GI: the light of the first bounce resampled across pixels too |
 //! | `gi_iterations` | int | 4 | spatial passes over the GI samples per frame (0: none) |
+//! | `light_candidates` | int | 4 | light samples per next-event estimate from the second surface on, one kept by RIS and traced (`path`'s parameter; 1: one light sample) |
 //!
 //! The defaults are the fastest to converge of those measured at equal
 //! time (docs/restir.md): Bitterli et al.'s 32 candidates, temporal cap 20
@@ -27,7 +28,8 @@
 //!
 //! **What a frame does.** Every pixel traces its camera ray (the same
 //! sample the path tracer would take) and, at the first surface, draws
-//! `candidates` lights from the scene's light sampler and
+//! `candidates` lights from the scene's light sampler (their numbers from
+//! the pixel's sampler, so they stratify across frames) and
 //! `bsdf_candidates` BSDF directions, and keeps one in a reservoir by
 //! resampled importance sampling (RIS) with the target p̂ = the luminance
 //! of the unshadowed contribution f·L·cos·G. The candidate weights are
@@ -102,9 +104,10 @@
 //! `direct_at_first_hit` off): emitters seen directly, light through a
 //! delta lobe of the first surface, and (with `gi` off) all indirect
 //! light, with the light sampler's next-event estimation from the second
-//! vertex on.
+//! vertex on (resampled over `light_candidates` light samples: the GI
+//! samples' radiance is then less noisy, which the reuse spreads).
 //!
-//! **Determinism.** Every random decision is drawn from a stream keyed by
+//! **Determinism.** Every random decision is drawn from the pixel's sampler or a stream keyed by
 //! (seed, pixel, sample index, phase), and phases run pixel by pixel from
 //! the last phase's buffers, so an image is the same on any thread count.
 //! The integrator holds the last frame's buffers between passes (one render
@@ -114,12 +117,13 @@ use caustic_plugin::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use caustic_plugin::film::Film;
 use caustic_plugin::integrator::{
     camera_ray, max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext, PassContext, PassStats,
-    PathIntegrator,
+    PathIntegrator, MAX_LIGHT_CANDIDATES,
 };
 use caustic_plugin::light::{Light, LightHit, LightModel, LightSample};
 use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
+use caustic_plugin::sampler::layout::{self, Slot};
 use caustic_plugin::sampler::Sampler;
 use caustic_plugin::scene::{Scene, SurfaceHit, NONE};
 use caustic_plugin::Plugin;
@@ -159,7 +163,7 @@ pub struct Restir {
 impl Restir {
     pub fn new(max_depth: u32) -> Restir {
         Restir {
-            path: PathIntegrator { max_depth, direct_at_first_hit: false, ..Default::default() },
+            path: PathIntegrator { max_depth, direct_at_first_hit: false, light_candidates: 4, ..Default::default() },
             candidates: 4,
             bsdf_candidates: 1,
             temporal_cap: 0.0,
@@ -214,6 +218,10 @@ struct GiPoint {
     /// Its BxDF is Lambertian: what it reflects is the same toward every
     /// direction it shades alike from.
     diffuse: bool,
+    /// Its material's frame rule is plain: `Scene::shade` takes the hit's
+    /// oriented normals and a frame about the shading normal, so the
+    /// normals alone tell whether it shades alike from another direction.
+    plain: bool,
     /// The pixel whose path found it.
     from: u32,
 }
@@ -424,12 +432,19 @@ impl<'a> Shading<'a> {
             if !y.diffuse {
                 return None;
             }
-            let there = scene.shade(&y.hit, -wi);
-            if there.ng != y.ng
-                || there.frame.x != y.frame.x
-                || there.frame.y != y.frame.y
-                || there.frame.z != y.frame.z
-            {
+            let alike = if y.plain {
+                // What `Scene::shade` does with a plain rule, without
+                // making the BxDF (which texture lookups may cost).
+                let (ng, ns) = y.hit.oriented_normals(-wi, false);
+                ng == y.ng && ns == y.frame.z
+            } else {
+                let there = scene.shade(&y.hit, -wi);
+                there.ng == y.ng
+                    && there.frame.x == y.frame.x
+                    && there.frame.y == y.frame.y
+                    && there.frame.z == y.frame.z
+            };
+            if !alike {
                 return None;
             }
         }
@@ -522,7 +537,7 @@ impl Restir {
         let pixel = (y * cam.width + x) as usize;
         let Some(surface) = surface(scene, &hit, -ray.d, pixel as u32) else { return none };
         let mut rng = stream(seed, pixel, s, 1);
-        let reservoir = self.initial(scene, &surface, &first, &mut rng, rays);
+        let reservoir = self.initial(scene, &surface, &first, sampler, &mut rng, rays);
         let (rest, gi) = match first.sample {
             Some((wi, pdf, false)) if gi => (first.before, initial_gi(scene, &surface, &first, wi, pdf, pixel as u32)),
             _ => (rest, Reservoir { m: 1.0, ..Reservoir::EMPTY }),
@@ -542,20 +557,42 @@ impl Restir {
     /// kept sample's shadow ray. The first BSDF candidate is the path
     /// tracer's own first BSDF sample (`first`): drawn from the same BxDF
     /// at the same surface, it has the same distribution as one drawn here.
-    fn initial(&self, scene: &Scene, s: &Surface, first: &FirstBounce, rng: &mut Pcg32, rays: &mut u64) -> Reservoir {
+    fn initial(
+        &self,
+        scene: &Scene,
+        s: &Surface,
+        first: &FirstBounce,
+        sampler: &mut Sampler,
+        rng: &mut Pcg32,
+        rays: &mut u64,
+    ) -> Reservoir {
         let sh = Shading::new(scene, s);
         let (ml, mb) = (self.candidates as f32, self.bsdf_candidates as f32);
         let mut st = Stream::new();
-        // Stratified numbers for the light choice (each still uniform, so
-        // each candidate's pdf is the sampler's), answered in one descent
-        // of the light BVH.
+        // The light candidates' numbers come from the pixel's sampler, in
+        // the first bounce's light-sampling dimensions (which the path
+        // tracer leaves free without direct light at its first hit), so
+        // that they stratify across frames as the path tracer's do. The
+        // light choices are stratified within the frame by one number
+        // (each still uniform, so each candidate's pdf is the sampler's),
+        // answered in one descent of the light BVH; candidate j's point on
+        // its light is the sampler's 2D point shifted by an offset fixed
+        // per (pixel, j) (a toroidal shift keeps the points stratified
+        // across frames and each one uniform).
+        sampler.set_dimension(layout::bounce(0, Slot::LightChoice));
+        let u_choice = sampler.next_1d();
+        let u_point = sampler.next_2d();
         let m = self.candidates as usize;
-        let us: Vec<f32> =
-            (0..m).map(|j| ((j as f32 + rng.next_f32()) / m as f32).min(1.0 - f32::EPSILON / 2.0)).collect();
+        let us: Vec<f32> = (0..m).map(|j| ((j as f32 + u_choice) / m as f32).min(1.0 - f32::EPSILON / 2.0)).collect();
         let mut picks = vec![None; m];
         scene.light_sampler.sample_many(s.p, s.frame.z, &us, &mut picks);
-        for (i, pmf) in picks.into_iter().flatten() {
-            let u2 = [rng.next_f32(), rng.next_f32()];
+        for (j, (i, pmf)) in picks.into_iter().enumerate().filter_map(|(j, p)| p.map(|p| (j, p))) {
+            let u2 = if j == 0 {
+                u_point
+            } else {
+                let mut shift = Pcg32::new(hash_u64(sampler.seed() ^ hash_u64(((s.pixel as u64) << 32) | j as u64)), 9);
+                [wrap(u_point[0] + shift.next_f32()), wrap(u_point[1] + shift.next_f32())]
+            };
             let light = &scene.lights[i];
             let Some(ls) = light.sample_li(s.p, u2, &scene.sphere) else { continue };
             let f = light.flags();
@@ -752,6 +789,12 @@ impl Restir {
     }
 }
 
+/// `u` in [0, 2) wrapped into [0, 1).
+fn wrap(u: f32) -> f32 {
+    let v = if u >= 1.0 { u - 1.0 } else { u };
+    v.min(1.0 - f32::EPSILON / 2.0)
+}
+
 /// The pairwise MIS weight of technique a (confidence `ma`, p̂ `pa`)
 /// against b for one sample; 0 where neither can make it.
 fn pairwise(ma: f32, pa: f32, mb: f32, pb: f32) -> f32 {
@@ -804,7 +847,8 @@ fn initial_gi(scene: &Scene, s: &Surface, first: &FirstBounce, wi: Vec3, pdf: f3
         lr: first.suffix,
         ng: there.ng,
         frame: there.frame,
-        diffuse: matches!(there.bxdf, Bxdf::Diffuse(_)),
+        diffuse: matches!(there.bxdf, Bxdf::Diffuse(_)) && !there.flags.transmission,
+        plain: scene.frame_rules[hit.material as usize].is_plain(),
         from: pixel,
     };
     let Some((c, _, _)) = Shading::new(scene, s).gi_eval(scene, &y, pixel) else { return failed };
@@ -1116,7 +1160,13 @@ impl Plugin for RestirPlugin {
                 "spatial passes over the GI reservoirs per frame (spatial_neighbors each)",
             )
             .range(0.0, 16.0),
-
+            param(
+                "light_candidates",
+                ParamKind::Int,
+                ParamValue::Int(d.path.light_candidates as i64),
+                "light samples per next-event estimate from the second surface on (path's light_candidates)",
+            )
+            .range(1.0, MAX_LIGHT_CANDIDATES as f64),
         ];
         let cases = vec![
             Case::new("defaults", Default::default()),
@@ -1138,6 +1188,7 @@ impl Plugin for RestirPlugin {
             |p, ctx: &IntegratorContext| {
                 let mut r = Restir::new(max_depth(p, ctx));
                 r.candidates = p.int("candidates").max(0) as u32;
+                r.path.light_candidates = p.int("light_candidates").clamp(1, MAX_LIGHT_CANDIDATES as i64) as u32;
                 r.bsdf_candidates = p.int("bsdf_candidates").max(0) as u32;
                 r.temporal_cap = p.float("temporal_cap") as f32;
                 r.spatial_neighbors = p.int("spatial_neighbors").max(0) as u32;
