@@ -239,10 +239,23 @@ impl Sample for LightPoint {
     }
 }
 
-impl Sample for Option<GiPoint> {
-    const NONE: Option<GiPoint> = None;
+/// A GI reservoir's sample: the pixel whose path found it, an index into
+/// the frame's [`GiPoint`]s (each pixel makes at most one), so that the
+/// reservoirs the passes copy stay 16 bytes instead of carrying a whole
+/// surface hit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct GiRef(u32);
+
+impl Sample for GiRef {
+    const NONE: GiRef = GiRef(NONE);
     fn exists(&self) -> bool {
-        self.is_some()
+        self.0 != NONE
+    }
+}
+
+impl GiRef {
+    fn get(self, points: &[Option<GiPoint>]) -> Option<&GiPoint> {
+        points.get(self.0 as usize)?.as_ref()
     }
 }
 
@@ -261,7 +274,7 @@ impl<Y: Sample> Reservoir<Y> {
     const EMPTY: Reservoir<Y> = Reservoir { y: Y::NONE, w: 0.0, m: 0.0, p_hat: 0.0 };
 }
 
-type GiReservoir = Reservoir<Option<GiPoint>>;
+type GiReservoir = Reservoir<GiRef>;
 
 /// Weighted reservoir sampling of a stream of candidates.
 struct Stream<Y = LightPoint> {
@@ -504,7 +517,8 @@ struct Primary {
     surface: Option<Surface>,
     reservoir: Reservoir,
     /// The GI sample of the path's first BSDF bounce (`gi` on; `rest`
-    /// then leaves that bounce's light out).
+    /// then leaves that bounce's light out) and its reservoir.
+    gi_point: Option<GiPoint>,
     gi: GiReservoir,
 }
 
@@ -529,7 +543,7 @@ impl Restir {
         let gi = self.gi_on(scene);
         let mut first = FirstBounce { track_suffix: gi, ..Default::default() };
         let rest = self.path.li_observed(scene, ray, sampler, rays, Some(&mut first));
-        let none = Primary { rest, surface: None, reservoir: Reservoir::EMPTY, gi: Reservoir::EMPTY };
+        let none = Primary { rest, surface: None, reservoir: Reservoir::EMPTY, gi_point: None, gi: Reservoir::EMPTY };
         if self.path.max_depth == 0 || !scene.has_lights() {
             return none;
         }
@@ -538,11 +552,11 @@ impl Restir {
         let Some(surface) = surface(scene, &hit, -ray.d, pixel as u32) else { return none };
         let mut rng = stream(seed, pixel, s, 1);
         let reservoir = self.initial(scene, &surface, &first, sampler, &mut rng, rays);
-        let (rest, gi) = match first.sample {
+        let (rest, (gi_point, gi)) = match first.sample {
             Some((wi, pdf, false)) if gi => (first.before, initial_gi(scene, &surface, &first, wi, pdf, pixel as u32)),
-            _ => (rest, Reservoir { m: 1.0, ..Reservoir::EMPTY }),
+            _ => (rest, (None, Reservoir { m: 1.0, ..Reservoir::EMPTY })),
         };
-        Primary { rest, surface: Some(surface), reservoir, gi }
+        Primary { rest, surface: Some(surface), reservoir, gi_point, gi }
     }
 
     /// Whether the light of the first bounce is resampled too: `gi` on, a
@@ -832,9 +846,16 @@ fn surface(scene: &Scene, hit: &SurfaceHit, wo: Vec3, pixel: u32) -> Option<Surf
 /// source density in area measure is pdf · survival · |cos₂| / d². Its
 /// contribution at its own pixel is then exactly the path's (the first
 /// bounce's throughput times the suffix). A sample that escaped, or that roulette ended, is a failed
-/// draw: confidence 1, weight 0.
-fn initial_gi(scene: &Scene, s: &Surface, first: &FirstBounce, wi: Vec3, pdf: f32, pixel: u32) -> GiReservoir {
-    let failed = Reservoir { m: 1.0, ..Reservoir::EMPTY };
+/// draw: confidence 1, weight 0. Returns the sample and its reservoir.
+fn initial_gi(
+    scene: &Scene,
+    s: &Surface,
+    first: &FirstBounce,
+    wi: Vec3,
+    pdf: f32,
+    pixel: u32,
+) -> (Option<GiPoint>, GiReservoir) {
+    let failed = (None, Reservoir { m: 1.0, ..Reservoir::EMPTY });
     let Some(Some(hit)) = first.next else { return failed };
     let d2 = (hit.p - s.p).length_squared();
     let source = pdf * first.survival * hit.ng.dot(wi).abs() / d2;
@@ -856,7 +877,7 @@ fn initial_gi(scene: &Scene, s: &Surface, first: &FirstBounce, wi: Vec3, pdf: f3
     if !(p > 0.0) {
         return failed;
     }
-    Reservoir { y: Some(y), w: 1.0 / source, m: 1.0, p_hat: p }
+    (Some(y), Reservoir { y: GiRef(pixel), w: 1.0 / source, m: 1.0, p_hat: p })
 }
 
 /// Runs `f` for each of `n` items through the pass's pool and collects the
@@ -904,12 +925,15 @@ impl Restir {
         let mut surfaces = Vec::with_capacity((w * h) as usize);
         let mut res = Vec::with_capacity((w * h) as usize);
         let mut gi = Vec::with_capacity((w * h) as usize);
+        let mut points = Vec::with_capacity((w * h) as usize);
         for p in rows.into_iter().flatten() {
             rest.push(p.rest);
             surfaces.push(p.surface);
             res.push(p.reservoir);
             gi.push(p.gi);
+            points.push(p.gi_point);
         }
+        let points = &points;
         // Phase 2: temporal reuse, the same pixel's reservoir of the last
         // frame, its confidence capped.
         let continues = history.next == s && history.width == w && history.height == h;
@@ -965,8 +989,8 @@ impl Restir {
                     let mut rng = stream(seed, i, s, 20 + it as u64);
                     let others: Vec<(&Surface, &GiReservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].1)).collect();
                     let here = Shading::new(scene, sc);
-                    let mut target = |at: Option<&Surface>, y: &Option<GiPoint>| {
-                        let Some(y) = y else { return 0.0 };
+                    let mut target = |at: Option<&Surface>, y: &GiRef| {
+                        let Some(y) = y.get(points) else { return 0.0 };
                         match at {
                             None => here.gi_target(scene, y, i as u32, gi_shadowed, r),
                             Some(s) => Shading::new(scene, s).gi_target(scene, y, s.pixel, gi_shadowed, r),
@@ -992,7 +1016,7 @@ impl Restir {
                     _ => {}
                 }
             }
-            if let (Some(y), true) = (&gv.y, gv.w > 0.0) {
+            if let (Some(y), true) = (gv.y.get(points), gv.w > 0.0) {
                 match sh.gi_eval(scene, y, i as u32) {
                     Some((c, wi, _)) if !self.biased || sh.gi_visible(scene, y, wi, r) => l += c * gv.w,
                     _ => {}
@@ -1021,9 +1045,8 @@ impl Restir {
     }
 
     /// `f(pixel, rays)` for every pixel, in parallel by rows, each written
-    /// once into its place (a GI reservoir holds a whole surface hit;
-    /// collecting rows and joining them moved every one twice more).
-    /// `fill` is what the buffer holds before.
+    /// once into its place (collecting rows and joining them would move
+    /// every value twice more). `fill` is what the buffer holds before.
     fn by_pixel<T: Send + Copy>(
         &self,
         ctx: &PassContext,
