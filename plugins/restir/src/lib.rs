@@ -120,7 +120,7 @@ use caustic_plugin::integrator::{
     PathIntegrator, MAX_LIGHT_CANDIDATES,
 };
 use caustic_plugin::light::{Light, LightHit, LightModel, LightSample};
-use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3};
+use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3, ONE_MINUS_EPSILON};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
 use caustic_plugin::sampler::layout::{self, Slot};
@@ -597,7 +597,7 @@ impl Restir {
         let u_choice = sampler.next_1d();
         let u_point = sampler.next_2d();
         let m = self.candidates as usize;
-        let us: Vec<f32> = (0..m).map(|j| ((j as f32 + u_choice) / m as f32).min(1.0 - f32::EPSILON / 2.0)).collect();
+        let us: Vec<f32> = (0..m).map(|j| ((j as f32 + u_choice) / m as f32).min(ONE_MINUS_EPSILON)).collect();
         let mut picks = vec![None; m];
         scene.light_sampler.sample_many(s.p, s.frame.z, &us, &mut picks);
         for (j, (i, pmf)) in picks.into_iter().enumerate().filter_map(|(j, p)| p.map(|p| (j, p))) {
@@ -806,7 +806,7 @@ impl Restir {
 /// `u` in [0, 2) wrapped into [0, 1).
 fn wrap(u: f32) -> f32 {
     let v = if u >= 1.0 { u - 1.0 } else { u };
-    v.min(1.0 - f32::EPSILON / 2.0)
+    v.min(ONE_MINUS_EPSILON)
 }
 
 /// The pairwise MIS weight of technique a (confidence `ma`, p̂ `pa`)

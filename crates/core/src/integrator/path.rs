@@ -18,7 +18,7 @@ use crate::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use crate::error::{suggest, Error, ErrorKind};
 use crate::film::Film;
 use crate::light::{LightHit, LightModel};
-use crate::math::{offset_ray_origin, power_heuristic, Frame, Ray, Rgb, Vec3};
+use crate::math::{offset_ray_origin, power_heuristic, Frame, Ray, Rgb, Vec3, ONE_MINUS_EPSILON};
 use crate::sampler::layout::{bounce, Slot};
 use crate::sampler::Sampler;
 use crate::registry::{param, Case, CheckedParams, Conformance, ParamKind, ParamSpec, ParamValue};
@@ -455,7 +455,7 @@ impl PathIntegrator {
             let u0 = sampler.next_1d();
             let mut us = [0.0f32; MAX_LIGHT_CANDIDATES as usize];
             for (j, u) in us[..m].iter_mut().enumerate() {
-                *u = ((j as f32 + uc) / m as f32).min(ONE_BELOW);
+                *u = ((j as f32 + uc) / m as f32).min(ONE_MINUS_EPSILON);
             }
             let mut picks = [None; MAX_LIGHT_CANDIDATES as usize];
             scene.light_sampler.sample_many(p, v.frame.z, &us[..m], &mut picks[..m]);
@@ -466,7 +466,7 @@ impl PathIntegrator {
                 let Some((li, pmf)) = *pick else { continue };
                 let shift = |u: f32, r: f32| {
                     let x = u + (j as f32 * r).fract();
-                    (if x >= 1.0 { x - 1.0 } else { x }).min(ONE_BELOW)
+                    (if x >= 1.0 { x - 1.0 } else { x }).min(ONE_MINUS_EPSILON)
                 };
                 let u = [shift(u0, R2[0]), shift(u1, R2[1])];
                 let Some(ls) = scene.lights[li].sample_li(p, u, &scene.sphere) else { continue };
@@ -483,10 +483,10 @@ impl PathIntegrator {
                 // rescale the number into what is left.
                 let q = w / w_sum;
                 if u_pick < q {
-                    u_pick = (u_pick / q).min(ONE_BELOW);
+                    u_pick = (u_pick / q).min(ONE_MINUS_EPSILON);
                     kept = Some((li, pmf, ls, f, p_hat));
                 } else {
-                    u_pick = ((u_pick - q) / (1.0 - q)).min(ONE_BELOW);
+                    u_pick = ((u_pick - q) / (1.0 - q)).min(ONE_MINUS_EPSILON);
                 }
             }
             let (li, pmf, ls, f, p_hat) = kept?;
@@ -513,6 +513,3 @@ impl PathIntegrator {
         Some((f, ls.radiance, wl.z.abs() * mis * weight / light_pdf))
     }
 }
-
-/// The largest f32 below 1.
-const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
