@@ -186,7 +186,7 @@ impl Default for Restir {
 }
 
 /// Where a sample lies on its light, in the measure it is counted in.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum At {
     /// A point of an area light (area measure); `n` its emission normal.
     Area { p: Vec3, n: Vec3, p_err: Vec3 },
@@ -196,7 +196,7 @@ enum At {
     Delta,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct LightPoint {
     light: u32,
     at: At,
@@ -227,7 +227,7 @@ struct GiPoint {
 }
 
 /// What a reservoir can hold.
-trait Sample: Copy {
+trait Sample: Copy + PartialEq {
     const NONE: Self;
     fn exists(&self) -> bool;
 }
@@ -728,13 +728,21 @@ impl Restir {
         let mut st = Stream::new();
         let mut m_c = 0.0f32;
         for (s, r) in others {
+            // A neighbour holding the canonical reservoir's own sample (as
+            // reuse spreads samples, one in six on many-lights): each p̂ it
+            // needs is one a reservoir holds already, without its shadow
+            // ray. (The same values bit for bit, but for a GI point at the
+            // pixel that found it, whose p̂ there has no shadow ray: the
+            // path reached it, though a shadow ray toward it is occluded
+            // for about one point in 13,000 on the Cornell box.)
+            let same = c.w > 0.0 && r.w > 0.0 && r.y == c.y;
             if r.w > 0.0 && r.y.exists() {
-                let a = target(None, &r.y);
+                let a = if same { c.p_hat } else { target(None, &r.y) };
                 let m = if self.biased { r.m / m_total } else { pairwise(r.m, r.p_hat, c.m, a) / k };
                 st.add(r.y, m * a * r.w, a, rng);
             }
             if !self.biased && c.w > 0.0 {
-                let there = target(Some(s), &c.y);
+                let there = if same { r.p_hat } else { target(Some(s), &c.y) };
                 m_c += pairwise(c.m, c.p_hat, r.m, there);
             }
         }
