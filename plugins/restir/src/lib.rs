@@ -200,6 +200,10 @@ enum At {
 struct LightPoint {
     light: u32,
     at: At,
+    /// The pixel whose initial reservoir drew it in this frame (each draws
+    /// one), [`NONE`] for one from an earlier frame: the same id is the
+    /// same sample within a frame.
+    id: u32,
 }
 
 /// A ReSTIR GI sample (Ouyang et al. 2021): the second surface of a
@@ -230,12 +234,17 @@ struct GiPoint {
 trait Sample: Copy + PartialEq {
     const NONE: Self;
     fn exists(&self) -> bool;
+    /// What identifies it within a frame ([`NONE`]: nothing).
+    fn id(&self) -> u32;
 }
 
 impl Sample for LightPoint {
-    const NONE: LightPoint = LightPoint { light: NONE, at: At::Delta };
+    const NONE: LightPoint = LightPoint { light: NONE, at: At::Delta, id: NONE };
     fn exists(&self) -> bool {
         self.light != NONE
+    }
+    fn id(&self) -> u32 {
+        self.id
     }
 }
 
@@ -250,6 +259,9 @@ impl Sample for GiRef {
     const NONE: GiRef = GiRef(NONE);
     fn exists(&self) -> bool {
         self.0 != NONE
+    }
+    fn id(&self) -> u32 {
+        self.0
     }
 }
 
@@ -617,7 +629,7 @@ impl Restir {
             } else {
                 At::Area { p: ls.p, n: ls.n, p_err: ls.p_err }
             };
-            let y = LightPoint { light: i as u32, at };
+            let y = LightPoint { light: i as u32, at, id: s.pixel };
             let Some((c, _, jac)) = sh.eval(scene, &y) else { continue };
             let p_l = pmf * ls.pdf * jac;
             let p_b = if reached_by_rays(light) { sh.bsdf_pdf(ls.wi) * jac } else { 0.0 };
@@ -651,7 +663,8 @@ impl Restir {
             });
             let found: Vec<(LightPoint, LightHit)> = match hit {
                 Some(h) if h.light != NONE => {
-                    let y = LightPoint { light: h.light, at: At::Area { p: h.p, n: h.ng, p_err: h.p_err } };
+                    let at = At::Area { p: h.p, n: h.ng, p_err: h.p_err };
+                    let y = LightPoint { light: h.light, at, id: s.pixel };
                     vec![(y, LightHit::Surface { p: h.p })]
                 }
                 Some(_) => Vec::new(),
@@ -659,7 +672,7 @@ impl Restir {
                     .infinite_lights
                     .iter()
                     .filter(|&&i| reached_by_rays(&scene.lights[i as usize]))
-                    .map(|&i| (LightPoint { light: i, at: At::Dir(wi) }, LightHit::Infinite { dir: wi }))
+                    .map(|&i| (LightPoint { light: i, at: At::Dir(wi), id: s.pixel }, LightHit::Infinite { dir: wi }))
                     .collect(),
             };
             for (y, at) in found {
@@ -689,39 +702,46 @@ impl Restir {
         self.visibility_reuse && !self.biased
     }
 
-    /// The canonical reservoir `c` at `sc` combined with `others` (each
+    /// The canonical reservoir `c` at `here` combined with `others` (each
     /// with its pixel's surface), by generalised RIS.
+    #[allow(clippy::too_many_arguments)]
     fn combine(
         &self,
         scene: &Scene,
-        sc: &Surface,
+        here: &Shading,
         c: &Reservoir,
-        others: &[(&Surface, &Reservoir)],
+        others: &[(&Shading, &Reservoir)],
         rng: &mut Pcg32,
+        seen: &mut Seen,
         rays: &mut u64,
     ) -> Reservoir {
         if others.is_empty() {
             return *c;
         }
-        let here = Shading::new(scene, sc);
         let shadowed = self.shadowed_targets();
-        self.combine_by(c, others, rng, &mut |at, y| match at {
+        self.combine_by(c, others, rng, seen, &mut |at, y| match at {
             None => here.target(scene, y, shadowed, rays),
-            Some(s) => Shading::new(scene, s).target(scene, y, shadowed, rays),
+            Some(s) => s.target(scene, y, shadowed, rays),
         })
     }
 
     /// [`Self::combine`] for any sample type, `target(None, y)` being p̂ of
-    /// `y` at the canonical pixel and `target(Some(s), y)` at surface `s`.
+    /// `y` at the canonical pixel and `target(Some(s), y)` at surface `s`;
+    /// `seen` holds p̂ at the canonical pixel of samples it evaluated before
+    /// in this frame.
     fn combine_by<Y: Sample>(
         &self,
         c: &Reservoir<Y>,
-        others: &[(&Surface, &Reservoir<Y>)],
+        others: &[(&Shading, &Reservoir<Y>)],
         rng: &mut Pcg32,
-        target: &mut dyn FnMut(Option<&Surface>, &Y) -> f32,
+        seen: &mut Seen,
+        target: &mut dyn FnMut(Option<&Shading>, &Y) -> f32,
     ) -> Reservoir<Y> {
         if others.is_empty() {
             return *c;
+        }
+        if c.w > 0.0 {
+            seen.put(c.y.id(), c.p_hat);
         }
         let k = others.len() as f32;
         let m_total: f32 = c.m + others.iter().map(|(_, r)| r.m).sum::<f32>();
@@ -737,7 +757,7 @@ impl Restir {
             // for about one point in 13,000 on the Cornell box.)
             let same = c.w > 0.0 && r.w > 0.0 && r.y == c.y;
             if r.w > 0.0 && r.y.exists() {
-                let a = if same { c.p_hat } else { target(None, &r.y) };
+                let a = if same { c.p_hat } else { seen.get_or(r.y.id(), || target(None, &r.y)) };
                 let m = if self.biased { r.m / m_total } else { pairwise(r.m, r.p_hat, c.m, a) / k };
                 st.add(r.y, m * a * r.w, a, rng);
             }
@@ -808,6 +828,57 @@ impl Restir {
             out.push(j);
         }
         out
+    }
+}
+
+/// Samples a pixel's earlier spatial passes of the frame evaluated at its
+/// surface, by id, with their p̂ there (the last [`SEEN`]): the neighbours
+/// of later passes offer many of them again (27% of the neighbour samples
+/// that are not the pixel's own on many-lights), and p̂ here of the same
+/// sample is the same number, so it costs no shadow ray the second time.
+#[derive(Clone, Copy)]
+struct Seen {
+    ids: [u32; SEEN],
+    p_hat: [f32; SEEN],
+    /// How many were put in (the next goes to `next % SEEN`).
+    next: u32,
+}
+
+/// Entries of a [`Seen`]: two passes of three neighbours (on many-lights
+/// twelve saved no more shadow rays, four 1.1% fewer).
+const SEEN: usize = 6;
+
+impl Seen {
+    const EMPTY: Seen = Seen { ids: [NONE; SEEN], p_hat: [0.0; SEEN], next: 0 };
+
+    fn find(&self, id: u32) -> Option<usize> {
+        if id == NONE {
+            return None;
+        }
+        self.ids.iter().position(|&k| k == id)
+    }
+
+    /// Records p̂ of sample `id` (nothing for [`NONE`]).
+    fn put(&mut self, id: u32, p_hat: f32) {
+        if id == NONE {
+            return;
+        }
+        let k = self.find(id).unwrap_or_else(|| {
+            self.next += 1;
+            (self.next - 1) as usize % SEEN
+        });
+        self.ids[k] = id;
+        self.p_hat[k] = p_hat;
+    }
+
+    /// p̂ of sample `id` as recorded, or `eval()` recorded.
+    fn get_or(&mut self, id: u32, eval: impl FnOnce() -> f32) -> f32 {
+        if let Some(k) = self.find(id) {
+            return self.p_hat[k];
+        }
+        let v = eval();
+        self.put(id, v);
+        v
     }
 }
 
@@ -942,6 +1013,16 @@ impl Restir {
             points.push(p.gi_point);
         }
         let points = &points;
+        // Each surface's BxDF, made once for the frame's many evaluations
+        // (made per evaluation, its texture lookups were 6% of a frame on
+        // cornell-box-cg21).
+        let shades: Vec<Option<Shading>> = par_map(ctx, h as usize, &|y| {
+            let row = &surfaces[y * w as usize..(y + 1) * w as usize];
+            row.iter().map(|sf| sf.as_ref().map(|sf| Shading::new(scene, sf))).collect::<Vec<_>>()
+        })
+        .into_iter()
+        .flatten()
+        .collect();
         // Phase 2: temporal reuse, the same pixel's reservoir of the last
         // frame, its confidence capped.
         let continues = history.next == s && history.width == w && history.height == h;
@@ -954,8 +1035,12 @@ impl Restir {
                 }
                 let mut prev = prev_r[i];
                 prev.m = prev.m.min(self.temporal_cap * fresh[i].m);
+                // Ids name this frame's samples.
+                prev.y.id = NONE;
                 let mut rng = stream(seed, i, s, 2);
-                self.combine(scene, sc, &fresh[i], &[(sp, &prev)], &mut rng, r)
+                let mut seen = Seen::EMPTY;
+                let (here, there) = (Shading::new(scene, sc), Shading::new(scene, sp));
+                self.combine(scene, &here, &fresh[i], &[(&there, &prev)], &mut rng, &mut seen, r)
             });
             res = reused;
         }
@@ -977,34 +1062,35 @@ impl Restir {
         // samples, drawn without a ray). Only the biased mode leaves it out.
         let gi_shadowed = !self.biased;
         let mut both: Vec<(Reservoir, GiReservoir)> = res.into_iter().zip(gi).collect();
+        let mut seen = vec![(Seen::EMPTY, Seen::EMPTY); (w * h) as usize];
         for it in 0..passes {
             let (di_pass, gi_pass) = (it < self.spatial_iterations, gi_on && it < self.gi_iterations);
             let input = &both;
-            let next = self.by_pixel(ctx, w, h, rays, (Reservoir::EMPTY, Reservoir::EMPTY), &|i, r| {
-                let Some(sc) = &surfaces[i] else { return input[i] };
+            let fill = (Reservoir::EMPTY, Reservoir::EMPTY);
+            let next = self.by_pixel_with(ctx, w, h, rays, fill, &mut seen, &|i, (seen_di, seen_gi), r| {
+                let Some(here) = &shades[i] else { return input[i] };
                 let mut rng = stream(seed, i, s, 3 + it as u64);
-                let near: Vec<(&Surface, usize)> = self
+                let near: Vec<(&Shading, usize)> = self
                     .neighbours(i, w, h, self.radius, &surfaces, &mut rng)
                     .into_iter()
-                    .filter_map(|j| surfaces[j].as_ref().map(|sj| (sj, j)))
+                    .filter_map(|j| shades[j].as_ref().map(|sj| (sj, j)))
                     .collect();
                 let (mut di, mut gi) = input[i];
                 if di_pass {
-                    let others: Vec<(&Surface, &Reservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].0)).collect();
-                    di = self.combine(scene, sc, &input[i].0, &others, &mut rng, r);
+                    let others: Vec<(&Shading, &Reservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].0)).collect();
+                    di = self.combine(scene, here, &input[i].0, &others, &mut rng, seen_di, r);
                 }
                 if gi_pass {
                     let mut rng = stream(seed, i, s, 20 + it as u64);
-                    let others: Vec<(&Surface, &GiReservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].1)).collect();
-                    let here = Shading::new(scene, sc);
-                    let mut target = |at: Option<&Surface>, y: &GiRef| {
+                    let others: Vec<(&Shading, &GiReservoir)> = near.iter().map(|&(sj, j)| (sj, &input[j].1)).collect();
+                    let mut target = |at: Option<&Shading>, y: &GiRef| {
                         let Some(y) = y.get(points) else { return 0.0 };
                         match at {
                             None => here.gi_target(scene, y, i as u32, gi_shadowed, r),
-                            Some(s) => Shading::new(scene, s).gi_target(scene, y, s.pixel, gi_shadowed, r),
+                            Some(s) => s.gi_target(scene, y, s.s.pixel, gi_shadowed, r),
                         }
                     };
-                    gi = self.combine_by(&input[i].1, &others, &mut rng, &mut target);
+                    gi = self.combine_by(&input[i].1, &others, &mut rng, seen_gi, &mut target);
                 }
                 (di, gi)
             });
@@ -1012,8 +1098,7 @@ impl Restir {
         }
         // Phase 4: shading.
         let direct = self.by_pixel(ctx, w, h, rays, Rgb::BLACK, &|i, r| {
-            let Some(sc) = &surfaces[i] else { return Rgb::BLACK };
-            let sh = Shading::new(scene, sc);
+            let Some(sh) = &shades[i] else { return Rgb::BLACK };
             let mut l = Rgb::BLACK;
             let (rv, gv) = &both[i];
             if rv.w > 0.0 {
@@ -1041,6 +1126,7 @@ impl Restir {
                 nonfinite += 1;
             }
         }
+        drop(shades);
         *history = History {
             width: w,
             height: h,
@@ -1064,15 +1150,33 @@ impl Restir {
         fill: T,
         f: &(dyn Fn(usize, &mut u64) -> T + Sync),
     ) -> Vec<T> {
+        let mut none = vec![(); (w * h) as usize];
+        self.by_pixel_with(ctx, w, h, rays, fill, &mut none, &|i, _, r| f(i, r))
+    }
+
+    /// [`Self::by_pixel`] with `f` given the pixel's entry of `state` too.
+    #[allow(clippy::too_many_arguments)]
+    fn by_pixel_with<T: Send + Copy, S: Send>(
+        &self,
+        ctx: &PassContext,
+        w: u32,
+        h: u32,
+        rays: &AtomicU64,
+        fill: T,
+        state: &mut [S],
+        f: &(dyn Fn(usize, &mut S, &mut u64) -> T + Sync),
+    ) -> Vec<T> {
         let w = w as usize;
         let mut out = vec![fill; w * h as usize];
         {
-            let rows: Vec<Mutex<&mut [T]>> = out.chunks_mut(w).map(Mutex::new).collect();
+            let rows: Vec<Mutex<(&mut [T], &mut [S])>> =
+                out.chunks_mut(w).zip(state.chunks_mut(w)).map(Mutex::new).collect();
             par_map(ctx, h as usize, &|y| {
                 let mut row = rows[y].lock().unwrap_or_else(|e| e.into_inner());
+                let (values, states) = &mut *row;
                 let mut r = 0u64;
-                for (x, v) in row.iter_mut().enumerate() {
-                    *v = f(y * w + x, &mut r);
+                for (x, (v, st)) in values.iter_mut().zip(states.iter_mut()).enumerate() {
+                    *v = f(y * w + x, st, &mut r);
                 }
                 rays.fetch_add(r, Ordering::Relaxed);
             });
