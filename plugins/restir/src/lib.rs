@@ -8,7 +8,7 @@
 //! | parameter | type | default | meaning |
 //! |---|---|---|---|
 //! | `max_depth` | int | -1 | as `path`'s (-1: the scene's render setting, else 5) |
-//! | `candidates` | int | 4 | light-sampler candidates per pixel per frame (stratified, one descent of the light BVH) |
+//! | `candidates` | int | 4 | light-sampler candidates per pixel per frame, 1-32 (stratified, one descent of the light BVH) |
 //! | `bsdf_candidates` | int | 1 | BSDF-sampled candidates per pixel per frame |
 //! | `temporal_cap` | float | 0 | temporal reuse: the last frame's reservoir counts at most this many times the new one (0: off) |
 //! | `spatial_neighbors` | int | 3 | neighbours per spatial pass |
@@ -117,13 +117,12 @@ use caustic_plugin::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use caustic_plugin::film::Film;
 use caustic_plugin::integrator::{
     camera_ray, max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext, PassContext, PassStats,
-    PathIntegrator, MAX_LIGHT_CANDIDATES,
+    light_candidate_numbers, PathIntegrator, MAX_LIGHT_CANDIDATES,
 };
 use caustic_plugin::light::{Light, LightHit, LightModel, LightSample};
-use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3, ONE_MINUS_EPSILON};
+use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3};
 use caustic_plugin::registries::Registries;
 use caustic_plugin::registry::{param, Case, Entry, ParamKind, ParamValue};
-use caustic_plugin::sampler::layout::{self, Slot};
 use caustic_plugin::sampler::Sampler;
 use caustic_plugin::scene::{Scene, SurfaceHit, NONE};
 use caustic_plugin::Plugin;
@@ -598,29 +597,18 @@ impl Restir {
         // The light candidates' numbers come from the pixel's sampler, in
         // the first bounce's light-sampling dimensions (which the path
         // tracer leaves free without direct light at its first hit), so
-        // that they stratify across frames as the path tracer's do. The
-        // light choices are stratified within the frame by one number
-        // (each still uniform, so each candidate's pdf is the sampler's),
-        // answered in one descent of the light BVH; candidate j's point on
-        // its light is the sampler's 2D point shifted by an offset fixed
-        // per (pixel, j) (a toroidal shift keeps the points stratified
-        // across frames and each one uniform).
-        sampler.set_dimension(layout::bounce(0, Slot::LightChoice));
-        let u_choice = sampler.next_1d();
-        let u_point = sampler.next_2d();
-        let m = self.candidates as usize;
-        let us: Vec<f32> = (0..m).map(|j| ((j as f32 + u_choice) / m as f32).min(ONE_MINUS_EPSILON)).collect();
-        let mut picks = vec![None; m];
-        scene.light_sampler.sample_many(s.p, s.frame.z, &us, &mut picks);
-        for (j, (i, pmf)) in picks.into_iter().enumerate().filter_map(|(j, p)| p.map(|p| (j, p))) {
-            let u2 = if j == 0 {
-                u_point
-            } else {
-                let mut shift = Pcg32::new(hash_u64(sampler.seed() ^ hash_u64(((s.pixel as u64) << 32) | j as u64)), 9);
-                [wrap(u_point[0] + shift.next_f32()), wrap(u_point[1] + shift.next_f32())]
-            };
+        // that they stratify across frames as the path tracer's do, drawn
+        // as `path`'s resampled candidates are (`light_candidate_numbers`:
+        // choices stratified by one number, answered in one descent of the
+        // light BVH, points shifted on the torus).
+        const M: usize = MAX_LIGHT_CANDIDATES as usize;
+        let m = (self.candidates as usize).min(M);
+        let (mut us, mut points, mut picks) = ([0.0f32; M], [[0.0f32; 2]; M], [None; M]);
+        light_candidate_numbers(sampler, 0, &mut us[..m], &mut points[..m]);
+        scene.light_sampler.sample_many(s.p, s.frame.z, &us[..m], &mut picks[..m]);
+        for (j, &(i, pmf)) in picks[..m].iter().enumerate().filter_map(|(j, p)| p.as_ref().map(|p| (j, p))) {
             let light = &scene.lights[i];
-            let Some(ls) = light.sample_li(s.p, u2, &scene.sphere) else { continue };
+            let Some(ls) = light.sample_li(s.p, points[j], &scene.sphere) else { continue };
             let f = light.flags();
             let at = if f.delta {
                 At::Delta
@@ -880,12 +868,6 @@ impl Seen {
         self.put(id, v);
         v
     }
-}
-
-/// `u` in [0, 2) wrapped into [0, 1).
-fn wrap(u: f32) -> f32 {
-    let v = if u >= 1.0 { u - 1.0 } else { u };
-    v.min(ONE_MINUS_EPSILON)
 }
 
 /// The pairwise MIS weight of technique a (confidence `ma`, p̂ `pa`)
@@ -1234,7 +1216,7 @@ impl Plugin for RestirPlugin {
                 ParamValue::Int(d.candidates as i64),
                 "light-sampler candidates per pixel per frame",
             )
-            .range(1.0, 1e4),
+            .range(1.0, MAX_LIGHT_CANDIDATES as f64),
             param(
                 "bsdf_candidates",
                 ParamKind::Int,
@@ -1322,7 +1304,7 @@ impl Plugin for RestirPlugin {
             params,
             |p, ctx: &IntegratorContext| {
                 let mut r = Restir::new(max_depth(p, ctx));
-                r.candidates = p.int("candidates").max(0) as u32;
+                r.candidates = p.int("candidates").clamp(1, MAX_LIGHT_CANDIDATES as i64) as u32;
                 r.path.light_candidates = p.int("light_candidates").clamp(1, MAX_LIGHT_CANDIDATES as i64) as u32;
                 r.bsdf_candidates = p.int("bsdf_candidates").max(0) as u32;
                 r.temporal_cap = p.float("temporal_cap") as f32;

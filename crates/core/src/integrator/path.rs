@@ -188,6 +188,33 @@ impl Vertex<'_> {
 /// number uniform and stratified across the pixel's samples.
 const R2: [f32; 2] = [0.754_877_7, 0.569_840_3];
 
+/// The numbers of `choices.len()` resampled light candidates at the vertex
+/// after `depth` scattering events (`path`'s `light_candidates`, and
+/// ReSTIR's at the first surface): choice j is (j + u) / m for the
+/// bounce's first light number u, stratified within the estimate and each
+/// uniform (so each candidate's pdf is the light sampler's), for one
+/// descent of the light sampler ([`LightSampler::sample_many`]); point j
+/// is the bounce's light-choice and second light numbers shifted by j
+/// times [`R2`] on the torus.
+///
+/// [`LightSampler::sample_many`]: crate::light_sampler::LightSampler::sample_many
+pub fn light_candidate_numbers(sampler: &mut Sampler, depth: u32, choices: &mut [f32], points: &mut [[f32; 2]]) {
+    assert_eq!(choices.len(), points.len(), "a point per choice");
+    sampler.set_dimension(bounce(depth, Slot::Light));
+    let [uc, u1] = sampler.next_2d();
+    sampler.set_dimension(bounce(depth, Slot::LightChoice));
+    let u0 = sampler.next_1d();
+    let m = choices.len() as f32;
+    for (j, (c, p)) in choices.iter_mut().zip(points.iter_mut()).enumerate() {
+        *c = ((j as f32 + uc) / m).min(ONE_MINUS_EPSILON);
+        let shift = |u: f32, r: f32| {
+            let x = u + (j as f32 * r).fract();
+            (if x >= 1.0 { x - 1.0 } else { x }).min(ONE_MINUS_EPSILON)
+        };
+        *p = [shift(u0, R2[0]), shift(u1, R2[1])];
+    }
+}
+
 /// Dimension of the number that picks among resampled candidates at the
 /// vertex after `depth` events: far past the stratified ones (hashed
 /// independent values), as `layout::MEDIUM_STREAM`.
@@ -449,14 +476,9 @@ impl PathIntegrator {
         } else {
             // The choices stratified by one number, answered in one
             // descent of a light BVH; the points by the 2D number shifted.
-            sampler.set_dimension(bounce(depth, Slot::Light));
-            let [uc, u1] = sampler.next_2d();
-            sampler.set_dimension(bounce(depth, Slot::LightChoice));
-            let u0 = sampler.next_1d();
             let mut us = [0.0f32; MAX_LIGHT_CANDIDATES as usize];
-            for (j, u) in us[..m].iter_mut().enumerate() {
-                *u = ((j as f32 + uc) / m as f32).min(ONE_MINUS_EPSILON);
-            }
+            let mut points = [[0.0f32; 2]; MAX_LIGHT_CANDIDATES as usize];
+            light_candidate_numbers(sampler, depth, &mut us[..m], &mut points[..m]);
             let mut picks = [None; MAX_LIGHT_CANDIDATES as usize];
             scene.light_sampler.sample_many(p, v.frame.z, &us[..m], &mut picks[..m]);
             sampler.set_dimension(RIS_PICK + depth);
@@ -464,12 +486,7 @@ impl PathIntegrator {
             let (mut kept, mut w_sum) = (None, 0.0f32);
             for (j, pick) in picks[..m].iter().enumerate() {
                 let Some((li, pmf)) = *pick else { continue };
-                let shift = |u: f32, r: f32| {
-                    let x = u + (j as f32 * r).fract();
-                    (if x >= 1.0 { x - 1.0 } else { x }).min(ONE_MINUS_EPSILON)
-                };
-                let u = [shift(u0, R2[0]), shift(u1, R2[1])];
-                let Some(ls) = scene.lights[li].sample_li(p, u, &scene.sphere) else { continue };
+                let Some(ls) = scene.lights[li].sample_li(p, points[j], &scene.sphere) else { continue };
                 let wl = v.frame.to_local(ls.wi);
                 let f = v.f(ls.wi, wl);
                 let p_hat = (f * ls.radiance).luminance() * wl.z.abs();
