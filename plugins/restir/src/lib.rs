@@ -116,8 +116,8 @@
 use caustic_plugin::bxdf::{Bxdf, BxdfFlags, BxdfModel, TransportMode};
 use caustic_plugin::film::Film;
 use caustic_plugin::integrator::{
-    camera_ray, max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext, PassContext, PassStats,
-    light_candidate_numbers, PathIntegrator, MAX_LIGHT_CANDIDATES,
+    camera_ray, light_candidate_numbers, max_depth, max_depth_param, FirstBounce, Integrator, IntegratorContext,
+    PassContext, PassStats, PathIntegrator, MAX_LIGHT_CANDIDATES,
 };
 use caustic_plugin::light::{Light, LightHit, LightModel, LightSample};
 use caustic_plugin::math::{hash_u64, offset_ray_origin, Frame, Pcg32, Ray, Rgb, Vec2, Vec3};
