@@ -107,6 +107,17 @@ fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     lo / 1.25..hi * 1.25
 }
 
+/// A time axis' label: short enough that the log axis' labels at 1, 2, ...
+/// 9, 10, 20 do not run into each other (`{:.2e}` did from 5 s on).
+fn tick(v: f64) -> String {
+    if (1e-2..1e4).contains(&v) {
+        let s = format!("{v:.2}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     metric: &str,
@@ -127,7 +138,7 @@ fn panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("wall time (s)")
         .y_desc(metric)
-        .x_label_formatter(&|v| format!("{v:.2e}"))
+        .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| format!("{v:.1e}"))
         .draw()
         .map_err(s)?;
@@ -185,6 +196,15 @@ mod tests {
         // A series without positive values does not stop the plot.
         plot_error_vs_time(&dir.join("empty"), "empty", &[Series { name: "x".into(), points: vec![] }]).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn time_labels_are_short() {
+        assert_eq!(tick(1.0), "1");
+        assert_eq!(tick(20.0), "20");
+        assert_eq!(tick(0.5), "0.5");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(3e-3), "3e-3");
     }
 
     #[test]
