@@ -833,7 +833,7 @@ struct Seen {
 }
 
 /// Entries of a [`Seen`]: two passes of three neighbours (on many-lights
-/// twelve saved no more shadow rays, four 1.1% fewer).
+/// a frame traced as many rays with twelve, and 1.1% more with four).
 const SEEN: usize = 6;
 
 impl Seen {
