@@ -592,7 +592,9 @@ impl Restir {
         rays: &mut u64,
     ) -> Reservoir {
         let sh = Shading::new(scene, s);
-        let (ml, mb) = (self.candidates as f32, self.bsdf_candidates as f32);
+        const M: usize = MAX_LIGHT_CANDIDATES as usize;
+        let m = (self.candidates as usize).min(M);
+        let (ml, mb) = (m as f32, self.bsdf_candidates as f32);
         let mut st = Stream::new();
         // The light candidates' numbers come from the pixel's sampler, in
         // the first bounce's light-sampling dimensions (which the path
@@ -601,8 +603,6 @@ impl Restir {
         // as `path`'s resampled candidates are (`light_candidate_numbers`:
         // choices stratified by one number, answered in one descent of the
         // light BVH, points shifted on the torus).
-        const M: usize = MAX_LIGHT_CANDIDATES as usize;
-        let m = (self.candidates as usize).min(M);
         let (mut us, mut points, mut picks) = ([0.0f32; M], [[0.0f32; 2]; M], [None; M]);
         light_candidate_numbers(sampler, 0, &mut us[..m], &mut points[..m]);
         scene.light_sampler.sample_many(s.p, s.frame.z, &us[..m], &mut picks[..m]);
