@@ -1011,7 +1011,8 @@ impl Restir {
         if self.temporal_cap > 0.0 && continues {
             let (prev_s, prev_r, fresh) = (&history.surfaces, &history.reservoirs, &res);
             let reused = self.by_pixel(ctx, w, h, rays, Reservoir::EMPTY, &|i, r| {
-                let (Some(sc), Some(sp)) = (&surfaces[i], &prev_s[i]) else { return fresh[i] };
+                let (Some(here), Some(sp)) = (&shades[i], &prev_s[i]) else { return fresh[i] };
+                let sc = here.s;
                 if sp.frame.z.dot(sc.frame.z) < NORMAL_COS || (sp.depth - sc.depth).abs() > DEPTH_FRACTION * sc.depth {
                     return fresh[i];
                 }
@@ -1021,8 +1022,8 @@ impl Restir {
                 prev.y.id = NONE;
                 let mut rng = stream(seed, i, s, 2);
                 let mut seen = Seen::EMPTY;
-                let (here, there) = (Shading::new(scene, sc), Shading::new(scene, sp));
-                self.combine(scene, &here, &fresh[i], &[(&there, &prev)], &mut rng, &mut seen, r)
+                let there = Shading::new(scene, sp);
+                self.combine(scene, here, &fresh[i], &[(&there, &prev)], &mut rng, &mut seen, r)
             });
             res = reused;
         }
